@@ -1,0 +1,12 @@
+# The Python module kin_core._core: thin pybind11 bindings, one file per header.
+find_package(Python 3.11 REQUIRED COMPONENTS Interpreter Development.Module)
+find_package(pybind11 CONFIG REQUIRED)
+
+pybind11_add_module(_core
+  module.cpp
+  bind_arm_model.cpp
+  bind_ik.cpp
+  bind_collision_scene.cpp
+)
+target_link_libraries(_core PRIVATE kin_core)
+install(TARGETS _core DESTINATION kin_core)

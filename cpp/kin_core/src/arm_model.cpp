@@ -1,0 +1,114 @@
+#include "kin_core/arm_model.hpp"
+
+#include <cmath>
+#include <kdl/joint.hpp>
+#include <kdl/segment.hpp>
+
+#include "kin_core/errors.hpp"
+#include "kin_core/kdl_eigen.hpp"
+
+namespace kin_core {
+namespace {
+
+bool finite(const Eigen::Vector3d& v) { return v.allFinite(); }
+
+void fail(const std::string& field, const std::string& why) {
+  throw InputError(field + ": " + why);
+}
+
+void validate(const ArmDescription& d) {
+  if (d.segments.empty()) fail("segments", "at least one revolute segment is required");
+  for (std::size_t i = 0; i < d.segments.size(); ++i) {
+    const SegmentDescription& s = d.segments[i];
+    const std::string at = "segments[" + std::to_string(i) + "]";
+    // A unit vector with a component of magnitude 1 has all others zero.
+    if (!finite(s.axis) || std::abs(s.axis.norm() - 1.0) > 1e-9 ||
+        std::abs(s.axis.cwiseAbs().maxCoeff() - 1.0) > 1e-9) {
+      fail(at + ".axis", "must be one of +-x, +-y, +-z ([1,0,0], [0,-1,0], ...)");
+    }
+    if (!std::isfinite(s.lower) || !std::isfinite(s.upper) || s.lower >= s.upper) {
+      fail(at + ".lower/upper", "limits must be finite with lower < upper");
+    }
+    if (s.lower < -2 * M_PI || s.upper > 2 * M_PI) fail(at + ".lower/upper", "limits beyond +-360 deg");
+    if (!finite(s.translation)) fail(at + ".translation", "must be finite");
+    if (!std::isfinite(s.radius) || s.radius < 0) fail(at + ".radius", "must be >= 0");
+  }
+  if (!finite(d.tool.translation)) fail("tool.translation", "must be finite");
+  if (!std::isfinite(d.tool.radius) || d.tool.radius < 0) fail("tool.radius", "must be >= 0");
+  if (!finite(d.servicer_body.size) || (d.servicer_body.size.array() <= 0).any()) {
+    fail("servicer_body.size", "must be three positive lengths");
+  }
+  if (!finite(d.servicer_body.center)) fail("servicer_body.center", "must be finite");
+}
+
+KDL::Vector kdl_vector(const Eigen::Vector3d& v) { return KDL::Vector(v.x(), v.y(), v.z()); }
+
+// A joint about a coordinate axis. KDL's RotX/RotY/RotZ joints compute their pose without the
+// mutable cache that RotAxis joints keep, so one chain can be read from many threads.
+KDL::Joint axis_joint(const std::string& name, const Eigen::Vector3d& axis) {
+  Eigen::Index i = 0;
+  axis.cwiseAbs().maxCoeff(&i);
+  const KDL::Joint::JointType types[3] = {KDL::Joint::RotX, KDL::Joint::RotY, KDL::Joint::RotZ};
+  return KDL::Joint(name, types[i], axis(i) > 0 ? 1.0 : -1.0);
+}
+
+}  // namespace
+
+ArmModel::ArmModel(ArmDescription description) : description_(std::move(description)) {
+  validate(description_);
+  const int n = dof();
+  lower_.resize(n);
+  upper_.resize(n);
+  for (int i = 0; i < n; ++i) {
+    const SegmentDescription& s = description_.segments[i];
+    chain_.addSegment(KDL::Segment(s.name, axis_joint(s.name, s.axis), KDL::Frame(kdl_vector(s.translation))));
+    lower_(i) = s.lower;
+    upper_(i) = s.upper;
+    reach_ += s.translation.norm();
+  }
+  chain_.addSegment(KDL::Segment(description_.tool.name, KDL::Joint(KDL::Joint::None),
+                                 KDL::Frame(kdl_vector(description_.tool.translation))));
+  reach_ += description_.tool.translation.norm();
+}
+
+void ArmModel::check_joints(const Eigen::VectorXd& q) const {
+  require_size("joint vector length", dof(), q.size());
+  if (!q.allFinite()) throw InputError("joint vector: every entry must be finite (got NaN or inf)");
+}
+
+bool ArmModel::within_limits(const Eigen::VectorXd& q, double tolerance) const {
+  return ((q.array() >= lower_.array() - tolerance) && (q.array() <= upper_.array() + tolerance)).all();
+}
+
+Eigen::Isometry3d ArmModel::forward(const Eigen::VectorXd& q) const {
+  check_joints(q);
+  KDL::Frame f = KDL::Frame::Identity();
+  const unsigned int n = chain_.getNrOfSegments();
+  for (unsigned int i = 0; i < n; ++i) {
+    const double qi = i < static_cast<unsigned int>(dof()) ? q(i) : 0.0;
+    f = f * chain_.getSegment(i).pose(qi);
+  }
+  return to_eigen(f);
+}
+
+std::vector<LinkCapsule> ArmModel::capsules(const Eigen::VectorXd& q) const {
+  check_joints(q);
+  std::vector<LinkCapsule> out;
+  out.reserve(chain_.getNrOfSegments());
+  KDL::Frame f = KDL::Frame::Identity();
+  const unsigned int n = chain_.getNrOfSegments();
+  for (unsigned int i = 0; i < n; ++i) {
+    const double qi = i < static_cast<unsigned int>(dof()) ? q(i) : 0.0;
+    const KDL::Vector a = f.p;
+    f = f * chain_.getSegment(i).pose(qi);
+    const double radius = i < static_cast<unsigned int>(dof()) ? description_.segments[i].radius
+                                                               : description_.tool.radius;
+    if (radius > 0.0 && (f.p - a).Norm() > 1e-9) {
+      out.push_back({Eigen::Vector3d(a.x(), a.y(), a.z()), Eigen::Vector3d(f.p.x(), f.p.y(), f.p.z()),
+                     radius});
+    }
+  }
+  return out;
+}
+
+}  // namespace kin_core

@@ -1,0 +1,150 @@
+#include "kin_core/collision_scene.hpp"
+
+#include <limits>
+
+#include "kin_core/errors.hpp"
+
+namespace kin_core {
+namespace {
+
+// Tag of a scene box, stored in FCL's user data (the address of the int in Box).
+int tag_of(const fcl::CollisionObjectd* o) { return *static_cast<const int*>(o->getUserData()); }
+
+struct CollideQuery {
+  int ignore_tag;
+  bool hit = false;
+};
+
+bool collide_callback(fcl::CollisionObjectd* a, fcl::CollisionObjectd* b, void* data) {
+  auto* q = static_cast<CollideQuery*>(data);
+  // One of the two is the probe (no user data); the other is a scene box.
+  const fcl::CollisionObjectd* scene = a->getUserData() ? a : b;
+  if (tag_of(scene) == q->ignore_tag && q->ignore_tag != kNoTag) return false;
+  fcl::CollisionRequestd request;
+  fcl::CollisionResultd result;
+  if (fcl::collide(a, b, request, result) > 0) q->hit = true;
+  return q->hit;  // true stops the traversal
+}
+
+struct DistanceQuery {
+  int ignore_tag;
+  double best = std::numeric_limits<double>::infinity();
+};
+
+bool distance_callback(fcl::CollisionObjectd* a, fcl::CollisionObjectd* b, void* data, double& dist) {
+  auto* q = static_cast<DistanceQuery*>(data);
+  const fcl::CollisionObjectd* scene = a->getUserData() ? a : b;
+  if (tag_of(scene) == q->ignore_tag && q->ignore_tag != kNoTag) {
+    dist = q->best;
+    return false;
+  }
+  fcl::DistanceRequestd request;
+  fcl::DistanceResultd result;
+  fcl::distance(a, b, request, result);
+  q->best = std::min(q->best, std::max(0.0, result.min_distance));
+  dist = q->best;
+  return q->best <= 0.0;
+}
+
+void check_box(const Eigen::Vector3d& center, const Eigen::Vector3d& size) {
+  if (!center.allFinite()) throw InputError("box center: every entry must be finite");
+  if (!size.allFinite() || (size.array() <= 0).any()) {
+    throw InputError("box size: expected three positive lengths");
+  }
+}
+
+}  // namespace
+
+CollisionScene::CollisionScene(std::shared_ptr<const ArmModel> arm)
+    : arm_(std::move(arm)),
+      body_geometry_(std::make_shared<fcl::Boxd>(arm_->description().servicer_body.size)),
+      manager_(std::make_unique<fcl::DynamicAABBTreeCollisionManagerd>()) {}
+
+int CollisionScene::add_box(const Eigen::Vector3d& center, const Eigen::Vector3d& size, int tag) {
+  check_box(center, size);
+  const int id = next_id_++;
+  auto geometry = std::make_shared<fcl::Boxd>(size);
+  Box b{std::make_unique<fcl::CollisionObjectd>(geometry), tag};
+  b.object->setTranslation(center);
+  b.object->computeAABB();
+  auto& stored = boxes_.emplace(id, std::move(b)).first->second;
+  stored.object->setUserData(&stored.tag);
+  manager_->registerObject(stored.object.get());
+  manager_->update();
+  return id;
+}
+
+CollisionScene::Box& CollisionScene::box(int id) {
+  auto it = boxes_.find(id);
+  if (it == boxes_.end()) throw InputError("box id " + std::to_string(id) + ": no such box");
+  return it->second;
+}
+
+void CollisionScene::move_box(int id, const Eigen::Vector3d& center) {
+  if (!center.allFinite()) throw InputError("box center: every entry must be finite");
+  Box& b = box(id);
+  b.object->setTranslation(center);
+  b.object->computeAABB();
+  manager_->update(b.object.get());
+}
+
+void CollisionScene::remove_box(int id) {
+  Box& b = box(id);
+  manager_->unregisterObject(b.object.get());
+  boxes_.erase(id);
+}
+
+std::vector<std::unique_ptr<fcl::CollisionObjectd>> CollisionScene::link_objects(
+    const Eigen::Isometry3d& base, const Eigen::VectorXd& q) const {
+  std::vector<std::unique_ptr<fcl::CollisionObjectd>> out;
+  for (const LinkCapsule& c : arm_->capsules(q)) {
+    const Eigen::Vector3d a = base * c.a;
+    const Eigen::Vector3d b = base * c.b;
+    const double length = (b - a).norm();
+    Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+    t.linear() = Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), b - a).toRotationMatrix();
+    t.translation() = 0.5 * (a + b);
+    out.push_back(std::make_unique<fcl::CollisionObjectd>(
+        std::make_shared<fcl::Capsuled>(c.radius, length), t));
+  }
+  return out;
+}
+
+bool CollisionScene::is_collision_free(const Eigen::Isometry3d& base, const Eigen::VectorXd& q,
+                                       int ignore_tag) const {
+  const auto links = link_objects(base, q);
+  for (const auto& link : links) {
+    CollideQuery query{ignore_tag};
+    manager_->collide(link.get(), &query, collide_callback);
+    if (query.hit) return false;
+  }
+  const BoxDescription& body = arm_->description().servicer_body;
+  const fcl::CollisionObjectd body_object(body_geometry_, base * Eigen::Translation3d(body.center));
+  fcl::CollisionRequestd request;
+  for (std::size_t i = static_cast<std::size_t>(arm_->first_capsule_checked_against_body());
+       i < links.size(); ++i) {
+    fcl::CollisionResultd result;
+    if (fcl::collide(links[i].get(), &body_object, request, result) > 0) return false;
+  }
+  return true;
+}
+
+double CollisionScene::distance(const Eigen::Isometry3d& base, const Eigen::VectorXd& q,
+                                int ignore_tag) const {
+  DistanceQuery query{ignore_tag};
+  for (const auto& link : link_objects(base, q)) {
+    manager_->distance(link.get(), &query, distance_callback);
+    if (query.best <= 0.0) break;
+  }
+  return query.best;
+}
+
+bool CollisionScene::body_collides(const Eigen::Isometry3d& base) const {
+  const BoxDescription& body = arm_->description().servicer_body;
+  fcl::CollisionObjectd probe(body_geometry_, base * Eigen::Translation3d(body.center));
+  CollideQuery query{kNoTag};
+  manager_->collide(&probe, &query, collide_callback);
+  return query.hit;
+}
+
+}  // namespace kin_core

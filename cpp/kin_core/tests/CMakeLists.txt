@@ -1,0 +1,7 @@
+foreach(name arm_model ik_solver_pos_lma_jl batch_ik collision_scene)
+  add_executable(test_${name} test_${name}.cpp)
+  target_link_libraries(test_${name} PRIVATE kin_core)
+  add_test(NAME ${name} COMMAND test_${name})
+endforeach()
+add_executable(bench_ik_cpp bench_ik_cpp.cpp)
+target_link_libraries(bench_ik_cpp PRIVATE kin_core)

@@ -1,0 +1,66 @@
+// CollisionScene: true and false cases with known geometry, ignore tags, distance, body.
+#include "check.hpp"
+#include "kin_core/collision_scene.hpp"
+
+using namespace kin_core;
+
+static std::shared_ptr<const ArmModel> arm() { return std::make_shared<const ArmModel>(check::lwr4()); }
+static const Eigen::Isometry3d kBase = Eigen::Isometry3d::Identity();
+static const Eigen::VectorXd kUp = Eigen::VectorXd::Zero(7);  // the arm points straight up
+
+TEST(empty_scene_is_free_with_infinite_distance) {
+  CollisionScene s(arm());
+  CHECK(s.is_collision_free(kBase, kUp));
+  CHECK(std::isinf(s.distance(kBase, kUp)));
+}
+
+TEST(box_on_the_arm_collides_box_beside_it_does_not) {
+  CollisionScene s(arm());
+  const int on = s.add_box({0, 0, 1.0}, {0.4, 0.4, 0.4}, 3);
+  CHECK(!s.is_collision_free(kBase, kUp));
+  CHECK(s.is_collision_free(kBase, kUp, 3));  // the grasped module is ignored
+  s.remove_box(on);
+  s.add_box({0.5, 0, 0.5}, {0.2, 0.2, 0.2}, 4);
+  CHECK(s.is_collision_free(kBase, kUp));
+  // Nearest: the upper arm (radius 0.065, axis x = 0) to the box face at x = 0.4.
+  CHECK_NEAR(s.distance(kBase, kUp), 0.4 - 0.065, 1e-5);  // GJK tolerance
+}
+
+TEST(moving_a_box_and_the_base_pose_are_honoured) {
+  CollisionScene s(arm());
+  const int id = s.add_box({1.0, 0, 0.5}, {0.2, 0.2, 0.2}, 1);
+  CHECK(s.is_collision_free(kBase, kUp));
+  s.move_box(id, {0.0, 0, 0.5});
+  CHECK(!s.is_collision_free(kBase, kUp));
+  Eigen::Isometry3d shifted = Eigen::Isometry3d::Identity();
+  shifted.translation() = Eigen::Vector3d(-1.0, 0, 0);
+  CHECK(s.is_collision_free(shifted, kUp));
+}
+
+TEST(servicer_body_overlap) {
+  CollisionScene s(arm());
+  s.add_box({0, 0, -0.3}, {0.4, 0.4, 0.2}, 2);
+  CHECK(s.body_collides(kBase));
+  Eigen::Isometry3d up = Eigen::Isometry3d::Identity();
+  up.translation() = Eigen::Vector3d(0, 0, 1.0);
+  CHECK(!s.body_collides(up));
+}
+
+TEST(arm_folded_into_its_own_body_collides) {
+  // a2 at 120 deg and a4 at 120 deg bring the forearm down into the servicer body.
+  CollisionScene s(arm());
+  Eigen::VectorXd q = Eigen::VectorXd::Zero(7);
+  q(1) = 120 * M_PI / 180;
+  q(3) = -120 * M_PI / 180;
+  const auto caps = s.arm().capsules(q);
+  CHECK(caps.back().b.z() < 0.0);  // the tool ends below the base: inside the body
+  CHECK(!s.is_collision_free(kBase, q));
+}
+
+TEST(bad_boxes_throw) {
+  CollisionScene s(arm());
+  CHECK_THROWS(s.add_box({0, 0, 0}, {0.1, 0, 0.1}, 0));
+  CHECK_THROWS(s.move_box(42, {0, 0, 0}));
+}
+
+TEST_MAIN()

@@ -1,0 +1,7 @@
+"""The subcommands of `oos`, one module each, in the order `oos --help` lists them."""
+
+from types import ModuleType
+
+from executive.commands import demo
+
+COMMANDS: list[ModuleType] = [demo]

@@ -1,0 +1,44 @@
+"""kin_core: the kinematics core of oos (Orocos KDL, FCL, Eigen), with Python conveniences.
+
+How to call it::
+
+    arm = kin_core.load_arm("data/arms/lwr4.yaml")
+    ik = kin_core.IkSolver(arm.model)
+    result = ik.solve(arm.model.forward(q), seed=np.zeros(arm.model.dof))
+
+The compiled module `kin_core._core` is private; everything public is re-exported here.
+"""
+
+from kin_core._core import (
+    NO_TAG,
+    ArmDescription,
+    ArmModel,
+    BoxDescription,
+    CollisionScene,
+    IkOptions,
+    IkResult,
+    IkSolver,
+    InputError,
+    KinematicsError,
+    SegmentDescription,
+    ToolDescription,
+)
+from kin_core.arm_file import ArmFile, ArmFileError, load_arm
+
+__all__ = [
+    "NO_TAG",
+    "ArmDescription",
+    "ArmFile",
+    "ArmFileError",
+    "ArmModel",
+    "BoxDescription",
+    "CollisionScene",
+    "IkOptions",
+    "IkResult",
+    "IkSolver",
+    "InputError",
+    "KinematicsError",
+    "SegmentDescription",
+    "ToolDescription",
+    "load_arm",
+]
