@@ -9,6 +9,10 @@ add_library(kin_core STATIC
   src/ik_solver_pos_lma_jl.cpp
   src/batch_ik.cpp
   src/collision_scene.cpp
+  src/servicer_pose.cpp
+  src/workspace_model.cpp
+  src/pose_grid.cpp
+  src/workspace_model_builder.cpp
 )
 target_include_directories(kin_core PUBLIC include ${orocos_kdl_INCLUDE_DIRS})
 target_link_libraries(kin_core PUBLIC Eigen3::Eigen ${orocos_kdl_LIBRARIES} fcl Threads::Threads)

@@ -11,9 +11,9 @@ ARM = kin_core.load_arm(Path(__file__).resolve().parents[2] / "data" / "arms" / 
 UP = np.zeros(7)
 
 
-def test_box_on_the_arm_collides_unless_ignored() -> None:
+def test_grasped_module_may_touch_the_tool_only() -> None:
     scene = kin_core.CollisionScene(ARM)
-    scene.add_box([0, 0, 1.0], [0.4, 0.4, 0.4], tag=7)
+    scene.add_box([0, 0, 1.2985 + 0.2], [0.4, 0.4, 0.4], tag=7)  # on the tool tip
     assert not scene.is_collision_free(np.eye(4), UP)
     assert scene.is_collision_free(np.eye(4), UP, ignore_tag=7)
     assert scene.distance(np.eye(4), UP) == 0.0
@@ -23,7 +23,7 @@ def test_distance_to_a_box_beside_the_arm() -> None:
     scene = kin_core.CollisionScene(ARM)
     scene.add_box([0.5, 0, 0.5], [0.2, 0.2, 0.2], tag=1)
     assert scene.is_collision_free(np.eye(4), UP)
-    assert scene.distance(np.eye(4), UP) == pytest.approx(0.4 - 0.065, abs=1e-5)
+    assert scene.distance(np.eye(4), UP) == pytest.approx(0.4 + 0.001 - 0.065, abs=1e-5)
 
 
 def test_batch_equals_single() -> None:

@@ -51,7 +51,7 @@ def test_unreachable_target_says_so() -> None:
     far[0, 3] = 3.0
     r = kin_core.IkSolver(ARM, options).solve(far, np.zeros(ARM.dof))
     assert not r
-    assert r.attempts == 4
+    assert r.attempts == 0  # the shoulder-wrist reach test answers before any IK
 
 
 @pytest.mark.parametrize(

@@ -7,6 +7,7 @@ pybind11_add_module(_core
   bind_arm_model.cpp
   bind_ik.cpp
   bind_collision_scene.cpp
+  bind_workspace.cpp
 )
 target_link_libraries(_core PRIVATE kin_core)
 install(TARGETS _core DESTINATION kin_core)

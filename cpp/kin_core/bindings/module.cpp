@@ -9,4 +9,5 @@ PYBIND11_MODULE(_core, m) {
   kin_core::bindings::init_arm_model(m);
   kin_core::bindings::init_ik(m);
   kin_core::bindings::init_collision_scene(m);
+  kin_core::bindings::init_workspace(m);
 }

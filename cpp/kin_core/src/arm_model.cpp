@@ -1,6 +1,7 @@
 #include "kin_core/arm_model.hpp"
 
 #include <cmath>
+#include <limits>
 #include <kdl/joint.hpp>
 #include <kdl/segment.hpp>
 
@@ -69,6 +70,74 @@ ArmModel::ArmModel(ArmDescription description) : description_(std::move(descript
   chain_.addSegment(KDL::Segment(description_.tool.name, KDL::Joint(KDL::Joint::None),
                                  KDL::Frame(kdl_vector(description_.tool.translation))));
   reach_ += description_.tool.translation.norm();
+  prepare_wrist_test();
+}
+
+namespace {
+
+// Joint origins and axes (base frame) at configuration q: joint i sits at the start of segment i.
+void joint_lines(const KDL::Chain& chain, int dof, const Eigen::VectorXd& q, std::vector<Eigen::Vector3d>& origin,
+                 std::vector<Eigen::Vector3d>& axis) {
+  KDL::Frame f = KDL::Frame::Identity();
+  origin.clear();
+  axis.clear();
+  for (int i = 0; i < dof; ++i) {
+    const KDL::Segment& seg = chain.getSegment(static_cast<unsigned int>(i));
+    const KDL::Vector a = f.M * seg.getJoint().JointAxis();
+    origin.emplace_back(f.p.x(), f.p.y(), f.p.z());
+    axis.emplace_back(a.x(), a.y(), a.z());
+    f = f * seg.pose(q(i));
+  }
+}
+
+bool line_passes_through(const Eigen::Vector3d& origin, const Eigen::Vector3d& axis, const Eigen::Vector3d& p) {
+  return ((p - origin).cross(axis.normalized())).norm() < 1e-9;
+}
+
+}  // namespace
+
+void ArmModel::prepare_wrist_test() {
+  const int n = dof();
+  if (n < 6) return;
+  std::vector<Eigen::Vector3d> origin;
+  std::vector<Eigen::Vector3d> axis;
+  const Eigen::VectorXd zero = Eigen::VectorXd::Zero(n);
+  joint_lines(chain_, n, zero, origin, axis);
+  const Eigen::Vector3d shoulder = origin[1];
+  const Eigen::Vector3d wrist = origin[static_cast<std::size_t>(n - 2)];
+  for (int i : {0, 1, 2}) {
+    if (!line_passes_through(origin[static_cast<std::size_t>(i)], axis[static_cast<std::size_t>(i)], shoulder)) return;
+  }
+  for (int i : {n - 3, n - 2, n - 1}) {
+    if (!line_passes_through(origin[static_cast<std::size_t>(i)], axis[static_cast<std::size_t>(i)], wrist)) return;
+  }
+  // Only the joints between shoulder and wrist (3 .. n-4) change their distance: sample them.
+  if (n != 7) return;  // one elbow joint: the distance is a function of q(3) alone
+  const Eigen::Isometry3d tool0 = forward(zero);
+  wrist_in_tool_ = tool0.inverse() * wrist;
+  shoulder_ = shoulder;
+  wrist_min_ = std::numeric_limits<double>::infinity();
+  wrist_max_ = 0.0;
+  const int samples = 4000;
+  for (int k = 0; k <= samples; ++k) {
+    Eigen::VectorXd q = zero;
+    q(3) = lower_(3) + (upper_(3) - lower_(3)) * k / samples;
+    joint_lines(chain_, n, q, origin, axis);
+    const double d = (origin[static_cast<std::size_t>(n - 2)] - origin[1]).norm();
+    wrist_min_ = std::min(wrist_min_, d);
+    wrist_max_ = std::max(wrist_max_, d);
+  }
+  // Sampling can miss the extremes by a hair: widen by the largest step the sampling allows.
+  const double slack = 1e-6 + (upper_(3) - lower_(3)) / samples * reach_;
+  wrist_min_ = std::max(0.0, wrist_min_ - slack);
+  wrist_max_ += slack;
+  has_wrist_test_ = true;
+}
+
+bool ArmModel::may_reach(const Eigen::Isometry3d& target) const {
+  if (!has_wrist_test_) return true;
+  const double d = (target * wrist_in_tool_ - shoulder_).norm();
+  return d >= wrist_min_ && d <= wrist_max_;
 }
 
 void ArmModel::check_joints(const Eigen::VectorXd& q) const {

@@ -63,7 +63,8 @@ CollisionScene::CollisionScene(std::shared_ptr<const ArmModel> arm)
 int CollisionScene::add_box(const Eigen::Vector3d& center, const Eigen::Vector3d& size, int tag) {
   check_box(center, size);
   const int id = next_id_++;
-  auto geometry = std::make_shared<fcl::Boxd>(size);
+  const Eigen::Vector3d shrunk = (size.array() - 2 * kContactTolerance).max(kContactTolerance).matrix();
+  auto geometry = std::make_shared<fcl::Boxd>(shrunk);
   Box b{std::make_unique<fcl::CollisionObjectd>(geometry), tag};
   b.object->setTranslation(center);
   b.object->computeAABB();
@@ -113,9 +114,9 @@ std::vector<std::unique_ptr<fcl::CollisionObjectd>> CollisionScene::link_objects
 bool CollisionScene::is_collision_free(const Eigen::Isometry3d& base, const Eigen::VectorXd& q,
                                        int ignore_tag) const {
   const auto links = link_objects(base, q);
-  for (const auto& link : links) {
-    CollideQuery query{ignore_tag};
-    manager_->collide(link.get(), &query, collide_callback);
+  for (std::size_t i = 0; i < links.size(); ++i) {
+    CollideQuery query{i + 1 == links.size() ? ignore_tag : kNoTag};
+    manager_->collide(links[i].get(), &query, collide_callback);
     if (query.hit) return false;
   }
   const BoxDescription& body = arm_->description().servicer_body;
@@ -131,12 +132,14 @@ bool CollisionScene::is_collision_free(const Eigen::Isometry3d& base, const Eige
 
 double CollisionScene::distance(const Eigen::Isometry3d& base, const Eigen::VectorXd& q,
                                 int ignore_tag) const {
-  DistanceQuery query{ignore_tag};
-  for (const auto& link : link_objects(base, q)) {
-    manager_->distance(link.get(), &query, distance_callback);
-    if (query.best <= 0.0) break;
+  const auto links = link_objects(base, q);
+  double best = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < links.size() && best > 0.0; ++i) {
+    DistanceQuery query{i + 1 == links.size() ? ignore_tag : kNoTag};
+    manager_->distance(links[i].get(), &query, distance_callback);
+    best = std::min(best, query.best);
   }
-  return query.best;
+  return best;
 }
 
 bool CollisionScene::body_collides(const Eigen::Isometry3d& base) const {

@@ -81,6 +81,11 @@ bool IkSolverPosLmaJl::attempt(const KDL::Frame& target, const Eigen::VectorXd& 
 }
 
 IkResult IkSolverPosLmaJl::solve(const Eigen::Isometry3d& target, const Eigen::VectorXd& seed) {
+  return solve(target, seed, nullptr);
+}
+
+IkResult IkSolverPosLmaJl::solve(const Eigen::Isometry3d& target, const Eigen::VectorXd& seed,
+                                 const std::function<bool(const Eigen::VectorXd&)>& accept) {
   arm_->check_joints(seed);
   if (!target.matrix().allFinite()) throw InputError("target pose: every entry must be finite");
   const KDL::Frame goal = to_kdl(target);
@@ -92,13 +97,14 @@ IkResult IkSolverPosLmaJl::solve(const Eigen::Isometry3d& target, const Eigen::V
   int found = 0;
   Eigen::VectorXd start = seed;
   Eigen::VectorXd q;
+  if (!arm_->may_reach(target)) return result;  // attempts = 0: no IK needed to say no
   for (int run = 0; run <= options_.max_restarts; ++run) {
     if (run > 0) {
       for (int i = 0; i < arm_->dof(); ++i) start(i) = rng.uniform(arm_->lower()(i), arm_->upper()(i));
     }
     double pos_err = 0.0;
     double rot_err = 0.0;
-    const bool ok = attempt(goal, start, q, pos_err, rot_err);
+    const bool ok = attempt(goal, start, q, pos_err, rot_err) && (!accept || accept(q));
     result.attempts = run + 1;
     if (ok) {
       const double distance = (q - seed).norm();

@@ -16,14 +16,26 @@ TEST(empty_scene_is_free_with_infinite_distance) {
 
 TEST(box_on_the_arm_collides_box_beside_it_does_not) {
   CollisionScene s(arm());
-  const int on = s.add_box({0, 0, 1.0}, {0.4, 0.4, 0.4}, 3);
+  // A module whose face the tool touches: only the tool may touch the grasped module.
+  const int grasped = s.add_box({0, 0, 1.2985 + 0.2}, {0.4, 0.4, 0.4}, 3);
   CHECK(!s.is_collision_free(kBase, kUp));
-  CHECK(s.is_collision_free(kBase, kUp, 3));  // the grasped module is ignored
-  s.remove_box(on);
+  CHECK(s.is_collision_free(kBase, kUp, 3));
+  s.move_box(grasped, {0, 0, 1.0});  // now the forearm passes through it: a real collision
+  CHECK(!s.is_collision_free(kBase, kUp, 3));
+  s.remove_box(grasped);
   s.add_box({0.5, 0, 0.5}, {0.2, 0.2, 0.2}, 4);
   CHECK(s.is_collision_free(kBase, kUp));
-  // Nearest: the upper arm (radius 0.065, axis x = 0) to the box face at x = 0.4.
-  CHECK_NEAR(s.distance(kBase, kUp), 0.4 - 0.065, 1e-5);  // GJK tolerance
+  // Nearest: the upper arm (radius 0.065, axis x = 0) to the box face at x = 0.4 (shrunk by
+  // the contact tolerance).
+  CHECK_NEAR(s.distance(kBase, kUp), 0.4 + kContactTolerance - 0.065, 1e-5);  // GJK tolerance
+}
+
+TEST(touching_boxes_do_not_collide) {
+  CollisionScene s(arm());
+  s.add_box({0, 0, -0.6}, {0.4, 0.4, 0.4}, 1);  // its top face touches the body's bottom face
+  CHECK(!s.body_collides(kBase));
+  s.add_box({0, 0, -0.2}, {0.2, 0.2, 0.2}, 2);  // inside the body
+  CHECK(s.body_collides(kBase));
 }
 
 TEST(moving_a_box_and_the_base_pose_are_honoured) {

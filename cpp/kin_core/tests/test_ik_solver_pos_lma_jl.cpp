@@ -49,10 +49,33 @@ TEST(far_target_is_unreachable) {
   IkSolverPosLmaJl ik(a, o);
   Eigen::Isometry3d far = Eigen::Isometry3d::Identity();
   far.translation() = Eigen::Vector3d(2.0, 0, 0.3);
+  CHECK(!a->may_reach(far));
   const IkResult r = ik.solve(far, Eigen::VectorXd::Zero(7));
   CHECK(!r.success);
+  CHECK(r.attempts == 0);  // the shoulder-wrist test says no before any IK
+}
+
+TEST(wrist_test_never_rejects_a_reachable_target) {
+  auto a = arm();
+  SplitMix64 rng(99);
+  for (int n = 0; n < 20000; ++n) CHECK(a->may_reach(a->forward(random_q(*a, rng))));
+}
+
+TEST(unreachable_orientation_uses_every_restart) {
+  // The wrist 0.78 m straight above the shoulder (the arm almost stretched, forearm up) with
+  // the gripper pointing down: a6 would have to bend ~180 deg, beyond its 120 deg limit.
+  auto a = arm();
+  IkOptions o;
+  o.max_restarts = 5;
+  IkSolverPosLmaJl ik(a, o);
+  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+  t.translation() = Eigen::Vector3d(0, 0, 0.3105 + 0.78 - 0.198);
+  t.linear() = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()).toRotationMatrix();  // z down
+  CHECK(a->may_reach(t));
+  const IkResult r = ik.solve(t, Eigen::VectorXd::Zero(7));
+  CHECK(!r.success);
   CHECK(r.attempts == 6);
-  CHECK(r.position_error > 0.5);
+  CHECK(r.position_error > 0.1);
 }
 
 TEST(solves_are_deterministic_and_independent_of_history) {

@@ -69,6 +69,11 @@ class ArmModel {
   Eigen::Isometry3d forward(const Eigen::VectorXd& q) const;
   /// The capsules of all links with a radius, in the base frame, base to tool.
   std::vector<LinkCapsule> capsules(const Eigen::VectorXd& q) const;
+  /// A necessary condition for reaching `target` (gripper frame, base frame): for an arm whose
+  /// first three and last three joint axes meet in a shoulder and a wrist point (the LWR and
+  /// the iiwa), the shoulder-wrist distance must lie in what the elbow joint can make. Always
+  /// true for other arms. Lets IK give up at once on most unreachable targets.
+  bool may_reach(const Eigen::Isometry3d& target) const;
   /// Index (into capsules()) of the first capsule that may touch the servicer body.
   int first_capsule_checked_against_body() const { return 1; }
 
@@ -78,6 +83,13 @@ class ArmModel {
   Eigen::VectorXd lower_;
   Eigen::VectorXd upper_;
   double reach_ = 0.0;
+  // The shoulder-wrist reach test of may_reach(); active only when has_wrist_test_.
+  void prepare_wrist_test();
+  bool has_wrist_test_ = false;
+  Eigen::Vector3d shoulder_ = Eigen::Vector3d::Zero();  // base frame
+  Eigen::Vector3d wrist_in_tool_ = Eigen::Vector3d::Zero();  // tool frame
+  double wrist_min_ = 0.0;
+  double wrist_max_ = 0.0;
 };
 
 }  // namespace kin_core

@@ -15,6 +15,10 @@ namespace kin_core {
 
 /// Every tag at or above zero names one thing in the scene (a module); -1 tags nothing.
 constexpr int kNoTag = -1;
+/// Boxes are shrunk by this much (metres) on every side: modules that touch a neighbour, the
+/// servicer body or the arm do not collide; only overlap does. It also keeps contact on a
+/// face from flipping with rounding (a turned frame's sin(pi) is 1e-16, not 0).
+constexpr double kContactTolerance = 1e-3;
 
 class CollisionScene {
  public:
@@ -22,7 +26,8 @@ class CollisionScene {
   CollisionScene(const CollisionScene&) = delete;
   CollisionScene& operator=(const CollisionScene&) = delete;
 
-  /// Adds an axis-aligned box (client frame, metres) and returns its id. `tag` groups boxes
+  /// Adds an axis-aligned box (client frame, metres; shrunk by kContactTolerance on every
+  /// side) and returns its id. `tag` groups boxes
   /// that belong to one module (its cube and its payload keep-out boxes).
   int add_box(const Eigen::Vector3d& center, const Eigen::Vector3d& size, int tag);
   /// Moves the box `id` so that its centre is `center`.
@@ -33,12 +38,13 @@ class CollisionScene {
   std::size_t size() const { return boxes_.size(); }
 
   /// True when no link capsule of the arm at `q`, mounted at `base` (client frame), overlaps a
-  /// box, and no capsule past the first overlaps the servicer body. Boxes tagged `ignore_tag`
-  /// (the grasped module, whose face the gripper touches) are ignored.
+  /// box, and no capsule past the first overlaps the servicer body. The tool capsule may touch
+  /// boxes tagged `ignore_tag` (the grasped module, whose face the gripper touches); every
+  /// other link must stay clear of them.
   bool is_collision_free(const Eigen::Isometry3d& base, const Eigen::VectorXd& q,
                          int ignore_tag = kNoTag) const;
-  /// Smallest distance (metres) from a link capsule to a box not tagged `ignore_tag`;
-  /// 0 when they touch or overlap, +inf in an empty scene.
+  /// Smallest distance (metres) from a link capsule to a box (the tool's to boxes tagged
+  /// `ignore_tag` not counted); 0 when they touch or overlap, +inf in an empty scene.
   double distance(const Eigen::Isometry3d& base, const Eigen::VectorXd& q,
                   int ignore_tag = kNoTag) const;
   /// True when the servicer body mounted at `base` overlaps a box.

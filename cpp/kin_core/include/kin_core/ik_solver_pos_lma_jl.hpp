@@ -6,6 +6,7 @@
 #include <Eigen/Geometry>
 #include <cstdint>
 #include <kdl/chainiksolverpos_lma.hpp>
+#include <functional>
 #include <memory>
 
 #include "kin_core/arm_model.hpp"
@@ -41,6 +42,11 @@ class IkSolverPosLmaJl {
   /// from options.random_seed; returns the in-limit solution nearest to `seed` among the first
   /// options.candidates found. Throws InputError on NaN or wrong sizes.
   IkResult solve(const Eigen::Isometry3d& target, const Eigen::VectorXd& seed);
+
+  /// As solve(), but a solution counts only when `accept(q)` holds (e.g. collision-free);
+  /// rejected solutions make the solver go on with its restarts.
+  IkResult solve(const Eigen::Isometry3d& target, const Eigen::VectorXd& seed,
+                 const std::function<bool(const Eigen::VectorXd&)>& accept);
 
   const ArmModel& arm() const { return *arm_; }
   const IkOptions& options() const { return options_; }

@@ -1,0 +1,135 @@
+#include "kin_core/workspace_model.hpp"
+
+#include <algorithm>
+#include <tuple>
+
+#include "kin_core/errors.hpp"
+#include "kin_core/pose_grid.hpp"
+
+namespace kin_core {
+namespace {
+
+// Face index after Rx(180 deg): +-x stay, +-y and +-z swap sign.
+constexpr int kMirrorFace[kFaces] = {0, 1, 3, 2, 5, 4};
+
+bool better(const PoseCandidate& a, const PoseCandidate& b) {
+  if (a.quality != b.quality) return a.quality > b.quality;
+  if (a.pose.kind() != b.pose.kind()) return a.pose.kind() < b.pose.kind();
+  return std::make_tuple(a.pose.cell.x(), a.pose.cell.y(), a.pose.cell.z()) <
+         std::make_tuple(b.pose.cell.x(), b.pose.cell.y(), b.pose.cell.z());
+}
+
+}  // namespace
+
+WorkspaceModel::WorkspaceModel(double edge, int radius, std::vector<float> classes)
+    : edge_(edge), radius_(radius), side_(2 * radius + 1), classes_(std::move(classes)) {
+  if (!(edge > 0)) throw InputError("edge: must be > 0");
+  if (radius < 1 || radius > 32) throw InputError("radius: expected 1..32, got " + std::to_string(radius));
+  const long per_kind = static_cast<long>(side_) * side_ * side_ * kFaces;
+  require_size("workspace classes table length", kComputedClasses * per_kind, static_cast<long>(classes_.size()));
+  table_.assign(static_cast<std::size_t>(kPoseKinds * per_kind), -1.0f);
+  for (int o = 0; o < kOffsets; ++o) {
+    const Eigen::Vector3i ov = offset_vector(o);
+    for (int n = 0; n < kOrientations; ++n) {
+      const int cls = o * 4 + n % 4;
+      const float* src = classes_.data() + cls * per_kind;
+      for (int dz = -radius; dz <= radius; ++dz)
+        for (int dy = -radius; dy <= radius; ++dy)
+          for (int dx = -radius; dx <= radius; ++dx)
+            for (int f = 0; f < kFaces; ++f) {
+              Eigen::Vector3i d(dx, dy, dz);
+              int face = f;
+              if (n >= 4) {  // the class n - 4 turned by Rx(180 deg)
+                d = Eigen::Vector3i(dx, ov.y() - dy, ov.z() - dz);
+                face = kMirrorFace[f];
+                if ((d.array().abs() > radius).any()) continue;
+              }
+              const long s = ((static_cast<long>(d.z() + radius) * side_ + (d.y() + radius)) * side_ +
+                              (d.x() + radius)) * kFaces + face;
+              table_[static_cast<std::size_t>(index(o * kOrientations + n, {dx, dy, dz}, f))] = src[s];
+            }
+    }
+  }
+  inverse_.resize(kFaces);
+  for (int k = 0; k < kPoseKinds; ++k)
+    for (int dz = -radius; dz <= radius; ++dz)
+      for (int dy = -radius; dy <= radius; ++dy)
+        for (int dx = -radius; dx <= radius; ++dx)
+          for (int f = 0; f < kFaces; ++f) {
+            const float q = quality(k, {dx, dy, dz}, f);
+            if (q >= 0) inverse_[f].push_back({Eigen::Vector3i(-dx, -dy, -dz), k, q});
+          }
+  for (auto& list : inverse_) {
+    std::sort(list.begin(), list.end(), [](const InverseEntry& a, const InverseEntry& b) {
+      if (a.quality != b.quality) return a.quality > b.quality;
+      if (a.kind != b.kind) return a.kind < b.kind;
+      return std::make_tuple(a.base_minus_module.x(), a.base_minus_module.y(), a.base_minus_module.z()) <
+             std::make_tuple(b.base_minus_module.x(), b.base_minus_module.y(), b.base_minus_module.z());
+    });
+  }
+}
+
+long WorkspaceModel::index(int kind, const Eigen::Vector3i& d, int face) const {
+  const long per_kind = static_cast<long>(side_) * side_ * side_ * kFaces;
+  return kind * per_kind +
+         ((static_cast<long>(d.z() + radius_) * side_ + (d.y() + radius_)) * side_ + (d.x() + radius_)) * kFaces +
+         face;
+}
+
+float WorkspaceModel::quality(int kind, const Eigen::Vector3i& d, int face) const {
+  if (kind < 0 || kind >= kPoseKinds || face < 0 || face >= kFaces) return -1.0f;
+  if ((d.array().abs() > radius_).any()) return -1.0f;
+  return table_[static_cast<std::size_t>(index(kind, d, face))];
+}
+
+bool WorkspaceModel::reaches(const ServicerPose& pose, const FaceTarget& target) const {
+  check_pose(pose);
+  return quality(pose.kind(), target.cell - pose.cell, target.face) >= 0;
+}
+
+std::vector<PoseCandidate> WorkspaceModel::poses_reaching(const FaceTarget& target) const {
+  face_direction(target.face);  // validates
+  std::vector<PoseCandidate> out;
+  out.reserve(inverse_[static_cast<std::size_t>(target.face)].size());
+  for (const InverseEntry& e : inverse_[static_cast<std::size_t>(target.face)]) {
+    out.push_back({ServicerPose{target.cell + e.base_minus_module, e.kind / kOrientations,
+                                e.kind % kOrientations},
+                   e.quality});
+  }
+  return out;
+}
+
+std::vector<PoseCandidate> WorkspaceModel::poses_reaching_all(const std::vector<FaceTarget>& targets) const {
+  if (targets.empty()) throw InputError("targets: expected at least one");
+  PoseGrid grid = PoseGrid::reaching(*this, targets.front());
+  for (std::size_t i = 1; i < targets.size() && grid.count() > 0; ++i) {
+    grid.intersect(PoseGrid::reaching(*this, targets[i]));
+  }
+  std::vector<PoseCandidate> out;
+  for (const ServicerPose& p : grid.poses()) {
+    float worst = 1.0f;
+    for (const FaceTarget& t : targets) worst = std::min(worst, quality(p.kind(), t.cell - p.cell, t.face));
+    out.push_back({p, worst});
+  }
+  std::sort(out.begin(), out.end(), better);
+  return out;
+}
+
+std::vector<ReachableFace> WorkspaceModel::faces_reachable(const ServicerPose& pose) const {
+  check_pose(pose);
+  std::vector<ReachableFace> out;
+  for (int dz = -radius_; dz <= radius_; ++dz)
+    for (int dy = -radius_; dy <= radius_; ++dy)
+      for (int dx = -radius_; dx <= radius_; ++dx)
+        for (int f = 0; f < kFaces; ++f) {
+          const float q = quality(pose.kind(), {dx, dy, dz}, f);
+          if (q >= 0) out.push_back({FaceTarget{pose.cell + Eigen::Vector3i(dx, dy, dz), f}, q});
+        }
+  return out;
+}
+
+long WorkspaceModel::reachable_entries() const {
+  return static_cast<long>(std::count_if(table_.begin(), table_.end(), [](float q) { return q >= 0; }));
+}
+
+}  // namespace kin_core
