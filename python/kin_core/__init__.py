@@ -11,6 +11,7 @@ The compiled module `kin_core._core` is private; everything public is re-exporte
 
 from kin_core._core import (
     NO_TAG,
+    POSE_KINDS,
     ArmDescription,
     ArmModel,
     BoxDescription,
@@ -20,13 +21,22 @@ from kin_core._core import (
     IkSolver,
     InputError,
     KinematicsError,
+    PoseGrid,
     SegmentDescription,
     ToolDescription,
+    WorkspaceBuildParameters,
+    WorkspaceBuildStats,
+    WorkspaceModel,
+    WorkspaceModelBuilder,
+    base_transform,
+    check_reach_batch,
+    face_target,
 )
 from kin_core.arm_file import ArmFile, ArmFileError, load_arm
 
 __all__ = [
     "NO_TAG",
+    "POSE_KINDS",
     "ArmDescription",
     "ArmFile",
     "ArmFileError",
@@ -38,7 +48,15 @@ __all__ = [
     "IkSolver",
     "InputError",
     "KinematicsError",
+    "PoseGrid",
     "SegmentDescription",
     "ToolDescription",
+    "WorkspaceBuildParameters",
+    "WorkspaceBuildStats",
+    "WorkspaceModel",
+    "WorkspaceModelBuilder",
+    "base_transform",
+    "check_reach_batch",
+    "face_target",
     "load_arm",
 ]

@@ -29,7 +29,9 @@ class CheckReport:
     seconds: float
 
 
-def sample_within_reach(model: WorkspaceModel, arm: ArmModel, n: int, seed: int) -> NDArray[np.int32]:
+def sample_within_reach(
+    model: WorkspaceModel, arm: ArmModel, n: int, seed: int
+) -> NDArray[np.int32]:
     """n rows (kind, dx, dy, dz, face) whose face centre lies within the arm's reach."""
     rng = np.random.default_rng(seed)
     r, edge = model.radius, model.edge
@@ -50,15 +52,22 @@ def sample_within_reach(model: WorkspaceModel, arm: ArmModel, n: int, seed: int)
     return np.concatenate(rows)[:n]
 
 
-def check_agreement(model: WorkspaceModel, arm: ArmModel, samples: int = 20_000, seed: int = 2026,
-                    max_restarts: int = 100, rolls: int = 2, progress: Progress | None = None
-                    ) -> CheckReport:
+def check_agreement(
+    model: WorkspaceModel,
+    arm: ArmModel,
+    samples: int = 20_000,
+    seed: int = 2026,
+    max_restarts: int = 100,
+    rolls: int = 2,
+    progress: Progress | None = None,
+) -> CheckReport:
     """Compares table lookups with direct checks over `samples` random triples within reach."""
     import time
 
     rows = sample_within_reach(model, arm, samples, seed)
-    table = np.array([model.quality(int(k), (int(x), int(y), int(z)), int(f)) >= 0
-                      for k, x, y, z, f in rows])
+    table = np.array(
+        [model.quality(int(k), (int(x), int(y), int(z)), int(f)) >= 0 for k, x, y, z, f in rows]
+    )
     options = IkOptions()
     options.max_restarts = max_restarts
     options.random_seed = seed

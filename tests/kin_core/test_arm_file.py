@@ -11,7 +11,9 @@ import kin_core
 ARMS = Path(__file__).resolve().parents[2] / "data" / "arms"
 
 
-@pytest.mark.parametrize(("name", "reach", "j7"), [("lwr4", 1.2985, 170.0), ("iiwa7", 1.386, 175.0)])
+@pytest.mark.parametrize(
+    ("name", "reach", "j7"), [("lwr4", 1.2985, 170.0), ("iiwa7", 1.386, 175.0)]
+)
 def test_shipped_arms_load(name: str, reach: float, j7: float) -> None:
     arm = kin_core.load_arm(ARMS / f"{name}.yaml")
     assert arm.model.dof == 7

@@ -62,7 +62,9 @@ def test_unreachable_target_says_so() -> None:
         (np.eye(4) * 2, np.zeros(7), "rotation"),
     ],
 )
-def test_bad_single_input_raises(target: NDArray[np.float64], seed: NDArray[np.float64], message: str) -> None:
+def test_bad_single_input_raises(
+    target: NDArray[np.float64], seed: NDArray[np.float64], message: str
+) -> None:
     with pytest.raises(ValueError, match=message):
         kin_core.IkSolver(ARM).solve(target, seed)
 

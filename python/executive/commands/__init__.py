@@ -2,6 +2,6 @@
 
 from types import ModuleType
 
-from executive.commands import demo
+from executive.commands import demo, workspace
 
-COMMANDS: list[ModuleType] = [demo]
+COMMANDS: list[ModuleType] = [demo, workspace]
