@@ -84,6 +84,14 @@ class IkSolver:
     @property
     def options(self) -> IkOptions: ...
     def solve(self, target: ArrayLike, seed: ArrayLike) -> IkResult: ...
+    def solve_in_scene(
+        self,
+        target: ArrayLike,
+        seed: ArrayLike,
+        scene: CollisionScene,
+        base: ArrayLike,
+        grasped_tag: int = ...,
+    ) -> IkResult: ...
     def solve_batch(
         self, targets: ArrayLike, seeds: ArrayLike, threads: int = 0
     ) -> tuple[NDArray[np.float64], NDArray[np.bool_]]: ...

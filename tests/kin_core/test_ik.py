@@ -79,3 +79,20 @@ def test_bad_batch_shapes_raise() -> None:
     nan_pose[1, 0, 3] = np.nan
     with pytest.raises(ValueError, match=r"targets\[1\]"):
         solver.solve_batch(nan_pose, np.zeros(7))
+
+
+def test_solve_in_scene_goes_past_colliding_solutions() -> None:
+    """A target with a box where the seed's elbow would be: the answer must avoid the box."""
+    solver = kin_core.IkSolver(ARM)
+    q0 = np.radians([0, 60, 0, -60, 0, 30, 0])
+    target = ARM.forward(q0)
+    scene = kin_core.CollisionScene(ARM)
+    free = solver.solve_in_scene(target, q0, scene, np.eye(4))
+    np.testing.assert_allclose(free.q, q0, atol=1e-6)  # empty scene: the seed itself
+    elbow = ARM.capsules(q0)[1][1]  # end of the upper arm
+    scene.add_box(elbow, [0.1, 0.1, 0.1], tag=1)
+    assert not scene.is_collision_free(np.eye(4), q0)
+    r = solver.solve_in_scene(target, q0, scene, np.eye(4))
+    assert r.success and r.attempts > 1
+    assert scene.is_collision_free(np.eye(4), r.q)
+    np.testing.assert_allclose(ARM.forward(r.q), target, atol=1e-4)

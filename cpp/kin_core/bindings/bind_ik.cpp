@@ -2,6 +2,7 @@
 
 #include "bindings.hpp"
 #include "kin_core/batch_ik.hpp"
+#include "kin_core/collision_scene.hpp"
 
 namespace kin_core::bindings {
 namespace {
@@ -56,6 +57,22 @@ void init_ik(py::module_& m) {
           py::arg("target"), py::arg("seed"),
           "Solves for the gripper frame target (4, 4) from seed (dof,), radians; returns the "
           "in-limit solution nearest the seed, or success=False when unreachable.")
+      .def(
+          "solve_in_scene",
+          [](LockedIkSolver& s, const Eigen::Matrix4d& target, const Eigen::VectorXd& seed,
+             const CollisionScene& scene, const Eigen::Matrix4d& base, int grasped_tag) {
+            const Eigen::Isometry3d t = checked_pose(target, "target");
+            const Eigen::Isometry3d b = checked_pose(base, "base");
+            py::gil_scoped_release release;
+            std::lock_guard<std::mutex> lock(s.mutex);
+            return s.solver.solve(t, seed, [&](const Eigen::VectorXd& q) {
+              return scene.is_collision_free(b, q, grasped_tag);
+            });
+          },
+          py::arg("target"), py::arg("seed"), py::arg("scene"), py::arg("base"), py::arg("grasped_tag") = kNoTag,
+          "As solve(target (4, 4) in the base frame, seed), but a solution counts only when the arm "
+          "mounted at base (4, 4, client frame) is collision-free in scene (the tool may touch "
+          "boxes tagged grasped_tag); restarts go on past colliding solutions.")
       .def(
           "solve_batch",
           [](LockedIkSolver& s, const py::array_t<double, py::array::c_style | py::array::forcecast>& targets,

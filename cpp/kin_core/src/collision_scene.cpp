@@ -70,8 +70,7 @@ int CollisionScene::add_box(const Eigen::Vector3d& center, const Eigen::Vector3d
   b.object->computeAABB();
   auto& stored = boxes_.emplace(id, std::move(b)).first->second;
   stored.object->setUserData(&stored.tag);
-  manager_->registerObject(stored.object.get());
-  manager_->update();
+  manager_->registerObject(stored.object.get());  // inserts into the tree: no rebuild needed
   return id;
 }
 
