@@ -35,7 +35,7 @@ from kin_core.arm_file import ArmFile
 FACES = ("+x", "-x", "+y", "-y", "+z", "-z")
 """Face index -> name; a face's index is also its world direction's index."""
 FACE_DIRECTIONS = ((1, 0, 0), (-1, 0, 0), (0, 1, 0), (0, -1, 0), (0, 0, 1), (0, 0, -1))
-MODEL_VERSION = 1  # bump when the build's meaning changes: old cache rows are then ignored
+MODEL_VERSION = 2  # bump when the build's meaning or storage changes: old rows are ignored
 
 log = logging.getLogger("oos.workspace")
 Progress = Callable[[int, int], None]
@@ -103,19 +103,26 @@ def cache_key(arm: ArmFile, settings: BuildSettings) -> str:
     return hashlib.sha256(raw.encode()).hexdigest()
 
 
-_SCHEMA = """
-CREATE TABLE IF NOT EXISTS workspace_models (
+TABLE = f"workspace_models_v{MODEL_VERSION}"
+_SCHEMA = f"""
+CREATE TABLE IF NOT EXISTS {TABLE} (
     key TEXT PRIMARY KEY,
     arm_name TEXT NOT NULL,
     arm_hash TEXT NOT NULL,
     settings TEXT NOT NULL,
     radius INTEGER NOT NULL,
+    dof INTEGER NOT NULL,
     classes BLOB NOT NULL,
+    joints BLOB NOT NULL,
     sha256 TEXT NOT NULL,
     stats TEXT NOT NULL,
     created REAL NOT NULL
 )
 """
+
+
+def _digest(classes: bytes, joints: bytes) -> str:
+    return hashlib.sha256(classes + b"|" + joints).hexdigest()
 
 
 def _connect(db: Path) -> sqlite3.Connection:
@@ -136,7 +143,7 @@ def read_model(db: Path, key: str, edge: float) -> WorkspaceModel | None:
     con = _connect(db)
     try:
         row = con.execute(
-            "SELECT radius, classes, sha256 FROM workspace_models WHERE key = ?", (key,)
+            f"SELECT radius, dof, classes, joints, sha256 FROM {TABLE} WHERE key = ?", (key,)
         ).fetchone()
     except sqlite3.DatabaseError as e:
         raise WorkspaceCacheError(f"{db}: cannot read the workspace table ({e})") from e
@@ -144,12 +151,17 @@ def read_model(db: Path, key: str, edge: float) -> WorkspaceModel | None:
         con.close()
     if row is None:
         return None
-    radius, blob, digest = row
-    if hashlib.sha256(blob).hexdigest() != digest:
+    radius, dof, classes, joints, digest = row
+    if _digest(classes, joints) != digest:
         raise WorkspaceCacheError(f"{db}: model {key[:12]} fails its checksum (damaged file)")
-    classes = np.frombuffer(blob, dtype="<f4")
     try:
-        return WorkspaceModel(edge, int(radius), classes.tolist())
+        return WorkspaceModel(
+            edge,
+            int(radius),
+            np.frombuffer(classes, dtype="<f4"),
+            np.frombuffer(joints, dtype="<f4"),
+            int(dof),
+        )
     except ValueError as e:
         raise WorkspaceCacheError(f"{db}: model {key[:12]} is malformed ({e})") from e
 
@@ -163,20 +175,23 @@ def write_model(
     stats: dict[str, float],
 ) -> None:
     """Stores the model under `key` in one transaction (replacing an older row)."""
-    blob = np.asarray(model.classes, dtype="<f4").tobytes()
+    classes = np.asarray(model.classes, dtype="<f4").tobytes()
+    joints = np.asarray(model.joints, dtype="<f4").tobytes()
     con = _connect(db)
     try:
         with con:
             con.execute(
-                "INSERT OR REPLACE INTO workspace_models VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                f"INSERT OR REPLACE INTO {TABLE} VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
                 (
                     key,
                     arm.model.name,
                     arm.content_hash,
                     json.dumps(asdict(settings)),
                     model.radius,
-                    blob,
-                    hashlib.sha256(blob).hexdigest(),
+                    model.dof,
+                    classes,
+                    joints,
+                    _digest(classes, joints),
                     json.dumps(stats),
                     time.time(),
                 ),

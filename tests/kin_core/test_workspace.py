@@ -50,7 +50,7 @@ def test_changed_arm_file_never_reads_a_stale_model(
     assert not np.array_equal(rebuilt.classes, model.classes)
     # Both now live side by side in one file.
     with sqlite3.connect(db) as con:
-        assert con.execute("SELECT COUNT(*) FROM workspace_models").fetchone()[0] == 2
+        assert con.execute(f"SELECT COUNT(*) FROM {workspace.TABLE}").fetchone()[0] == 2
 
 
 def _copy(src: Path, dst: Path) -> Path:
@@ -73,9 +73,10 @@ def test_damaged_cache_is_reported_and_rebuilt(
         bad.write_bytes(bad.read_bytes()[: bad.stat().st_size // 3])
     else:
         with sqlite3.connect(bad) as con:
-            blob = bytearray(con.execute("SELECT classes FROM workspace_models").fetchone()[0])
+            table = workspace.TABLE
+            blob = bytearray(con.execute(f"SELECT classes FROM {table}").fetchone()[0])
             blob[100:104] = np.float32(0.9).tobytes()
-            con.execute("UPDATE workspace_models SET classes = ?", (bytes(blob),))
+            con.execute(f"UPDATE {table} SET classes = ?", (bytes(blob),))
     with caplog.at_level("WARNING", logger="oos.workspace"):
         rebuilt, info = workspace.load_or_build(LWR, bad)
     assert info.built
@@ -100,8 +101,11 @@ def test_queries_forward_inverse_and_vectorised(
     assert ((2, 0, 0), 3) in [(c, f) for c, f, _ in faces]
     rows = np.array([[*cell, offset, orientation, f, *c] for c, f, _ in faces[:50]])
     assert model.reaches_batch(rows).all()
-    both = model.poses_reaching_all([((2, 0, 0), 3), ((3, 0, 0), 3)])
-    assert set(p for p, _ in both) <= set(p for p, _ in poses)
+    both, quality = model.poses_reaching_all([((2, 0, 0), 3), ((3, 0, 0), 3)])
+    assert both.shape == (len(quality), 5) and len(quality) > 0
+    assert {((x, y, z), o, n) for x, y, z, o, n in both.tolist()} <= {p for p, _ in poses}
+    seed = model.seed_joints(8 * offset + orientation, np.subtract((2, 0, 0), cell), 3)
+    assert seed is not None and seed.shape == (7,)
 
 
 def test_rotated_client_gives_the_rotated_answer(

@@ -57,11 +57,14 @@ void init_workspace(py::module_& m) {
 
   py::class_<WorkspaceModel, std::shared_ptr<WorkspaceModel>>(m, "WorkspaceModel",
                                                               "Forward and inverse reachability model.")
-      .def(py::init([](double edge, int radius, const std::vector<float>& classes) {
-             return std::make_shared<WorkspaceModel>(edge, radius, classes);
+      .def(py::init([](double edge, int radius, const py::array_t<float, py::array::c_style | py::array::forcecast>& classes,
+                       const py::array_t<float, py::array::c_style | py::array::forcecast>& joints, int dof) {
+             std::vector<float> c(classes.data(), classes.data() + classes.size());
+             std::vector<float> j(joints.data(), joints.data() + joints.size());
+             return std::make_shared<WorkspaceModel>(edge, radius, std::move(c), std::move(j), dof);
            }),
-           py::arg("edge"), py::arg("radius"), py::arg("classes"),
-           "Rebuilds a model from its stored classes table (see classes).")
+           py::arg("edge"), py::arg("radius"), py::arg("classes"), py::arg("joints"), py::arg("dof"),
+           "Rebuilds a model from its stored tables (see classes and joints).")
       .def_property_readonly("edge", &WorkspaceModel::edge)
       .def_property_readonly("radius", &WorkspaceModel::radius)
       .def_property_readonly("classes",
@@ -69,6 +72,21 @@ void init_workspace(py::module_& m) {
                                return py::array_t<float>(static_cast<py::ssize_t>(w.classes().size()), w.classes().data());
                              },
                              "The 32 computed classes as a flat float32 array (for storage).")
+      .def_property_readonly("joints",
+                             [](const WorkspaceModel& w) {
+                               return py::array_t<float>(static_cast<py::ssize_t>(w.joints().size()), w.joints().data());
+                             },
+                             "Joints of the reachable computed entries, flat float32 (for storage).")
+      .def_property_readonly("dof", &WorkspaceModel::dof)
+      .def(
+          "seed_joints",
+          [](const WorkspaceModel& w, int kind, const Eigen::Vector3i& d, int face) -> py::object {
+            const Eigen::VectorXd q = w.seed_joints(kind, d, face);
+            if (q.size() == 0) return py::none();
+            return py::cast(q);
+          },
+          py::arg("kind"), py::arg("d"), py::arg("face"),
+          "Joints (dof,) the build found for (kind, d, face), or None: a good IK seed.")
       .def("quality", &WorkspaceModel::quality, py::arg("kind"), py::arg("d"), py::arg("face"),
            "Quality (>= 0) of face 0..5 at cell offset d (3,) from pose kind 0..63; -1 if unreachable.")
       .def("reaches",
@@ -103,10 +121,30 @@ void init_workspace(py::module_& m) {
            [](const WorkspaceModel& w, const std::vector<std::pair<Eigen::Vector3i, int>>& targets) {
              std::vector<FaceTarget> t;
              for (const auto& [c, f] : targets) t.push_back(target_from(c, f));
-             return candidates(w.poses_reaching_all(t));
+             std::vector<PoseCandidate> found;
+             {
+               py::gil_scoped_release release;
+               found = w.poses_reaching_all(t);
+             }
+             const auto n = static_cast<py::ssize_t>(found.size());
+             py::array_t<int> poses({n, py::ssize_t{5}});
+             py::array_t<float> quality(n);
+             auto p = poses.mutable_unchecked<2>();
+             auto q = quality.mutable_unchecked<1>();
+             for (py::ssize_t i = 0; i < n; ++i) {
+               const PoseCandidate& c = found[static_cast<std::size_t>(i)];
+               p(i, 0) = c.pose.cell.x();
+               p(i, 1) = c.pose.cell.y();
+               p(i, 2) = c.pose.cell.z();
+               p(i, 3) = c.pose.offset;
+               p(i, 4) = c.pose.orientation;
+               q(i) = c.quality;
+             }
+             return py::make_tuple(poses, quality);
            },
            py::arg("targets"),
-           "Poses that reach every (cell, face) target (pose grid AND), ranked by worst quality.")
+           "Poses that reach every (cell, face) target (pose grid AND), ranked by worst quality: "
+           "(poses (N, 5) int32 rows cell x, y, z, offset, orientation; quality (N,) float32).")
       .def("faces_reachable",
            [](const WorkspaceModel& w, const Eigen::Vector3i& pose_cell, int offset, int orientation) {
              py::list out;

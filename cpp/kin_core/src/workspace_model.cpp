@@ -21,13 +21,32 @@ bool better(const PoseCandidate& a, const PoseCandidate& b) {
 
 }  // namespace
 
-WorkspaceModel::WorkspaceModel(double edge, int radius, std::vector<float> classes)
-    : edge_(edge), radius_(radius), side_(2 * radius + 1), classes_(std::move(classes)) {
+WorkspaceModel::WorkspaceModel(double edge, int radius, std::vector<float> classes, std::vector<float> joints,
+                               int dof)
+    : edge_(edge),
+      radius_(radius),
+      side_(2 * radius + 1),
+      classes_(std::move(classes)),
+      joints_(std::move(joints)),
+      dof_(dof) {
   if (!(edge > 0)) throw InputError("edge: must be > 0");
   if (radius < 1 || radius > 32) throw InputError("radius: expected 1..32, got " + std::to_string(radius));
   const long per_kind = static_cast<long>(side_) * side_ * side_ * kFaces;
   require_size("workspace classes table length", kComputedClasses * per_kind, static_cast<long>(classes_.size()));
   table_.assign(static_cast<std::size_t>(kPoseKinds * per_kind), -1.0f);
+  // Row of each reachable computed entry in joints_, in the order of classes_.
+  std::vector<int> class_row(classes_.size(), -1);
+  int rows = 0;
+  for (std::size_t i = 0; i < classes_.size(); ++i) {
+    if (classes_[i] >= 0) class_row[i] = rows++;
+  }
+  if (dof_ < 0 || (dof_ > 0 && static_cast<long>(joints_.size()) != static_cast<long>(rows) * dof_) ||
+      (dof_ == 0 && !joints_.empty())) {
+    throw InputError("workspace joints table length: expected " + std::to_string(static_cast<long>(rows) * dof_) +
+                     " (" + std::to_string(rows) + " reachable entries x " + std::to_string(dof_) +
+                     " joints), got " + std::to_string(joints_.size()));
+  }
+  joint_row_.assign(table_.size(), -1);
   for (int o = 0; o < kOffsets; ++o) {
     const Eigen::Vector3i ov = offset_vector(o);
     for (int n = 0; n < kOrientations; ++n) {
@@ -46,7 +65,9 @@ WorkspaceModel::WorkspaceModel(double edge, int radius, std::vector<float> class
               }
               const long s = ((static_cast<long>(d.z() + radius) * side_ + (d.y() + radius)) * side_ +
                               (d.x() + radius)) * kFaces + face;
-              table_[static_cast<std::size_t>(index(o * kOrientations + n, {dx, dy, dz}, f))] = src[s];
+              const auto at = static_cast<std::size_t>(index(o * kOrientations + n, {dx, dy, dz}, f));
+              table_[at] = src[s];
+              joint_row_[at] = class_row[static_cast<std::size_t>(cls * per_kind + s)];
             }
     }
   }
@@ -80,6 +101,13 @@ float WorkspaceModel::quality(int kind, const Eigen::Vector3i& d, int face) cons
   if (kind < 0 || kind >= kPoseKinds || face < 0 || face >= kFaces) return -1.0f;
   if ((d.array().abs() > radius_).any()) return -1.0f;
   return table_[static_cast<std::size_t>(index(kind, d, face))];
+}
+
+Eigen::VectorXd WorkspaceModel::seed_joints(int kind, const Eigen::Vector3i& d, int face) const {
+  if (dof_ == 0 || quality(kind, d, face) < 0) return {};
+  const int row = joint_row_[static_cast<std::size_t>(index(kind, d, face))];
+  if (row < 0) return {};
+  return Eigen::Map<const Eigen::VectorXf>(joints_.data() + static_cast<std::size_t>(row) * dof_, dof_).cast<double>();
 }
 
 bool WorkspaceModel::reaches(const ServicerPose& pose, const FaceTarget& target) const {

@@ -92,7 +92,8 @@ int WorkspaceModelBuilder::radius() const {
 }
 
 float WorkspaceModelBuilder::check_directly(IkSolverPosLmaJl& solver, const ArmModel& arm, double edge,
-                                            int kind, const Eigen::Vector3i& d, int face, int rolls) {
+                                            int kind, const Eigen::Vector3i& d, int face, int rolls,
+                                            Eigen::VectorXd* joints) {
   auto shared = std::shared_ptr<const ArmModel>(std::shared_ptr<const ArmModel>{}, &arm);
   CollisionScene scene(shared);
   scene.add_box(edge * d.cast<double>(), Eigen::Vector3d::Constant(edge), 0);
@@ -104,7 +105,10 @@ float WorkspaceModelBuilder::check_directly(IkSolverPosLmaJl& solver, const ArmM
   for (int r = 0; r < std::max(rolls, 1); ++r) {
     const Eigen::Isometry3d rolled = target * Eigen::AngleAxisd(2 * M_PI * r / std::max(rolls, 1), Eigen::Vector3d::UnitZ());
     const IkResult result = solver.solve(rolled, seed, free);
-    if (result.success) return joint_limit_margin(arm, result.q);
+    if (result.success) {
+      if (joints) *joints = result.q;
+      return joint_limit_margin(arm, result.q);
+    }
   }
   return -1.0f;
 }
@@ -184,6 +188,8 @@ WorkspaceModel WorkspaceModelBuilder::build(const std::function<void(long, long)
   // 3. Turn each solution back to its real frame and check collisions there; when that
   //    fails, solve the real target directly with the collision check inside IK.
   std::vector<float> classes(static_cast<std::size_t>(kComputedClasses * per_class), -1.0f);
+  const int dof = arm_->dof();
+  std::vector<float> dense_joints(classes.size() * static_cast<std::size_t>(dof), 0.0f);
   run_with_progress(static_cast<long>(entries.size()), parameters_.threads, [&](long b, long e) {
     IkSolverPosLmaJl solver(arm_, options);
     CollisionScene scene(arm_);
@@ -201,8 +207,14 @@ WorkspaceModel WorkspaceModelBuilder::build(const std::function<void(long, long)
         } else if (wrap_joint(*arm_, 0, q(0)) && scene.is_collision_free(base, q, 0)) {
           q_out = joint_limit_margin(*arm_, q);
         } else {
-          q_out = check_directly(solver, *arm_, edge, class_kind(en.cls), en.d, en.face, 2);
+          q_out = check_directly(solver, *arm_, edge, class_kind(en.cls), en.d, en.face, 2, &q);
           ik_calls++;
+        }
+        if (q_out >= 0) {
+          const long s = ((static_cast<long>(en.d.z() + r) * side + (en.d.y() + r)) * side + (en.d.x() + r)) * kFaces +
+                         en.face;
+          const std::size_t at = static_cast<std::size_t>(en.cls * per_class + s) * static_cast<std::size_t>(dof);
+          for (int j = 0; j < dof; ++j) dense_joints[at + static_cast<std::size_t>(j)] = static_cast<float>(q(j));
         }
       }
       const long s = ((static_cast<long>(en.d.z() + r) * side + (en.d.y() + r)) * side + (en.d.x() + r)) * kFaces +
@@ -215,8 +227,14 @@ WorkspaceModel WorkspaceModelBuilder::build(const std::function<void(long, long)
 
   stats_.ik_calls = ik_calls.load();
   stats_.reachable = static_cast<long>(std::count_if(classes.begin(), classes.end(), [](float q) { return q >= 0; }));
+  std::vector<float> joints;
+  for (std::size_t i = 0; i < classes.size(); ++i) {
+    if (classes[i] < 0) continue;
+    joints.insert(joints.end(), dense_joints.begin() + static_cast<long>(i * dof),
+                  dense_joints.begin() + static_cast<long>((i + 1) * dof));
+  }
   stats_.seconds = std::chrono::duration<double>(Clock::now() - start).count();
-  return WorkspaceModel(edge, r, std::move(classes));
+  return WorkspaceModel(edge, r, std::move(classes), std::move(joints), dof);
 }
 
 std::vector<float> check_reach_batch(const std::shared_ptr<const ArmModel>& arm, double edge,

@@ -126,12 +126,35 @@ TEST(pose_grid_intersection_is_set_intersection) {
   CHECK(all.size() == both.size());
 }
 
+TEST(seed_joints_reach_the_face_for_computed_and_turned_kinds) {
+  const WorkspaceModel& m = model();
+  const ArmModel arm(check::lwr4());
+  int checked = 0;
+  for (int kind : {0, 9, 18, 27, 36, 45, 54, 63}) {
+    const ServicerPose pose{Eigen::Vector3i::Zero(), kind / 8, kind % 8};
+    for (const ReachableFace& r : m.faces_reachable(pose)) {
+      const Eigen::VectorXd q = m.seed_joints(kind, r.target.cell, r.target.face);
+      CHECK(q.size() == 7);
+      if (q.size() != 7) continue;
+      const Eigen::Isometry3d want =
+          base_transform(pose, m.edge()).inverse() * face_target(r.target.cell, r.target.face, m.edge());
+      const Eigen::Isometry3d got = arm.forward(q);
+      CHECK((got.translation() - want.translation()).norm() < 1e-4);  // float storage
+      CHECK((got.linear().col(2) - want.linear().col(2)).norm() < 1e-4);  // roll is free
+      ++checked;
+    }
+  }
+  CHECK(checked > 100);
+  CHECK(m.seed_joints(0, {99, 0, 0}, 0).size() == 0);
+}
+
 TEST(bad_queries_throw) {
   const WorkspaceModel& m = model();
   CHECK_THROWS(m.poses_reaching({Eigen::Vector3i::Zero(), 6}));
   CHECK_THROWS(m.reaches({Eigen::Vector3i::Zero(), 8, 0}, {Eigen::Vector3i::Zero(), 0}));
   CHECK_THROWS(PoseGrid({0, 0, 0}, {-1, 0, 0}));
   CHECK_THROWS(WorkspaceModel(0.4, 5, std::vector<float>(10, 0.0f)));
+  CHECK_THROWS(WorkspaceModel(m.edge(), m.radius(), m.classes(), std::vector<float>(5, 0.0f), 7));
   CHECK(m.quality(0, {99, 0, 0}, 0) < 0);
 }
 

@@ -33,13 +33,22 @@ class WorkspaceModel {
  public:
   /// `classes` holds the 32 computed classes (n < 4): quality per (class, d, face), laid out
   /// as class-major, then d (x fastest), then face; a negative value means unreachable. The
-  /// other 32 kinds are derived by the Rx(180 deg) symmetry.
-  WorkspaceModel(double edge, int radius, std::vector<float> classes);
+  /// other 32 kinds are derived by the Rx(180 deg) symmetry. `joints` holds, for each
+  /// reachable entry of `classes` in that order, the `dof` joint angles found for it (the
+  /// planner's IK starts there); it may be empty (dof 0) when not kept.
+  WorkspaceModel(double edge, int radius, std::vector<float> classes, std::vector<float> joints = {},
+                 int dof = 0);
 
   double edge() const { return edge_; }
   int radius() const { return radius_; }
   /// The 32 computed classes, as given to the constructor (for storage).
   const std::vector<float>& classes() const { return classes_; }
+  /// The joints of the reachable computed entries, as given to the constructor (for storage).
+  const std::vector<float>& joints() const { return joints_; }
+  int dof() const { return dof_; }
+  /// The joint angles the build found for (kind, d, face) (arm base frame; the same for a
+  /// turned kind, whose base-frame target is identical); empty when unreachable or not kept.
+  Eigen::VectorXd seed_joints(int kind, const Eigen::Vector3i& d, int face) const;
 
   /// Quality (>= 0) of grasping face `face` of the module at offset d = module cell - base
   /// cell from pose kind `kind`; -1 when unreachable or out of range.
@@ -67,7 +76,10 @@ class WorkspaceModel {
   int radius_;
   int side_;
   std::vector<float> classes_;
+  std::vector<float> joints_;
+  int dof_;
   std::vector<float> table_;                          // all 64 kinds
+  std::vector<int> joint_row_;                        // all 64 kinds: row in joints_, or -1
   std::vector<std::vector<InverseEntry>> inverse_;    // per face, sorted best first
 };
 

@@ -46,9 +46,10 @@ class WorkspaceModelBuilder {
 
   /// The IK + collision check the model stands for, for one pose kind and target, done
   /// directly (used by the build's fallback and by `oos workspace check` with more effort).
-  /// Returns the joint-limit margin quality (>= 0) or -1 when unreachable.
+  /// Returns the joint-limit margin quality (>= 0) or -1 when unreachable; the configuration
+  /// found goes to `joints` when given.
   static float check_directly(IkSolverPosLmaJl& solver, const ArmModel& arm, double edge, int kind,
-                              const Eigen::Vector3i& d, int face, int rolls);
+                              const Eigen::Vector3i& d, int face, int rolls, Eigen::VectorXd* joints = nullptr);
 
  private:
   std::shared_ptr<const ArmModel> arm_;
