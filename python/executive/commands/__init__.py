@@ -2,6 +2,6 @@
 
 from types import ModuleType
 
-from executive.commands import demo, workspace
+from executive.commands import demo, ground, nodes, onboard, planning, workspace
 
-COMMANDS: list[ModuleType] = [demo, workspace]
+COMMANDS: list[ModuleType] = [demo, planning, onboard, nodes, ground, workspace]

@@ -1,54 +1,298 @@
-"""`oos demo`: the main job, end to end with what exists.
+"""`oos demo`: the main job, end to end (DESIGN section 1, issue 5).
 
-Until the executive node lands this runs the kinematics core on the sample arm: it builds a
-client plate in front of the servicer, asks IK + collision for every upward face, and prints
-a summary.
+Starts the arm stub, the link simulator and the executive as separate processes on loopback,
+submits the module exchange of the paper's Fig. 4 (an inner module of a plate is replaced by a
+spare; a neighbour must be moved away and back) from an in-process ground station, with one
+injected operator failure (a face the gripper cannot hold) and one ground blackout during
+execution. Shows live progress, prints a summary and writes before/after pictures.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import shutil
+import sys
 import time
 from pathlib import Path
 
-import numpy as np
+import msgspec
+import yaml
+import zenoh
+from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
-import kin_core
+import msgs
+from executive.commands.client_figure import draw_before_after
+from executive.commands.processes import endpoint, free_port, running_nodes, wait_for
+from executive.commands.watch import GroundWatcher
 from executive.exit_codes import ExitCode
+from msgs import keys
+from msgs.session import session_config
 
 ROOT = Path(__file__).resolve().parents[3]
+DEFAULT_SCENARIO = ROOT / "data" / "scenarios" / "exchange-plate-3x3.yaml"
+LEASE_MS = 1000
 
 
 def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = subparsers.add_parser("demo", help="run the main job end to end")
-    p.add_argument("--arm", type=Path, default=ROOT / "data" / "arms" / "lwr4.yaml")
+    p.add_argument("--scenario", type=Path, default=DEFAULT_SCENARIO)
+    p.add_argument("--out", type=Path, default=Path("out/demo"), help="logs, pictures, state")
+    p.add_argument("--speed", type=float, default=4.0, help="arm stub speed-up")
+    p.add_argument("--blackout-start", type=float, default=4.0, help="seconds after the goal")
+    p.add_argument("--blackout", type=float, default=5.0, help="blackout length, seconds")
+    p.add_argument("--no-fault", action="store_true", help="skip the injected failure")
+    p.add_argument("--timeout", type=float, default=180.0)
     p.set_defaults(run=run)
 
 
+def _plan_preview(
+    scenario: Path, console: Console
+) -> tuple[msgs.Goal, list[dict[str, object]], str]:
+    """Plans in-process once (building the workspace model if needed) to pick the fault."""
+    from executive.commands.onboard import load_kinematics
+    from executive.domain.planner import plan_goals
+    from executive.scenario.loader import load_scenario
+    from executive.world.geometry import rpy_of
+
+    sc = load_scenario(scenario)
+    with console.status("workspace model: loading (built on first use, a few seconds)"):
+        kin = load_kinematics(ROOT / (sc.arm or "data/arms/lwr4.yaml"), None)
+    outcome = plan_goals(load_scenario(scenario).state, sc.goals, kin)
+    if outcome.steps is None:
+        raise ValueError(f"{scenario}: no plan exists: {outcome.failure}")
+    placements = tuple(
+        msgs.Placement(module=g.module, cell=g.cell, orientation=rpy_of(g.rot)) for g in sc.goals
+    )
+    return msgs.Goal(id="exchange-1", sender="demo", placements=placements), outcome.steps, sc.name
+
+
 def run(args: argparse.Namespace) -> int:
-    arm = kin_core.load_arm(args.arm)
-    model = arm.model
-    edge = 0.40
-    scene = kin_core.CollisionScene(model)
-    cells = [(i, j) for i in range(-2, 3) for j in range(1, 4)]
-    for tag, (i, j) in enumerate(cells):
-        scene.add_box([edge * i, edge * j, 0.0], [edge, edge, edge], tag=tag)
-    base = np.eye(4)
-    base[2, 3] = 0.0
-    solver = kin_core.IkSolver(model)
-    start = time.perf_counter()
-    reachable = 0
-    collision_free = 0
-    for tag, (i, j) in enumerate(cells):
-        target = np.diag([1.0, -1.0, -1.0, 1.0])  # z axis down, into the module's top face
-        target[:3, 3] = [edge * i, edge * j, edge / 2]
-        result = solver.solve(target, 0.5 * (model.lower + model.upper))
-        reachable += result.success
-        if result.success and scene.is_collision_free(base, result.q, ignore_tag=tag):
-            collision_free += 1
-    ms = (time.perf_counter() - start) * 1e3
-    print(f"arm {model.name} ({model.dof} joints, reach {model.reach:.3f} m)")
-    print(f"client plate: {len(cells)} modules of {edge} m; top faces grasped from above")
-    print(f"reachable by IK: {reachable}/{len(cells)}; also collision-free: {collision_free}")
-    print(f"time: {ms:.1f} ms for {len(cells)} IK + collision checks")
-    return ExitCode.OK
+    console = Console()
+    out: Path = args.out
+    if out.exists():
+        shutil.rmtree(out)
+    out.mkdir(parents=True)
+    goal, preview, name = _plan_preview(args.scenario, console)
+    picks = [s for s in preview if s["op"] == "pick"]
+    fault = picks[1] if len(picks) > 1 and not args.no_fault else None
+    console.print(f"[bold]oos demo[/bold]: scenario {name}, {len(preview)}-step plan")
+    if fault:
+        console.print(
+            f"  injected failure: face {fault['face']} of {fault['module']} cannot be grasped"
+        )
+    console.print(
+        f"  ground blackout: {args.blackout:.0f} s, {args.blackout_start:.0f} s after the goal"
+    )
+
+    exec_port, link_port = free_port(), free_port()
+    schedule = out / "contact.yaml"
+    with running_nodes(out / "logs") as nodes:
+        common = ["--lease-ms", str(LEASE_MS)]
+        nodes.start(
+            "exec",
+            [
+                "exec",
+                "--scenario",
+                str(args.scenario),
+                "--listen",
+                endpoint(exec_port),
+                "--state-db",
+                str(out / "exec.sqlite"),
+                *common,
+            ],
+        )
+        sim = [
+            "sim",
+            "--scenario",
+            str(args.scenario),
+            "--connect",
+            endpoint(exec_port),
+            "--speed",
+            str(args.speed),
+            "--report",
+            str(out / "arm-report.json"),
+            *common,
+        ]
+        if fault:
+            sim += ["--ungraspable", f"{fault['module']}:{fault['face']}"]
+        nodes.start("sim", sim)
+        conf = session_config(connect=[endpoint(link_port)], lease_ms=LEASE_MS)
+        watcher = GroundWatcher()
+        with zenoh.open(conf) as session:
+            token = session.liveliness().declare_token(keys.alive("ground", "oos/servicer1"))
+            sub = session.declare_subscriber(keys.all_tm())
+            ns = "oos/servicer1"
+            goal_sent_at = time.time()
+            schedule.write_text(
+                yaml.safe_dump(
+                    {"blackouts": [{"start": args.blackout_start + 1.0, "duration": args.blackout}]}
+                )
+            )
+            nodes.start(
+                "link",
+                [
+                    "link",
+                    "--listen",
+                    str(link_port),
+                    "--target",
+                    f"127.0.0.1:{exec_port}",
+                    "--schedule",
+                    str(schedule),
+                ],
+            )
+            # Peers do not route for each other: the ground sees the arm only through the
+            # executive's status (links), which is what a ground station would look at anyway.
+            up = wait_for(
+                lambda: (
+                    _drain(sub, watcher)
+                    and watcher.status is not None
+                    and watcher.status.links.get("arm-worker") == msgs.LinkState.UP
+                ),
+                60,
+            )
+            if not up:
+                console.print(
+                    "[red]the executive did not report the arm; see[/red] " + str(out / "logs")
+                )
+                return ExitCode.ERROR
+            from executive.commands.ground import send
+
+            started = time.monotonic()
+            ack = send(session, ns, goal)
+            console.print(f"goal {goal.id}: {ack.code} {ack.message}")
+            if ack.code != msgs.ReplyCode.OK:
+                return ExitCode.NO_PLAN
+            _follow(sub, watcher, console, args.timeout)
+            elapsed = time.monotonic() - started
+            # Let the last buffered telemetry arrive.
+            wait_for(lambda: _drain(sub, watcher) or not watcher.gaps(), 5)
+            token.undeclare()  # type: ignore[no-untyped-call]
+        _ = goal_sent_at
+    report = (
+        json.loads((out / "arm-report.json").read_text())
+        if (out / "arm-report.json").exists()
+        else {}
+    )
+    return _summary(args, watcher, report, elapsed, console, out)
+
+
+def _drain(sub: zenoh.Subscriber[zenoh.Handler[zenoh.Sample]], watcher: GroundWatcher) -> bool:
+    got = False
+    while (s := sub.try_recv()) is not None:
+        watcher.take(str(s.key_expr), s.payload.to_bytes())
+        got = True
+    return got
+
+
+def _follow(
+    sub: zenoh.Subscriber[zenoh.Handler[zenoh.Sample]],
+    watcher: GroundWatcher,
+    console: Console,
+    timeout: float,
+) -> None:
+    bar = Progress(
+        TextColumn("{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeElapsedColumn(),
+        console=console,
+    )
+    task = bar.add_task("executing", total=None)
+    end = time.monotonic() + timeout
+    last_rx = time.monotonic()
+    with bar:
+        while time.monotonic() < end and not watcher.finished():
+            s = sub.try_recv()
+            if s is None:
+                if time.monotonic() - last_rx > 1.5:
+                    bar.update(task, description="[yellow]ground link down: no telemetry[/yellow]")
+                time.sleep(0.02)
+                continue
+            last_rx = time.monotonic()
+            msg = watcher.take(str(s.key_expr), s.payload.to_bytes())
+            if isinstance(msg, msgs.Event) and msg.kind not in ("step_started", "step_succeeded"):
+                bar.console.print(f"  [dim]{msg.seq:>4}[/dim] {msg.kind:<18} {msg.message}")
+            st = watcher.status
+            if st is not None:
+                op = ""
+                if st.current_step is not None:
+                    op = str(msgspec.to_builtins(st.current_step).get("op"))
+                bar.update(
+                    task,
+                    completed=st.step_index,
+                    total=st.step_total or None,
+                    description=f"[{st.state}] {op}",
+                )
+
+
+def _summary(
+    args: argparse.Namespace,
+    watcher: GroundWatcher,
+    report: dict[str, object],
+    elapsed: float,
+    console: Console,
+    out: Path,
+) -> int:
+    from executive.scenario.loader import load_scenario
+    from executive.world.snapshot import world_snapshot
+
+    st = watcher.status
+    kinds = [e.kind for e in watcher.events]
+    executed: list[str] = list(report.get("executed", []))  # type: ignore[call-overload]
+    violations: list[str] = list(report.get("violations", []))  # type: ignore[call-overload]
+    before = world_snapshot(load_scenario(args.scenario).state)
+    after = watcher.worlds[-1].world if watcher.worlds else before
+    truth = msgspec.convert(report["world"], msgs.WorldSnapshot) if "world" in report else None
+    agree = truth is not None and msgspec.to_builtins(truth.modules) == msgspec.to_builtins(
+        after.modules
+    )
+    picture = out / "client-before-after.png"
+    draw_before_after(
+        before,
+        after,
+        picture,
+        f"{st.state if st else '?'}: {len(executed)} operators, {st.replans if st else 0} replans",
+    )
+    console.print()
+    console.print("[bold]summary[/bold]")
+    console.print(
+        f"  result:            {st.state if st else 'no status'} ({st.detail if st else ''})"
+    )
+    console.print(
+        f"  operators run:     {len(executed)} (plan length {st.step_total if st else 0})"
+    )
+    console.print(
+        f"  replans:           {st.replans if st else 0} (failures: {kinds.count('step_failed')})"
+    )
+    console.print(
+        f"  telemetry:         {len(watcher.seen)} messages, {len(watcher.gaps())} missing, "
+        f"{watcher.repeats} repeats dropped"
+    )
+    ground = [
+        e.message
+        for e in watcher.events
+        if e.kind in ("link_lost", "link_restored") and e.message.startswith("ground")
+    ]
+    console.print(
+        f"  ground blackout:   {args.blackout:.0f} s planned; seen onboard: "
+        f"{'; '.join(ground) or 'none'}"
+    )
+    console.print(
+        f"  arm ground truth:  {'equals' if agree else 'DIFFERS FROM'} the executive's model; "
+        f"invariant violations: {len(violations)}"
+    )
+    console.print(f"  time:              {elapsed:.1f} s at speed x{args.speed:g}")
+    console.print(f"  picture:           {picture}")
+    console.print(f"  logs:              {out / 'logs'}")
+    ok = (
+        st is not None
+        and st.state == msgs.ExecState.DONE
+        and agree
+        and not violations
+        and not watcher.gaps()
+    )
+    if not ok:
+        print("demo: the run did not end as expected; see the logs", file=sys.stderr)
+    return ExitCode.OK if ok else ExitCode.ERROR

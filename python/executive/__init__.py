@@ -1,0 +1,1 @@
+"""oos executive: world model, HTN planner, OOS domain, executive node and CLI."""

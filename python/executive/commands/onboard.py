@@ -1,0 +1,60 @@
+"""`oos exec`: the onboard executive node (DESIGN sections 6 and 7)."""
+
+from __future__ import annotations
+
+import argparse
+import logging
+from pathlib import Path
+
+from executive.exit_codes import ExitCode
+from msgs.session import add_session_arguments, config_from_args, namespace_from_args
+
+ROOT = Path(__file__).resolve().parents[3]
+
+
+def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    p = subparsers.add_parser("exec", help="run the onboard executive node")
+    p.add_argument("--scenario", type=Path, required=True, help="the client and servicer at start")
+    p.add_argument(
+        "--state-db",
+        type=Path,
+        default=None,
+        help="SQLite file to persist goal, plan, progress and world (resume on restart)",
+    )
+    p.add_argument(
+        "--step-timeout",
+        type=float,
+        default=30.0,
+        help="seconds an operator may take before the arm link counts as lost",
+    )
+    p.add_argument("--db", type=Path, default=None, help="workspace cache file")
+    add_session_arguments(p)
+    p.set_defaults(run=run)
+
+
+def load_kinematics(arm_path: Path, db: Path | None):  # type: ignore[no-untyped-def]
+    """The real kinematics for an arm file (workspace model from the cache, built if needed)."""
+    import kin_core
+    from executive.domain.arm_kinematics import ArmKinematics
+    from kin_core import workspace
+
+    arm = kin_core.load_arm(arm_path)
+    model, _ = workspace.load_or_build(arm, db or workspace.default_db_path())
+    return ArmKinematics(arm, model)
+
+
+def run(args: argparse.Namespace) -> int:
+    from executive.node.core import ExecutiveCore
+    from executive.node.executive_node import run_executive
+    from executive.scenario.loader import load_scenario
+
+    logging.basicConfig(level=logging.INFO, format="%(asctime)s exec %(levelname)s %(message)s")
+    scenario = load_scenario(args.scenario)
+    arm_path = ROOT / (scenario.arm or "data/arms/lwr4.yaml")
+    core = ExecutiveCore(
+        scenario.state, load_kinematics(arm_path, args.db), scenario.name, args.step_timeout
+    )
+    run_executive(
+        config_from_args(args), namespace_from_args(args), core, args.state_db, args.lease_ms / 1000
+    )
+    return ExitCode.OK

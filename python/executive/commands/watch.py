@@ -1,0 +1,141 @@
+"""`oos ground watch`: live status and events, with a progress bar.
+
+The watcher holds the `ground` liveliness token (the executive buffers telemetry while it is
+absent and delivers it when it returns), takes every `tm/*` message, drops repeats by `seq`,
+and draws the goal's progress. `GroundWatcher` is also what `oos demo` uses.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from dataclasses import dataclass, field
+
+import zenoh
+from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+import msgs
+from executive.exit_codes import ExitCode
+from msgs import keys
+
+FINAL = {msgs.ExecState.DONE, msgs.ExecState.ABORTED, msgs.ExecState.HOLDING_SAFE}
+_TYPES: dict[str, type] = {
+    "status": msgs.Status,
+    "plan": msgs.Plan,
+    "event": msgs.Event,
+    "world": msgs.WorldTelemetry,
+}
+
+
+@dataclass
+class GroundWatcher:
+    """Collects the executive's telemetry in `seq` order, without repeats."""
+
+    seen: set[int] = field(default_factory=set)
+    status: msgs.Status | None = None
+    events: list[msgs.Event] = field(default_factory=list)
+    plans: list[msgs.Plan] = field(default_factory=list)
+    worlds: list[msgs.WorldTelemetry] = field(default_factory=list)
+    repeats: int = 0
+    received: int = 0
+
+    def take(
+        self, key: str, payload: bytes
+    ) -> msgs.Status | msgs.Plan | msgs.Event | msgs.WorldTelemetry | None:
+        """Decodes one sample; None for a repeat or something not ours."""
+        kind = key.rsplit("/", 1)[-1]
+        if kind not in _TYPES:
+            return None
+        msg: msgs.Status | msgs.Plan | msgs.Event | msgs.WorldTelemetry = msgs.decode(
+            payload, _TYPES[kind]
+        )
+        seq = msg.seq if msg.seq is not None else -1
+        self.received += 1
+        if seq in self.seen:
+            self.repeats += 1
+            return None
+        self.seen.add(seq)
+        if isinstance(msg, msgs.Status):
+            if self.status is None or msg.seq > self.status.seq:
+                self.status = msg
+        elif isinstance(msg, msgs.Event):
+            self.events.append(msg)
+        elif isinstance(msg, msgs.Plan):
+            self.plans.append(msg)
+        else:
+            self.worlds.append(msg)
+        return msg
+
+    def gaps(self) -> list[int]:
+        """Sequence numbers missing between the first and the last seen."""
+        if not self.seen:
+            return []
+        lo, hi = min(self.seen), max(self.seen)
+        return [s for s in range(lo, hi + 1) if s not in self.seen]
+
+    def finished(self) -> bool:
+        return (
+            self.status is not None
+            and self.status.state in FINAL
+            and self.status.goal_id is not None
+        )
+
+
+def watch(
+    conf: zenoh.Config,
+    ns: str,
+    until_done: bool,
+    timeout: float,
+    watcher: GroundWatcher | None = None,
+    console: Console | None = None,
+) -> int:
+    """Prints events and a progress bar until the goal ends (if `until_done`) or Ctrl-C."""
+    watcher = watcher or GroundWatcher()
+    console = console or Console(stderr=False)
+    start = time.monotonic()
+    with zenoh.open(conf) as session:
+        token = session.liveliness().declare_token(keys.alive("ground", ns))
+        sub = session.declare_subscriber(keys.all_tm(ns))
+        bar = Progress(
+            TextColumn("{task.description}"),
+            BarColumn(),
+            MofNCompleteColumn(),
+            TimeElapsedColumn(),
+            console=console,
+            transient=not console.is_terminal,
+        )
+        task = bar.add_task("waiting for the executive", total=None)
+        with bar:
+            while True:
+                if timeout and time.monotonic() - start > timeout:
+                    console.print("[red]watch: timed out[/red]")
+                    return ExitCode.ERROR
+                sample = sub.try_recv()
+                if sample is None:
+                    if until_done and watcher.finished():
+                        break
+                    time.sleep(0.02)
+                    continue
+                msg = watcher.take(str(sample.key_expr), sample.payload.to_bytes())
+                if isinstance(msg, msgs.Event):
+                    bar.console.print(f"[dim]{msg.seq:>5}[/dim] {msg.kind:<20} {msg.message}")
+                elif isinstance(msg, msgs.Status):
+                    st = watcher.status
+                    assert st is not None
+                    step = ""
+                    if st.current_step is not None and st.state == msgs.ExecState.EXECUTING:
+                        import msgspec
+
+                        step = " " + str(msgspec.to_builtins(st.current_step).get("op"))
+                    bar.update(
+                        task,
+                        completed=st.step_index,
+                        total=st.step_total or None,
+                        description=f"[{st.state}]{step}",
+                    )
+        token.undeclare()  # type: ignore[no-untyped-call]
+    st = watcher.status
+    if st is not None:
+        print(f"final: {st.state} ({st.detail})", file=sys.stdout)
+    return ExitCode.OK

@@ -1,0 +1,23 @@
+"""The OOS planning domain (paper section 6): operators, methods, heuristics, planner API."""
+
+from executive.domain.kinematics import CachedKinematics, Kinematics, Target
+from executive.domain.planner import (
+    PLAN_SCHEMA,
+    PlanOutcome,
+    plan_document,
+    plan_goals,
+    plan_scenario,
+    step_json,
+)
+
+__all__ = [
+    "PLAN_SCHEMA",
+    "CachedKinematics",
+    "Kinematics",
+    "PlanOutcome",
+    "Target",
+    "plan_document",
+    "plan_goals",
+    "plan_scenario",
+    "step_json",
+]

@@ -1,0 +1,231 @@
+"""The real `Kinematics`: the workspace model, then IK + FCL collision in the current scene.
+
+This is the paper's section 4 in code: the workspace model (kin_core.WorkspaceModel) proposes,
+the kinematics (kin_core.IkSolver with a kin_core.CollisionScene) confirms. A confirmation
+builds a small scene of the modules near the arm base (within reach), so its cost depends on
+the neighbourhood, never on the size of the satellite; answers are memoised on that
+neighbourhood, which makes backtracking cheap.
+
+Scene: every module near the base is a box; the module being grasped (at pick) or carried
+(at place, at its target cell) is tagged so that only the tool may touch it; each payload face
+adds a keep-out box over the cell in front of it. The carried module's own payload keep-outs
+are not modelled (they move with it; checking that is motion planning, paper section 4).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from functools import lru_cache
+
+import numpy as np
+from numpy.typing import NDArray
+
+import kin_core
+from executive.world.geometry import FACE_VECTORS, Cell, Face, world_face
+from executive.world.pose import ServicerPose
+from executive.world.state import INTERFACE, WorldState
+from kin_core.workspace import offset_index, offset_vector
+
+Target = tuple[Cell, Face]
+GRASPED_TAG = 1
+OTHER_TAG = 0
+Neighbourhood = tuple[tuple[Cell, str, int], ...]
+
+
+class ArmKinematics:
+    """`Kinematics` over kin_core for one arm and one workspace model (deterministic)."""
+
+    def __init__(
+        self, arm: kin_core.ArmFile, model: kin_core.WorkspaceModel, scene_restarts: int = 12
+    ) -> None:
+        """`scene_restarts`: IK restarts when the model's own configuration collides in the
+        scene; past them the face counts as blocked (deterministic, and bounded in time)."""
+        self.arm = arm.model
+        self.model = model
+        self.edge = model.edge
+        options = kin_core.IkOptions()
+        options.max_restarts = scene_restarts
+        self.ik = kin_core.IkSolver(self.arm, options)
+        self.seed = 0.5 * (self.arm.lower + self.arm.upper)
+        # Cell offsets whose module could touch the arm: centre within reach + a half diagonal.
+        r = self.arm.reach / self.edge + math.sqrt(3) / 2 + 0.5
+        n = math.ceil(r)
+        self._near_r2 = r * r
+        self._near = [
+            (i, j, k)
+            for i in range(-n, n + 1)
+            for j in range(-n, n + 1)
+            for k in range(-n, n + 1)
+            if i * i + j * j + k * k <= r * r
+        ]
+        body = self.arm.description.servicer_body
+        self._body_center = np.asarray(body.center, dtype=float)
+        self._body_half = 0.5 * np.asarray(body.size, dtype=float)
+        self._confirmed: dict[tuple[object, ...], tuple[float, ...] | None] = {}
+        self._fits: dict[tuple[object, ...], bool] = {}
+        self._body_boxes: dict[tuple[Cell, int], list[Cell]] = {}
+
+    # -- the workspace model -------------------------------------------------------------
+    def poses_reaching(self, targets: Sequence[Target]) -> Sequence[ServicerPose]:
+        """Poses reaching every target per the workspace model, best rated first."""
+        return _LazyPoses(self.model.poses_reaching_all([(c, f) for c, f in targets]))
+
+    def reaches(self, pose: ServicerPose, cell: Cell, face: Face) -> bool:
+        """Workspace-model lookup for one target."""
+        return self.model.reaches(
+            pose.cell, offset_index(pose.offset), pose.orientation, cell, face
+        )
+
+    # -- the scene -----------------------------------------------------------------------
+    def confirm(
+        self, state: WorldState, pose: ServicerPose, cell: Cell, face: Face, held: str | None
+    ) -> tuple[float, ...] | None:
+        """IK + collision for grasping `face` of the module at `cell` from `pose`; the joints."""
+        near = self._neighbourhood(state, pose, exclude=held)
+        key = (pose, cell, face, held is not None, near)
+        if key in self._confirmed:
+            return self._confirmed[key]
+        base = _base(pose, self.edge)
+        scene = self._scene(state, near, grasped_cell=cell)
+        target = _base_inverse(pose, self.edge) @ kin_core.face_target(cell, face, self.edge)
+        kind = 8 * offset_index(pose.offset) + pose.orientation
+        d = (cell[0] - pose.cell[0], cell[1] - pose.cell[1], cell[2] - pose.cell[2])
+        seed = self.model.seed_joints(kind, d, face)
+        if seed is None:
+            seed = self.seed
+        else:  # start where the build found it, with the roll it found (roll is free)
+            target = _with_roll_of(target, self.arm.forward(seed))
+        result = self.ik.solve_in_scene(target, seed, scene, base, GRASPED_TAG)
+        joints = tuple(float(q) for q in result.q) if result.success else None
+        self._confirmed[key] = joints
+        return joints
+
+    def servicer_fits(self, state: WorldState, pose: ServicerPose) -> bool:
+        """The servicer body at `pose` overlaps no module."""
+        cells = self._body_cells(pose)
+        occupied = tuple((c, state.occupant[c]) for c in cells if c in state.occupant)
+        if not occupied:
+            return True
+        key = (pose, occupied)
+        if key not in self._fits:
+            scene = kin_core.CollisionScene(self.arm)
+            for c, _ in occupied:
+                scene.add_box(self._centre(c), [self.edge] * 3, OTHER_TAG)
+            self._fits[key] = not scene.body_collides(_base(pose, self.edge))
+        return self._fits[key]
+
+    def _neighbourhood(
+        self, state: WorldState, pose: ServicerPose, exclude: str | None
+    ) -> Neighbourhood:
+        """The modules (cell, id, rotation) that the arm at `pose` could touch, in cell order."""
+        c = pose.cell
+        occupant = state.occupant
+        out: list[tuple[Cell, str, int]] = []
+        if len(occupant) < len(self._near):  # a small client: look at its modules
+            r2 = self._near_r2
+            for cell in sorted(occupant):
+                m = occupant[cell]
+                d = (cell[0] - c[0], cell[1] - c[1], cell[2] - c[2])
+                if m != exclude and d[0] * d[0] + d[1] * d[1] + d[2] * d[2] <= r2:
+                    out.append((cell, m, state.rot_of[m]))
+            return tuple(out)
+        for d in self._near:  # a large one: look at the cells near the arm
+            cell = (c[0] + d[0], c[1] + d[1], c[2] + d[2])
+            found = occupant.get(cell)
+            if found is not None and found != exclude:
+                out.append((cell, found, state.rot_of[found]))
+        return tuple(sorted(out))
+
+    def _scene(
+        self, state: WorldState, near: Neighbourhood, grasped_cell: Cell
+    ) -> kin_core.CollisionScene:
+        scene = kin_core.CollisionScene(self.arm)
+        size = [self.edge] * 3
+        grasped_present = False
+        for cell, m, rot in near:
+            tag = GRASPED_TAG if cell == grasped_cell else OTHER_TAG
+            grasped_present |= tag == GRASPED_TAG
+            scene.add_box(self._centre(cell), size, tag)
+            for local, kind in enumerate(state.specs[m].faces):
+                if kind != INTERFACE:
+                    d = FACE_VECTORS[world_face(rot, local)]
+                    front = (cell[0] + d[0], cell[1] + d[1], cell[2] + d[2])
+                    scene.add_box(self._centre(front), size, kin_core.NO_TAG)
+        if not grasped_present:  # place: the carried module, at its target
+            scene.add_box(self._centre(grasped_cell), size, GRASPED_TAG)
+        return scene
+
+    def _centre(self, cell: Cell) -> list[float]:
+        return [self.edge * cell[0], self.edge * cell[1], self.edge * cell[2]]
+
+    def _body_cells(self, pose: ServicerPose) -> list[Cell]:
+        """Cells whose cube the servicer body's bounding box touches, in cell order."""
+        key = (pose.offset, pose.orientation)
+        if key not in self._body_boxes:
+            base = _base(ServicerPose((0, 0, 0), pose.offset, pose.orientation), self.edge)
+            signs = [[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]
+            corners = np.array(signs, dtype=float) * self._body_half + self._body_center
+            world = corners @ base[:3, :3].T + base[:3, 3]
+            lo = np.floor(world.min(axis=0) / self.edge + 0.5).astype(int)
+            hi = np.floor(world.max(axis=0) / self.edge + 0.5).astype(int)
+            self._body_boxes[key] = [
+                (i, j, k)
+                for i in range(lo[0], hi[0] + 1)
+                for j in range(lo[1], hi[1] + 1)
+                for k in range(lo[2], hi[2] + 1)
+            ]
+        c = pose.cell
+        return [(c[0] + i, c[1] + j, c[2] + k) for i, j, k in self._body_boxes[key]]
+
+
+def _with_roll_of(target: NDArray[np.float64], reached: NDArray[np.float64]) -> NDArray[np.float64]:
+    """`target` turned about its own z axis so that its x axis matches `reached`'s."""
+    x = reached[:3, 0]
+    roll = math.atan2(float(x @ target[:3, 1]), float(x @ target[:3, 0]))
+    c, s = math.cos(roll), math.sin(roll)
+    turn = np.array([[c, -s, 0, 0], [s, c, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]], dtype=np.float64)
+    turned: NDArray[np.float64] = np.asarray(target @ turn, dtype=np.float64)
+    return turned
+
+
+class _LazyPoses(Sequence[ServicerPose]):
+    """The model's ranked candidates, turned into ServicerPose only when looked at: the
+    heuristics read a few of the first, of sets that can hold thousands."""
+
+    def __init__(self, found: tuple[NDArray[np.int32], NDArray[np.float32]]) -> None:
+        self._rows = found[0].tolist()
+        self._made: dict[int, ServicerPose] = {}
+
+    def __len__(self) -> int:
+        return len(self._rows)
+
+    def __getitem__(self, i: int) -> ServicerPose:  # type: ignore[override]
+        if i < 0:
+            i += len(self._rows)
+        if i not in self._made:
+            x, y, z, o, n = self._rows[i]
+            self._made[i] = _pose((x, y, z), o, n)
+        return self._made[i]
+
+
+def _pose(cell: Cell, offset: int, orientation: int) -> ServicerPose:
+    return ServicerPose(cell=tuple(cell), offset=offset_vector(offset), orientation=orientation)  # type: ignore[arg-type]
+
+
+@lru_cache(maxsize=65536)
+def _base_cached(pose: ServicerPose, edge: float) -> bytes:
+    m = kin_core.base_transform(pose.cell, offset_index(pose.offset), pose.orientation, edge)
+    return m.tobytes()
+
+
+@lru_cache(maxsize=65536)
+def _base_inverse(pose: ServicerPose, edge: float) -> NDArray[np.float64]:
+    """The inverse of the base frame, for expressing targets in the base frame."""
+    inverse: NDArray[np.float64] = np.asarray(np.linalg.inv(_base(pose, edge)), dtype=np.float64)
+    return inverse
+
+
+def _base(pose: ServicerPose, edge: float) -> NDArray[np.float64]:
+    """The arm base frame (4, 4) of `pose` in the client frame."""
+    return np.frombuffer(_base_cached(pose, edge)).reshape(4, 4)

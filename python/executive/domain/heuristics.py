@@ -1,0 +1,209 @@
+"""The paper's two heuristics (section 6.5): Get Servicer Position, Get Place Position.
+
+Both return ranked candidates (best first, deterministic) that the methods hand to the
+engine as `Options`, so backtracking walks down the ranking.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+from executive.domain.kinematics import Kinematics, Target
+from executive.scenario.goals import Goal
+from executive.world.geometry import Cell, neighbour, world_face
+from executive.world.pose import ServicerPose
+from executive.world.state import INTERFACE, WorldState
+
+
+@dataclass
+class PlanContext:
+    """What the heuristics know beyond the state: the goals and search breadth.
+
+    `goals` maps module -> Goal; `order` is the file order. `max_options` bounds how many
+    ranked candidates a heuristic hands to backtracking; `max_chain` how deep Move
+    Somewhere may recurse (modules cleared to clear a module ...).
+    """
+
+    kin: Kinematics
+    goals: dict[str, Goal]
+    order: tuple[Goal, ...]
+    max_options: int = 4
+    max_chain: int = 12
+    goal_cells: dict[Cell, str] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        self.goal_cells = {g.cell: g.module for g in self.order}
+
+    def satisfied(self, state: WorldState, module: str) -> bool:
+        """The module has a goal and is at it (or has no goal at all)."""
+        g = self.goals.get(module)
+        return g is None or (state.cell_of[module] == g.cell and state.rot_of[module] == g.rot)
+
+
+def get_servicer_position(
+    state: WorldState,
+    kin: Kinematics,
+    targets: Sequence[Target],
+    held: str | None,
+    limit: int,
+) -> list[ServicerPose]:
+    """Poses from which the coming actions' targets are reachable, best first.
+
+    Intersects `poses_reaching([t1])`, `([t1, t2])`, ... and keeps the last non-empty set
+    (the pose that serves the most consecutive actions); within it the workspace model's
+    rating order stands. Poses where the servicer body does not fit or the first target
+    fails IK + collision are dropped; if the longest set has none left, shorter prefixes
+    are tried.
+    """
+    sets: list[Sequence[ServicerPose]] = []
+    for n in range(1, len(targets) + 1):
+        got = kin.poses_reaching(targets[:n])
+        if not got:
+            break
+        sets.append(got)
+    cell, face = targets[0]
+    out: list[ServicerPose] = []
+    for poses in reversed(sets):
+        for p in poses:
+            if len(out) >= limit:
+                return out
+            if p in out or p == state.pose or not kin.servicer_fits(state, p):
+                continue
+            if kin.confirm(state, p, cell, face, held) is not None:
+                out.append(p)
+        if out:
+            return out
+    return out
+
+
+_DEPTHS = (5, 10, 20)
+
+
+def _cells_near(state: WorldState, start: Cell, depth: int) -> list[Cell]:
+    """Empty cells next to modules within `depth` face-steps of `start` through occupied
+    cells, sorted: local candidates whose number does not grow with the client."""
+    seen = {start}
+    frontier = [start]
+    empty: set[Cell] = set()
+    for _ in range(depth):
+        nxt = []
+        for c in frontier:
+            for f in range(6):
+                n = neighbour(c, f)
+                if n in seen:
+                    continue
+                if n in state.occupant:
+                    seen.add(n)
+                    nxt.append(n)
+                else:
+                    empty.add(n)
+        frontier = nxt
+    return sorted(empty)
+
+
+def place_problem(state: WorldState, module: str, cell: Cell, rot: int) -> str | None:
+    """Why `module` (held, grasped face known) cannot be placed at `cell`, `rot`; or None.
+
+    The symbolic half of the place precondition, used to rank cells before asking
+    kinematics.
+    """
+    if state.occupant.get(cell, module) != module:
+        return "occupied"
+    if state.empty_neighbours(cell, ignore=module) < 3:
+        return "fewer than three empty neighbours"
+    grasped = state.grasped_face()
+    if (
+        grasped is not None
+        and state.occupant.get(neighbour(cell, world_face(rot, grasped)), module) != module
+    ):
+        return "gripper cell occupied"
+    if state.payload_facing(cell, ignore=module):
+        return "in front of a payload"
+    for local, kind in enumerate(state.specs[module].faces):
+        if (
+            kind != INTERFACE
+            and state.occupant.get(neighbour(cell, world_face(rot, local)), module) != module
+        ):
+            return "own payload would face a module"
+    return None
+
+
+def get_place_position(
+    state: WorldState,
+    ctx: PlanContext,
+    module: str,
+    busy_modules: tuple[str, ...],
+    busy_cells: tuple[Cell, ...],
+) -> list[Cell]:
+    """Temporary cells for the held `module`, best first (paper: Get Place Position).
+
+    A candidate is empty, placeable (three empty neighbours, gripper and payload rules),
+    has one to three neighbours of which one it can lock to that is not busy, and is no
+    pending goal cell and no reserved cell. Ranking: a support that stays (no unmet goal
+    of its own) first, then reachable from the current pose, then a pose exists that
+    reaches both it and the module's goal (so the transfer to the goal is possible), then
+    not next to a busy module, then closeness, then cell order. Cells are searched near
+    the module first and farther out only if nothing is found. The module's own goal is
+    handled by the caller (Place Somewhere tries it first).
+    """
+    avoid = set(busy_cells)
+    scored: list[tuple[tuple[int, int, int, int, int, Cell], Cell]] = []
+    for depth in _DEPTHS:
+        _rate_cells(state, ctx, module, busy_modules, avoid, depth, scored)
+        if scored:
+            break
+    # The onward term (a pose reaching both this cell and the goal) costs a workspace
+    # query per cell, so it is computed only for the best few by the other terms.
+    scored.sort()
+    goal = ctx.goals.get(module)
+    if goal is not None:
+        grasped = state.grasped_face() or 0
+        gdir = world_face(state.rot_of[module], grasped)
+        to_goal = (goal.cell, world_face(goal.rot, grasped))
+        rescored = []
+        for key, c in scored[: 3 * ctx.max_options]:
+            onward = 0 if ctx.kin.poses_reaching(((c, gdir), to_goal)) else 1
+            rescored.append(((key[0], key[1], onward, *key[3:]), c))
+        scored = sorted(rescored)
+    return [c for _, c in scored[: ctx.max_options]]
+
+
+def _rate_cells(
+    state: WorldState,
+    ctx: PlanContext,
+    module: str,
+    busy_modules: tuple[str, ...],
+    avoid: set[Cell],
+    depth: int,
+    scored: list[tuple[tuple[int, int, int, int, int, Cell], Cell]],
+) -> None:
+    kin = ctx.kin
+    home = state.cell_of[module]
+    rot = state.rot_of[module]
+    grasped = state.grasped_face() or 0
+    gdir = world_face(rot, grasped)
+    for c in _cells_near(state, home, depth):
+        if c in avoid:
+            continue
+        owner = ctx.goal_cells.get(c)
+        if owner is not None and owner != module:
+            continue
+        neighbours = [
+            o for f in range(6) if (o := state.occupant.get(neighbour(c, f))) not in (None, module)
+        ]
+        if not 1 <= len(neighbours) <= 3 or place_problem(state, module, c, rot):
+            continue
+        supports = [
+            b[0]
+            for _, b in state.touching_interfaces(module, c, rot)
+            if b[0] not in busy_modules and b[0] != module
+        ]
+        if not supports:
+            continue
+        moving = 0 if any(ctx.satisfied(state, b) for b in supports) else 1
+        reach = 0 if kin.reaches(state.pose, c, gdir) else 1
+        onward = 0  # filled in by get_place_position for the best candidates
+        near_busy = sum(1 for o in neighbours if o in busy_modules)
+        dist = sum(abs(a - b) for a, b in zip(c, home, strict=True))
+        scored.append(((moving, reach, onward, near_busy, dist, c), c))

@@ -1,0 +1,118 @@
+"""Planner API: goals + world state + kinematics -> plan steps in the DESIGN.md section 8
+JSON form, or a reason why no plan exists.
+
+The top-level task list is `[process_goal, restore]`: reach every goal placement, then put
+displaced non-goal modules back where that is cheap (see docs/planner.md).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+from executive.domain.heuristics import PlanContext
+from executive.domain.kinematics import CachedKinematics, Kinematics
+from executive.domain.methods import build_domain
+from executive.htn.engine import Limits, Step, TreeNode, find_plan
+from executive.scenario.goals import Goal, goal_problems
+from executive.scenario.loader import Scenario
+from executive.world.geometry import rpy_of
+from executive.world.state import WorldState
+
+PLAN_SCHEMA = "oos.plan/1"
+CHAIN_DEPTHS = (1, 3, 12)
+"""Iterative deepening on how far Move Somewhere may recurse: shallow passes fail fast
+and make DFS try other goal orders before it digs deep obstacle chains."""
+
+
+@dataclass
+class PlanOutcome:
+    """A plan (`steps`, JSON-ready dicts) or `failure`; effort and the decomposition tree."""
+
+    steps: list[dict[str, Any]] | None
+    time_ms: float
+    expansions: int
+    failure: str | None = None
+    failure_path: list[str] = field(default_factory=list)
+    tree: TreeNode | None = None
+
+    @property
+    def ok(self) -> bool:
+        """True if a plan was found."""
+        return self.steps is not None
+
+
+def step_json(step: Step) -> dict[str, Any]:
+    """One plan step in the section 8 form (`pick`/`place` carry `joints`)."""
+    name, *args = step.task
+    data = dict(step.data)
+    if name == "position_servicer":
+        return {"op": name, "pose": args[0].to_json()}
+    if name == "pick":
+        arm, module, face = args
+        return {"op": name, "arm": arm, "module": module, "face": face,
+                "joints": [round(float(q), 6) for q in data["joints"]]}  # fmt: skip
+    if name == "place":
+        arm, module, cell, rot = args
+        return {"op": name, "arm": arm, "module": module, "cell": list(cell),
+                "orientation": list(rpy_of(rot)),
+                "joints": [round(float(q), 6) for q in data["joints"]]}  # fmt: skip
+    a, b = args
+    return {"op": name, "a": list(a), "b": list(b)}
+
+
+def plan_goals(
+    state: WorldState,
+    goals: tuple[Goal, ...],
+    kin: Kinematics,
+    limits: Limits | None = None,
+    max_options: int = 4,
+) -> PlanOutcome:
+    """Plan from `state` (left at the plan's final state on success) to `goals`.
+
+    Goals no plan can reach (the anchor moved, a goal cell in front of a payload, two goals
+    in one cell) give a failure at once, with the same reason the scenario loader gives;
+    so does a servicer start pose that overlaps a module. The search runs in passes of
+    growing obstacle-chain depth (`CHAIN_DEPTHS`) sharing one expansion and time budget.
+    """
+    problems = goal_problems(state, goals)
+    if problems:
+        i, fieldname, msg = problems[0]
+        return PlanOutcome(None, 0.0, 0, f"goal[{i}] {fieldname}: {msg}")
+    limits = limits or Limits()
+    cached = CachedKinematics(kin)
+    if not cached.servicer_fits(state, state.pose):
+        return PlanOutcome(
+            None, 0.0, 0, f"servicer start pose {state.pose.to_json()} hits a module"
+        )
+    spent, elapsed = 0, 0.0
+    for depth in CHAIN_DEPTHS:
+        ctx = PlanContext(cached, {g.module: g for g in goals}, goals, max_options, depth)
+        budget = Limits(
+            max(1, limits.max_expansions - spent), max(0.001, limits.max_seconds - elapsed / 1e3)
+        )
+        result = find_plan(build_domain(ctx), state, [("process_goal",), ("restore", ())], budget)
+        spent += result.expansions
+        elapsed += result.time_ms
+        if result.plan is not None or "search stopped" in (result.failure or ""):
+            break
+    if result.plan is None:
+        path = [f"{t[0]}({', '.join(map(repr, t[1:]))})" for t in result.failure_path]
+        return PlanOutcome(None, elapsed, spent, result.failure, path, result.tree)
+    steps = [step_json(s) for s in result.plan]
+    return PlanOutcome(steps, elapsed, spent, None, [], result.tree)
+
+
+def plan_scenario(scenario: Scenario, kin: Kinematics, limits: Limits | None = None) -> PlanOutcome:
+    """`plan_goals` on a loaded scenario (its state is advanced to the plan's end)."""
+    return plan_goals(scenario.state, scenario.goals, kin, limits)
+
+
+def plan_document(scenario_name: str, outcome: PlanOutcome) -> dict[str, Any]:
+    """The `oos plan --json` document of DESIGN.md section 8."""
+    return {
+        "schema": PLAN_SCHEMA,
+        "scenario": scenario_name,
+        "planner": {"time_ms": round(outcome.time_ms, 3), "expansions": outcome.expansions},
+        "steps": outcome.steps or [],
+    }

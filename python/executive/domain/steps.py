@@ -1,0 +1,54 @@
+"""Plan steps <-> the wire's `msgs.Step`, and applying one step to a world state.
+
+The executive advances its model with `apply_step` when the arm reports success; the arm
+stub uses the same function on its ground truth to re-check and execute a command. Both
+therefore judge a step by the one set of operator rules (executive.domain.operators).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import msgspec
+
+import msgs
+from executive.domain.operators import Operators
+from executive.htn.engine import Failure, Success
+from executive.world.geometry import as_cell, rot_from_rpy
+from executive.world.snapshot import pose_from_message
+from executive.world.state import Port, WorldState
+
+
+def step_message(step: dict[str, Any]) -> msgs.Step:
+    """A planner step (the JSON form of DESIGN section 8) as a typed wire step."""
+    converted: msgs.Step = msgspec.convert(step, msgs.Step)
+    return converted
+
+
+def step_dict(step: msgs.Step) -> dict[str, Any]:
+    """A wire step as the JSON form of DESIGN section 8."""
+    out: dict[str, Any] = msgspec.to_builtins(step)
+    return out
+
+
+def apply_step(ops: Operators, state: WorldState, step: msgs.Step) -> Success | Failure:
+    """Checks the operator's preconditions in `state` and applies it (nothing on failure)."""
+    mark = state.mark()
+    if isinstance(step, msgs.PositionServicer):
+        result = ops.position_servicer(state, pose_from_message(step.pose))
+    elif isinstance(step, msgs.Pick):
+        result = ops.pick(state, step.arm, step.module, step.face)
+    elif isinstance(step, msgs.Place):
+        rot = rot_from_rpy(list(step.orientation))
+        result = ops.place(state, step.arm, step.module, as_cell(step.cell), rot)
+    elif isinstance(step, msgs.Lock):
+        result = ops.lock(state, _port(step.a), _port(step.b))
+    else:
+        result = ops.unlock(state, _port(step.a), _port(step.b))
+    if isinstance(result, Failure):
+        state.undo_to(mark)
+    return result
+
+
+def _port(ref: tuple[str, ...]) -> Port:
+    return (ref[0], ref[1])

@@ -1,0 +1,270 @@
+"""Iterative depth-first HTN planning with backtracking over an undo log (paper 6.1).
+
+How to call it:
+
+    d = Domain("blocks")
+    d.declare_operator("pick", op_pick)          # op(state, *args) -> Success | Failure
+    d.declare_methods("move", m_move, m_move2)   # m(state, *args) -> list[Task] | Options | Failure
+    result = find_plan(d, state, [("move", "a", "b")], Limits(max_expansions=10_000))
+
+Semantics are PyHop's: the agenda is an ordered task list; the first task is expanded; an
+operator applies to the state (or fails); a method returns one decomposition, tried in
+declaration order. One extension: a method may return `Options`, several decompositions
+tried in order, which is how heuristics hand back ranked choices (servicer poses, place
+cells) for backtracking to walk through.
+
+Why it is built this way:
+- No recursion: choice points live on an explicit stack, so deep task networks cannot hit
+  Python's recursion limit and limits are checked in one loop.
+- No state copies: the state must offer `mark() -> int` and `undo_to(int)`; the engine
+  marks before each choice and each operator and undoes on backtracking.
+- Explanations: operators and methods fail with a `Failure(reason)`; the engine keeps the
+  failure that happened furthest into the plan, with the chain of tasks above it.
+- Deterministic: no sets, no clocks in decisions (the time limit only stops the search).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Iterator, Sequence
+from dataclasses import dataclass, field
+from typing import Any, Protocol
+
+Task = tuple[Any, ...]
+"""A task: `(name, *args)`; args must be immutable (they are shared between choices)."""
+
+
+class Undoable(Protocol):
+    """What the engine needs from a state."""
+
+    def mark(self) -> int: ...
+    def undo_to(self, mark: int) -> None: ...
+
+
+@dataclass(frozen=True)
+class Failure:
+    """Why an operator or method does not apply; `reason` is a sentence for a user."""
+
+    reason: str
+
+    def __bool__(self) -> bool:
+        return False
+
+
+@dataclass(frozen=True)
+class Success:
+    """An operator applied; `data` is extra plan-step content (e.g. joint angles)."""
+
+    data: tuple[tuple[str, Any], ...] = ()
+
+
+@dataclass(frozen=True)
+class Options:
+    """Alternative decompositions of one task, best first."""
+
+    choices: tuple[list[Task], ...]
+
+
+Operator = Callable[..., Success | Failure]
+Method = Callable[..., "list[Task] | Options | Failure"]
+
+
+@dataclass(frozen=True)
+class Step:
+    """One operator application in a plan."""
+
+    task: Task
+    data: tuple[tuple[str, Any], ...] = ()
+
+
+@dataclass
+class TreeNode:
+    """A node of the decomposition tree: the task, the method that expanded it, children."""
+
+    task: Task
+    method: str | None = None
+    children: list[TreeNode] = field(default_factory=list)
+    parent: TreeNode | None = None
+
+    def path(self) -> list[Task]:
+        """Tasks from the root down to this node."""
+        out: list[Task] = []
+        n: TreeNode | None = self
+        while n is not None:
+            out.append(n.task)
+            n = n.parent
+        return out[::-1][1:]
+
+    def lines(self, indent: int = 0) -> list[str]:
+        """The tree as indented text, for `--explain`."""
+        via = f"   [{self.method}]" if self.method else ""
+        out = [f"{'  ' * indent}{_fmt(self.task)}{via}"]
+        for c in self.children:
+            out += c.lines(indent + 1)
+        return out
+
+
+@dataclass(frozen=True)
+class Limits:
+    """Search bounds: expansions (methods + operators tried) and wall time in seconds."""
+
+    max_expansions: int = 200_000
+    max_seconds: float = 10.0
+
+
+@dataclass
+class PlanResult:
+    """Outcome of `find_plan`: the plan or None, effort spent, tree, and why it failed."""
+
+    plan: list[Step] | None
+    expansions: int
+    time_ms: float
+    tree: TreeNode
+    failure: str | None = None
+    failure_path: list[Task] = field(default_factory=list)
+
+
+def _fmt(task: Task) -> str:
+    return f"{task[0]}({', '.join(map(repr, task[1:]))})" if task else "root"
+
+
+class Domain:
+    """Operators and methods by task name; no module-global state."""
+
+    def __init__(self, name: str) -> None:
+        self.name = name
+        self.operators: dict[str, Operator] = {}
+        self.methods: dict[str, list[Method]] = {}
+
+    def declare_operator(self, name: str, op: Operator) -> None:
+        """Declare the primitive task `name`; `op(state, *args)` mutates through the log."""
+        if name in self.methods:
+            raise ValueError(f"{name!r} is already a compound task")
+        self.operators[name] = op
+
+    def declare_methods(self, name: str, *methods: Method) -> None:
+        """Declare the compound task `name` and its methods, tried in this order."""
+        if name in self.operators:
+            raise ValueError(f"{name!r} is already an operator")
+        self.methods.setdefault(name, []).extend(methods)
+
+
+# Agenda: persistent linked list of (task, tree node) so choice points share tails.
+_Agenda = tuple[tuple[Task, TreeNode], "_Agenda"] | None
+
+
+@dataclass
+class _Choice:
+    mark: int
+    plan_len: int
+    rest: _Agenda
+    node: TreeNode
+    alternatives: Iterator[tuple[str, list[Task]]]
+
+
+class _Search:
+    def __init__(self, domain: Domain, state: Undoable, limits: Limits) -> None:
+        self.domain = domain
+        self.state = state
+        self.limits = limits
+        self.expansions = 0
+        self.best_failure: tuple[int, str, list[Task]] | None = None
+        self.plan: list[tuple[Step, TreeNode]] = []
+
+    def fail(self, node: TreeNode, reason: str) -> None:
+        depth = len(self.plan)
+        if self.best_failure is None or depth > self.best_failure[0]:
+            self.best_failure = (depth, reason, node.path())
+
+    def alternatives(self, task: Task, node: TreeNode) -> Iterator[tuple[str, list[Task]]]:
+        """Lazily evaluate each method in the state current when the iterator advances."""
+        for m in self.domain.methods[task[0]]:
+            self.expansions += 1
+            got = m(self.state, *task[1:])
+            if isinstance(got, Failure):
+                self.fail(node, got.reason)
+            elif isinstance(got, Options):
+                for i, sub in enumerate(got.choices):
+                    yield f"{m.__name__}#{i}", sub
+                if not got.choices:
+                    self.fail(node, f"{m.__name__}: no alternatives")
+            else:
+                yield m.__name__, got
+
+
+def find_plan(
+    domain: Domain, state: Undoable, tasks: Sequence[Task], limits: Limits | None = None
+) -> PlanResult:
+    """Plan `tasks` from `state`; on success the state is left at the plan's end state.
+
+    On failure the state is restored to where it started. `PlanResult.failure` says which
+    task failed last and why, `failure_path` the tasks above it.
+    """
+    limits = limits or Limits()
+    t0 = time.perf_counter()
+    deadline = t0 + limits.max_seconds
+    root = TreeNode(())
+    s = _Search(domain, state, limits)
+    start = state.mark()
+    agenda: _Agenda = None
+    root.children = [TreeNode(t, parent=root) for t in tasks]
+    for child in reversed(root.children):
+        agenda = ((child.task, child), agenda)
+    stack: list[_Choice] = []
+    stopped: str | None = None
+    found = True
+    steps = 0
+    while agenda is not None:
+        steps += 1
+        if s.expansions > limits.max_expansions:
+            stopped = f"search stopped after {limits.max_expansions} expansions"
+            break
+        if steps % 64 == 0 and time.perf_counter() > deadline:
+            stopped = f"search stopped after {limits.max_seconds} s"
+            break
+        (task, node), rest = agenda
+        if task[0] in domain.operators:
+            s.expansions += 1
+            mark = state.mark()
+            got = domain.operators[task[0]](state, *task[1:])
+            if isinstance(got, Success):
+                node.method, node.children = None, []
+                s.plan.append((Step(task, got.data), node))
+                agenda = rest
+                continue
+            state.undo_to(mark)
+            s.fail(node, got.reason)
+        elif task[0] in domain.methods:
+            stack.append(_Choice(state.mark(), len(s.plan), rest, node, s.alternatives(task, node)))
+        else:
+            raise ValueError(f"unknown task {task[0]!r} (neither operator nor method)")
+        found, agenda = _advance(stack, s, state)
+        if not found:
+            break
+    elapsed = (time.perf_counter() - t0) * 1000.0
+    if found and stopped is None:
+        return PlanResult([st for st, _ in s.plan], s.expansions, elapsed, root)
+    state.undo_to(start)
+    depth_reason = s.best_failure or (0, "no method applies", [])
+    reason = stopped + f"; last failure: {depth_reason[1]}" if stopped else depth_reason[1]
+    return PlanResult(None, s.expansions, elapsed, root, reason, depth_reason[2])
+
+
+def _advance(stack: list[_Choice], s: _Search, state: Undoable) -> tuple[bool, _Agenda]:
+    """Backtrack to the newest choice point with an untried alternative; (found, agenda)."""
+    while stack:
+        c = stack[-1]
+        state.undo_to(c.mark)
+        del s.plan[c.plan_len :]
+        nxt = next(c.alternatives, None)
+        if nxt is None:
+            stack.pop()
+            continue
+        name, subtasks = nxt
+        c.node.method = name
+        c.node.children = [TreeNode(t, parent=c.node) for t in subtasks]
+        agenda = c.rest
+        for child in reversed(c.node.children):
+            agenda = ((child.task, child), agenda)
+        return True, agenda
+    return False, None

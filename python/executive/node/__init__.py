@@ -1,0 +1,2 @@
+"""The onboard executive: the deterministic core (`core`), its Zenoh node (`executive_node`),
+persistence (`store`) and buffered telemetry (`telemetry`)."""

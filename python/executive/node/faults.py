@@ -1,0 +1,65 @@
+"""Faults the arm has reported, kept in the executive's world model so that replanning goes
+around them (DESIGN section 7): a face that cannot be grasped is never picked again; a
+jammed lock is never planned to open."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import msgs
+from executive.domain.kinematics import Kinematics, Target
+from executive.world.geometry import FACE_NAMES, Cell, Face
+from executive.world.pose import ServicerPose
+from executive.world.state import Port, WorldState
+
+
+class KnownFaults:
+    """The faults reported so far, in the order they came."""
+
+    def __init__(self) -> None:
+        self.ungraspable: set[Port] = set()
+        self.jammed: set[frozenset[Port]] = set()
+        self._order: list[msgs.Fault] = []
+
+    def record(self, fault: msgs.Fault | None, model: WorldState) -> None:
+        """Adds a reported fault (repeats are ignored) and marks it in the model."""
+        if fault is None or fault in self._order:
+            return
+        self._order.append(fault)
+        if isinstance(fault, msgs.UngraspableFace):
+            self.ungraspable.add((fault.face[0], fault.face[1]))
+        else:
+            pair = frozenset({(fault.a[0], fault.a[1]), (fault.b[0], fault.b[1])})
+            self.jammed.add(pair)
+            model.jammed.add(pair)
+
+    def messages(self) -> tuple[msgs.Fault, ...]:
+        """The faults as the wire carries them."""
+        return tuple(self._order)
+
+
+class FaultAwareKinematics:
+    """A `Kinematics` that refuses to grasp faces known to be ungraspable."""
+
+    def __init__(self, inner: Kinematics, faults: KnownFaults) -> None:
+        self.inner = inner
+        self.faults = faults
+
+    def poses_reaching(self, targets: Sequence[Target]) -> Sequence[ServicerPose]:
+        return self.inner.poses_reaching(targets)
+
+    def reaches(self, pose: ServicerPose, cell: Cell, face: Face) -> bool:
+        return self.inner.reaches(pose, cell, face)
+
+    def confirm(
+        self, state: WorldState, pose: ServicerPose, cell: Cell, face: Face, held: str | None
+    ) -> tuple[float, ...] | None:
+        module = held if held is not None else state.occupant.get(cell)
+        if module is not None and self.faults.ungraspable:
+            local = FACE_NAMES[state.face_toward(module, face)] if held is None else None
+            if local is not None and (module, local) in self.faults.ungraspable:
+                return None
+        return self.inner.confirm(state, pose, cell, face, held)
+
+    def servicer_fits(self, state: WorldState, pose: ServicerPose) -> bool:
+        return self.inner.servicer_fits(state, pose)

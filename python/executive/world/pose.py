@@ -1,0 +1,55 @@
+"""Servicer pose: where the worker arm's base sits relative to the client grid.
+
+DESIGN.md section 3 and paper section 5: the base sits at a cell, plus a half-cell `offset`
+in {0,1}^3, with one of a finite set of base orientations, defined in one place for C++ and
+Python alike: docs/servicer_poses.md (and kin_core's servicer_pose.hpp):
+
+    orientation n (0..7) = the arm base frame turned about the client x axis by n * 45 degrees
+    (0: arm up +z, 2: along -y, 4: down, 6: along +y; odd n are the 45-degree turns).
+
+The base position in metres is `edge * (cell + offset / 2)`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Final
+
+from executive.world.geometry import Cell
+
+POSE_ORIENTATIONS: Final = tuple(n * 45 for n in range(8))
+"""Turn in degrees about the client x axis of each base orientation index."""
+
+
+@dataclass(frozen=True, order=True)
+class ServicerPose:
+    """A servicer pose; frozen and ordered so poses can key caches and sort deterministically."""
+
+    cell: Cell
+    offset: Cell = (0, 0, 0)
+    orientation: int = 0
+
+    def __post_init__(self) -> None:
+        if any(o not in (0, 1) for o in self.offset):
+            raise ValueError(f"servicer offset entries must be 0 or 1, got {list(self.offset)}")
+        if not 0 <= self.orientation < len(POSE_ORIENTATIONS):
+            raise ValueError(
+                f"servicer orientation must be 0..{len(POSE_ORIENTATIONS) - 1}, "
+                f"got {self.orientation}"
+            )
+
+    def to_json(self) -> dict[str, object]:
+        """The file/wire form `{"cell": [..], "offset": [..], "orientation": n}`."""
+        return {
+            "cell": list(self.cell),
+            "offset": list(self.offset),
+            "orientation": self.orientation,
+        }
+
+    def doubled(self) -> Cell:
+        """Base position in half-cell units (2 * cell + offset): exact integer geometry."""
+        return (
+            2 * self.cell[0] + self.offset[0],
+            2 * self.cell[1] + self.offset[1],
+            2 * self.cell[2] + self.offset[2],
+        )

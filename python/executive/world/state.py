@@ -1,0 +1,369 @@
+"""The mutable world state the planner works on (DESIGN.md section 3, paper section 6.2).
+
+Why it looks like this:
+- Occupancy is a dict keyed by cell, so `Occupied` and every precondition are O(1) whatever
+  the size of the client; nothing here iterates over all modules except the invariant check.
+- Every mutation appends its inverse to an undo log. The HTN engine takes `mark()` before an
+  operator and `undo_to(mark)` when it backtracks, so it never copies the world.
+- "Nothing floats" (invariant 2) is kept with a support tree: a spanning tree of the lock
+  graph rooted at the servicer. Removing a lock that is not a tree edge is free; removing a
+  tree edge searches only the part hanging below it for another lock to hang from. So an
+  unlock costs what hangs from the lock, not the size of the satellite.
+
+Ports are `(module id, local face name)`; the worker gripper is `WORKER_TOOL`. Lock-graph
+nodes are module ids plus `SERVICER`; the anchor is joined to `SERVICER` by `ANCHOR_EDGE`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterator, Mapping
+from dataclasses import dataclass
+
+from executive.world.geometry import (
+    FACE_NAMES,
+    Cell,
+    Face,
+    local_face_of,
+    neighbour,
+    opposite,
+    world_face,
+)
+from executive.world.pose import ServicerPose
+
+Port = tuple[str, str]
+INTERFACE = "interface"
+SERVICER = "servicer"
+WORKER_TOOL: Port = ("worker", "tool")
+ANCHOR_EDGE = "anchor"
+RESERVED_IDS = frozenset({"worker", SERVICER})
+
+
+@dataclass(frozen=True)
+class ModuleSpec:
+    """What never changes about a module: its id and the kind of each local face.
+
+    `faces[f]` is `INTERFACE` or a payload name (`camera`, `antenna`, ...) for local face f.
+    """
+
+    id: str
+    faces: tuple[str, str, str, str, str, str] = (INTERFACE,) * 6
+
+    def is_interface(self, local: Face) -> bool:
+        """True if local face `local` can lock and be grasped."""
+        return self.faces[local] == INTERFACE
+
+
+class WorldState:
+    """Grid, modules, locks, anchor, grasp and servicer pose, with an undo log.
+
+    Build it once from a scenario; mutate it only through `move_module`, `add_lock`,
+    `remove_lock` and `set_pose` so that `undo_to` can restore any earlier `mark()`.
+    """
+
+    def __init__(
+        self,
+        specs: Mapping[str, ModuleSpec],
+        placements: Mapping[str, tuple[Cell, int]],
+        locks: list[tuple[Port, Port]],
+        anchor: str,
+        pose: ServicerPose,
+        edge: float = 0.40,
+    ) -> None:
+        self.edge = edge
+        self.specs: dict[str, ModuleSpec] = {k: specs[k] for k in sorted(specs)}
+        self.anchor = anchor
+        self.pose = pose
+        self.cell_of: dict[str, Cell] = {}
+        self.rot_of: dict[str, int] = {}
+        self.occupant: dict[Cell, str] = {}
+        self.home: dict[str, tuple[Cell, int]] = {m: placements[m] for m in self.specs}
+        self.moved: dict[str, None] = {}
+        for mid in self.specs:
+            cell, rot = placements[mid]
+            self.cell_of[mid] = cell
+            self.rot_of[mid] = rot
+            self.occupant.setdefault(cell, mid)
+        self.partner: dict[Port, Port] = {}
+        # Locks the arm reported jammed: they stay closed, and no plan may open them.
+        self.jammed: set[frozenset[Port]] = set()
+        for a, b in locks:
+            self.partner[a] = b
+            self.partner[b] = a
+        self._log: list[Callable[[], None]] = []
+        self.parent: dict[str, str] = {}
+        self.children: dict[str, dict[str, None]] = {SERVICER: {}}
+        self._build_support_tree()
+
+    # ----------------------------------------------------------------- predicates (paper 6.2)
+    def occupied(self, cell: Cell) -> str | None:
+        """Occupied: the module in `cell`, or None."""
+        return self.occupant.get(cell)
+
+    def at(self, module: str) -> Cell:
+        """At: the cell of `module`."""
+        return self.cell_of[module]
+
+    def taken(self) -> str | None:
+        """Taken: the module the worker gripper holds, or None."""
+        p = self.partner.get(WORKER_TOOL)
+        return None if p is None else p[0]
+
+    def grasped_face(self) -> Face | None:
+        """Local face index by which the held module is grasped, or None."""
+        p = self.partner.get(WORKER_TOOL)
+        return None if p is None else FACE_NAMES.index(p[1])
+
+    def locked(self, a: Port, b: Port) -> bool:
+        """Locked(a, b): the two ports are locked together."""
+        return self.partner.get(a) == b
+
+    def world_dir(self, module: str, local: Face) -> Face:
+        """World direction of local face `local` of `module`."""
+        return world_face(self.rot_of[module], local)
+
+    def face_toward(self, module: str, world: Face) -> Face:
+        """Local face of `module` pointing in world direction `world`."""
+        return local_face_of(self.rot_of[module], world)
+
+    def gripper_cell(self) -> Cell | None:
+        """The cell the gripper occupies: in front of the grasped face, or None if empty."""
+        m = self.taken()
+        if m is None:
+            return None
+        return neighbour(self.cell_of[m], self.world_dir(m, self.grasped_face() or 0))
+
+    def empty_neighbours(self, cell: Cell, ignore: str | None = None) -> int:
+        """How many of the six neighbour cells hold no module (`ignore` counts as absent)."""
+        n = 0
+        for f in range(6):
+            o = self.occupant.get(neighbour(cell, f))
+            if o is None or o == ignore:
+                n += 1
+        return n
+
+    def payload_facing(self, cell: Cell, ignore: str | None = None) -> str | None:
+        """Why `cell` must stay empty because a neighbour's payload faces it, or None."""
+        for f in range(6):
+            o = self.occupant.get(neighbour(cell, f))
+            if o is None or o == ignore:
+                continue
+            local = local_face_of(self.rot_of[o], opposite(f))
+            kind = self.specs[o].faces[local]
+            if kind != INTERFACE:
+                return f"payload {kind!r} of {o} (face {FACE_NAMES[local]}) faces it"
+        return None
+
+    def touching_interfaces(
+        self, module: str, cell: Cell | None = None, rot: int | None = None
+    ) -> list[tuple[Port, Port]]:
+        """Pairs (own port, neighbour port) of touching interface faces, in local-face order.
+
+        With `cell`/`rot` given, for `module` as if it stood there (used to plan a place).
+        """
+        cell = self.cell_of[module] if cell is None else cell
+        rot = self.rot_of[module] if rot is None else rot
+        spec = self.specs[module]
+        out: list[tuple[Port, Port]] = []
+        for local in range(6):
+            if not spec.is_interface(local):
+                continue
+            w = world_face(rot, local)
+            o = self.occupant.get(neighbour(cell, w))
+            if o is None or o == module:
+                continue
+            theirs = local_face_of(self.rot_of[o], opposite(w))
+            if self.specs[o].is_interface(theirs):
+                out.append(((module, FACE_NAMES[local]), (o, FACE_NAMES[theirs])))
+        return out
+
+    def module_locks(self, module: str) -> list[tuple[Port, Port]]:
+        """Module-module locks of `module` (not the gripper), in local-face order."""
+        out = []
+        for name in FACE_NAMES:
+            p = self.partner.get((module, name))
+            if p is not None and p != WORKER_TOOL:
+                out.append(((module, name), p))
+        return out
+
+    # ------------------------------------------------------------------- lock graph (inv. 2)
+    def node_of(self, port: Port) -> str:
+        """Lock-graph node of a port: the module, or SERVICER for the gripper."""
+        return SERVICER if port == WORKER_TOOL else port[0]
+
+    def graph_neighbours(self, node: str) -> Iterator[str]:
+        """Nodes joined to `node` by a lock, the anchor edge or the grasp, in fixed order."""
+        if node == SERVICER:
+            yield self.anchor
+            held = self.taken()
+            if held is not None:
+                yield held
+            return
+        if node == self.anchor:
+            yield SERVICER
+        for name in FACE_NAMES:
+            p = self.partner.get((node, name))
+            if p is not None:
+                yield self.node_of(p)
+
+    def _build_support_tree(self) -> None:
+        """Breadth-first spanning tree from SERVICER; floating modules stay outside it."""
+        frontier = [SERVICER]
+        while frontier:
+            nxt: list[str] = []
+            for u in frontier:
+                for v in self.graph_neighbours(u):
+                    if v != SERVICER and v not in self.parent:
+                        self.parent[v] = u
+                        self.children.setdefault(u, {})[v] = None
+                        self.children.setdefault(v, {})
+                        nxt.append(v)
+            frontier = nxt
+
+    def _subtree(self, root: str) -> list[str]:
+        out = [root]
+        i = 0
+        while i < len(out):
+            out.extend(self.children.get(out[i], {}))
+            i += 1
+        return out
+
+    def _set_parent(self, node: str, new: str) -> None:
+        old = self.parent[node]
+        del self.children[old][node]
+        self.children.setdefault(new, {})[node] = None
+        self.parent[node] = new
+
+        def undo() -> None:
+            del self.children[new][node]
+            self.children[old][node] = None
+            self.parent[node] = old
+
+        self._log.append(undo)
+
+    def dependents(self, module: str) -> list[str]:
+        """Modules that would float if `module` were lifted out with all its locks, sorted.
+
+        Only the part of the support tree below `module` can lose support, so the cost is
+        the size of that part.
+        """
+        if module not in self.parent:
+            return []
+        below = self._subtree(module)[1:]
+        inside = set(below)
+        supported: set[str] = set()
+        stack = [
+            x
+            for x in below
+            if any(y not in inside and y != module for y in self.graph_neighbours(x))
+        ]
+        supported.update(stack)
+        while stack:
+            x = stack.pop()
+            for y in self.graph_neighbours(x):
+                if y in inside and y not in supported:
+                    supported.add(y)
+                    stack.append(y)
+        return sorted(inside - supported)
+
+    # ------------------------------------------------------------------------- mutations
+    def mark(self) -> int:
+        """A point in the undo log to return to with `undo_to`."""
+        return len(self._log)
+
+    def undo_to(self, mark: int) -> None:
+        """Revert every mutation made after `mark()` returned `mark`, newest first."""
+        log = self._log
+        while len(log) > mark:
+            log.pop()()
+
+    def move_module(self, module: str, cell: Cell, rot: int) -> None:
+        """Put `module` at `cell` with rotation `rot` (the place effect); logged.
+
+        `moved` remembers, in order, every module that has moved since the start; `home`
+        keeps the start placements, so the planner can put displaced modules back.
+        """
+        old_cell, old_rot = self.cell_of[module], self.rot_of[module]
+        if self.occupant.get(old_cell) == module:
+            del self.occupant[old_cell]
+        self.occupant[cell] = module
+        self.cell_of[module] = cell
+        self.rot_of[module] = rot
+        first_move = module not in self.moved
+        self.moved[module] = None
+
+        def undo() -> None:
+            if first_move:
+                del self.moved[module]
+            del self.occupant[cell]
+            self.occupant[old_cell] = module
+            self.cell_of[module] = old_cell
+            self.rot_of[module] = old_rot
+
+        self._log.append(undo)
+
+    def set_pose(self, pose: ServicerPose) -> None:
+        """Move the servicer (the position_servicer effect); logged."""
+        old = self.pose
+        self.pose = pose
+
+        def undo() -> None:
+            self.pose = old
+
+        self._log.append(undo)
+
+    def add_lock(self, a: Port, b: Port) -> None:
+        """Lock ports `a` and `b` (lock, or the gripper closing in pick); logged.
+
+        A new lock never changes the support tree: both ends are already supported.
+        """
+        self.partner[a] = b
+        self.partner[b] = a
+
+        def undo() -> None:
+            del self.partner[a]
+            del self.partner[b]
+
+        self._log.append(undo)
+
+    def remove_lock(self, a: Port, b: Port) -> bool:
+        """Open the lock a-b unless that leaves a module floating; True if it was opened.
+
+        If the lock is a support-tree edge, the part below it is searched for another lock
+        (or the grasp, or the anchor edge) to hang from and re-hung there.
+        """
+        u, v = self.node_of(a), self.node_of(b)
+        child = u if self.parent.get(u) == v else v if self.parent.get(v) == u else None
+        hang: tuple[list[str], str] | None = None
+        if child is not None:
+            top = self.parent[child]
+            below = self._subtree(child)
+            inside = set(below)
+            for x in below:
+                for y in self.graph_neighbours(x):
+                    if y not in inside and not (x == child and y == top):
+                        hang = (self._path_up(x, child), y)
+                        break
+                if hang is not None:
+                    break
+            if hang is None:
+                return False
+        del self.partner[a]
+        del self.partner[b]
+
+        def undo() -> None:
+            self.partner[a] = b
+            self.partner[b] = a
+
+        self._log.append(undo)
+        if hang is not None:
+            path, outside = hang
+            for i in range(len(path) - 1, 0, -1):
+                self._set_parent(path[i], path[i - 1])
+            self._set_parent(path[0], outside)
+        return True
+
+    def _path_up(self, x: str, top: str) -> list[str]:
+        path = [x]
+        while path[-1] != top:
+            path.append(self.parent[path[-1]])
+        return path

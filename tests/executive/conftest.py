@@ -1,0 +1,10 @@
+"""Shared fixtures for the executive tests; puts the helper modules on the import path."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+if str(HERE) not in sys.path:
+    sys.path.insert(0, str(HERE))

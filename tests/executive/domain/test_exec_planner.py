@@ -1,0 +1,175 @@
+"""The OOS planner on the paper's scenarios: valid plans, no wasted work, speed, failures."""
+
+from __future__ import annotations
+
+import json
+import time
+
+import pytest
+from exec_helpers import assert_valid_plan, ops, plan_doc
+from fake_kinematics import FakeKinematics
+from plan_validator import wasted_work
+
+from executive.domain import PLAN_SCHEMA, plan_document, plan_goals
+from executive.scenario import Goal, exchange_scenario, parse_scenario, stack_scenario
+from executive.world import check_invariants
+
+
+@pytest.mark.parametrize("n", [10, 12, 14, 16, 20])
+@pytest.mark.parametrize("k", [1, 3, 6, 9])
+@pytest.mark.parametrize("reverse", [False, True])
+def test_paper_stack_scenarios_plan_and_validate(n: int, k: int, reverse: bool) -> None:
+    doc = stack_scenario(n, k, reverse)
+    steps = assert_valid_plan(doc, plan_doc(doc))
+    picks = [s["module"] for s in ops(steps, "pick")]
+    # Forward: each module once. Reversed: every module but the first placed goes to a
+    # temporary cell first, which is the least any plan can do.
+    assert len(picks) == (k if not reverse else 2 * k - 1)
+    assert set(picks) == {f"M{n - 1 - i}" for i in range(k)}
+    assert wasted_work(doc, steps) == []
+
+
+def test_forward_plan_alternates_pick_and_place() -> None:
+    doc = stack_scenario(10, 3)
+    steps = assert_valid_plan(doc, plan_doc(doc))
+    seq = [s["op"] for s in steps if s["op"] in ("pick", "place")]
+    assert seq == ["pick", "place"] * 3
+    # The gripper opens only after the placed module is locked to its neighbour.
+    for i, s in enumerate(steps):
+        if s["op"] == "place":
+            assert steps[i + 1]["op"] == "lock"
+            assert steps[i + 2] == {
+                "op": "unlock",
+                "a": ["worker", "tool"],
+                "b": [s["module"], steps[i + 2]["b"][1]],
+            }
+
+
+def test_no_pick_of_modules_already_at_goal() -> None:
+    doc = stack_scenario(10, 3)
+    doc["goal"].insert(0, {"module": "M4", "cell": [4, 0, 0], "orientation": [0, 0, 0]})
+    steps = assert_valid_plan(doc, plan_doc(doc))
+    assert "M4" not in [s["module"] for s in ops(steps, "pick")]
+
+
+def test_exchange_moves_a_neighbour_away_and_back() -> None:
+    doc = exchange_scenario()
+    steps = assert_valid_plan(doc, plan_doc(doc))
+    picks = [s["module"] for s in ops(steps, "pick")]
+    assert picks.count("M4") == 1 and picks.count("S1") == 1
+    helpers = [m for m in picks if m not in ("M4", "S1")]
+    assert len(helpers) == 2 and helpers[0] == helpers[1]  # moved away, then put back
+    final = parse_scenario(doc)
+    plan_goals(final.state, final.goals, FakeKinematics())
+    assert final.state.cell_of[helpers[0]] == final.state.home[helpers[0]][0]
+    assert check_invariants(final.state) == []
+
+
+def test_json_document_has_the_design_form() -> None:
+    doc = stack_scenario(10, 1)
+    out = plan_doc(doc)
+    j = json.loads(json.dumps(plan_document(doc["name"], out)))
+    assert j["schema"] == PLAN_SCHEMA
+    assert j["scenario"] == "stack-10-move-1"
+    assert set(j["planner"]) == {"time_ms", "expansions"}
+    kinds = [s["op"] for s in j["steps"]]
+    assert kinds == ["position_servicer", "pick", "unlock", "position_servicer", "place",
+                     "lock", "unlock"]  # fmt: skip
+    pick = j["steps"][1]
+    assert set(pick) == {"op", "arm", "module", "face", "joints"} and len(pick["joints"]) == 7
+    place = j["steps"][4]
+    assert set(place) == {"op", "arm", "module", "cell", "orientation", "joints"}
+    assert set(j["steps"][0]["pose"]) == {"cell", "offset", "orientation"}
+
+
+def test_planning_is_deterministic() -> None:
+    doc = stack_scenario(12, 6, True)
+    assert plan_doc(doc).steps == plan_doc(doc).steps
+
+
+@pytest.mark.parametrize("reverse", [False, True])
+def test_time_does_not_grow_with_the_satellite(reverse: bool) -> None:
+    def best(n: int) -> tuple[float, int]:
+        times = []
+        for _ in range(3):
+            sc = parse_scenario(stack_scenario(n, 6, reverse))
+            t0 = time.perf_counter()
+            out = plan_goals(sc.state, sc.goals, FakeKinematics())
+            times.append(time.perf_counter() - t0)
+            assert out.ok
+        return min(times), out.expansions
+
+    small, e_small = best(10)
+    large, e_large = best(1000)
+    assert abs(e_large - e_small) <= 2
+    assert large < 3 * small + 0.005
+
+
+def test_anchor_goal_gives_no_plan_with_reason() -> None:
+    sc = parse_scenario(stack_scenario(6, 1))
+    out = plan_goals(sc.state, (Goal("M0", (-1, 0, 0), 0),), FakeKinematics())
+    assert not out.ok and out.failure is not None and "anchor" in out.failure
+
+
+def test_goal_in_front_of_payload_gives_no_plan_with_reason() -> None:
+    doc = stack_scenario(6, 1)
+    doc["modules"][2]["payload"] = {"+z": "antenna"}
+    sc = parse_scenario(doc)
+    out = plan_goals(sc.state, (Goal("M5", (2, 0, 1), 0),), FakeKinematics())
+    assert not out.ok and out.failure is not None
+    assert "payload 'antenna' of M2" in out.failure
+
+
+def test_unreachable_goal_explains_the_blocking_precondition() -> None:
+    # M5 cannot go to a cell with nothing to lock to: the planner says so.
+    sc = parse_scenario(stack_scenario(6, 1))
+    out = plan_goals(sc.state, (Goal("M5", (2, 5, 0), 0),), FakeKinematics())
+    assert not out.ok and out.failure is not None
+    assert "nothing to lock to" in out.failure or "no interface to lock to" in out.failure
+    assert out.failure_path and out.failure_path[0] == "process_goal()"
+
+
+def test_exchange_plan_has_no_wasted_work() -> None:
+    doc = exchange_scenario()
+    steps = assert_valid_plan(doc, plan_doc(doc))
+    assert wasted_work(doc, steps) == []
+
+
+def test_workspace_queries_are_cached() -> None:
+    from executive.domain import CachedKinematics
+
+    fake = FakeKinematics()
+    kin = CachedKinematics(fake)
+    targets = (((3, 0, 0), 2),)
+    assert kin.poses_reaching(targets) == kin.poses_reaching(targets)
+    pose = kin.poses_reaching(targets)[0]
+    assert kin.reaches(pose, (3, 0, 0), 2) and kin.reaches(pose, (3, 0, 0), 2)
+    assert fake.calls["poses_reaching"] == 1 and fake.calls["reaches"] == 1
+
+
+def test_servicer_start_inside_the_client_is_refused() -> None:
+    doc = stack_scenario(6, 1)
+    doc["servicer"] = {"cell": [2, 0, 0], "offset": [0, 0, 0], "orientation": 0}
+    out = plan_doc(doc)
+    assert not out.ok and out.failure is not None and "servicer start pose" in out.failure
+
+
+@pytest.mark.parametrize("goal_module", ["M9", "M8"])
+def test_replanning_with_a_module_in_the_gripper(goal_module: str) -> None:
+    """A replan after a failed operator starts with the arm holding a module."""
+    from executive.domain.operators import Operators
+
+    sc = parse_scenario(stack_scenario(10, 1))
+    kin = FakeKinematics()
+    ops_ = Operators(kin)
+    st = sc.state
+    pose = kin.poses_reaching([((9, 0, 0), 2)])[0]
+    assert ops_.position_servicer(st, pose)
+    assert ops_.pick(st, "worker", "M9", "+y")
+    goals = (Goal(goal_module, (-1, 0, 0), 0),)
+    out = plan_goals(st, goals, kin)
+    assert out.ok, out.failure
+    assert st.taken() is None and check_invariants(st) == []
+    assert st.cell_of[goal_module] == (-1, 0, 0)
+    if goal_module == "M8":  # M9 was not in the goal: it is put down first
+        assert out.steps is not None and out.steps[0]["op"] in ("unlock", "position_servicer")

@@ -1,0 +1,113 @@
+"""WorldState: rotations, predicates, undo log, support tree, invariants."""
+
+from __future__ import annotations
+
+import itertools
+
+import pytest
+
+from executive.scenario import parse_scenario, stack_scenario
+from executive.world import (
+    FACE_NAMES,
+    ROTATION_COUNT,
+    WORKER_TOOL,
+    ServicerPose,
+    WorldState,
+    check_invariants,
+    rot_from_rpy,
+    rpy_of,
+    world_face,
+)
+from executive.world.geometry import ROTATIONS
+
+
+def test_24_rotations_and_canonical_rpy_round_trip() -> None:
+    assert ROTATION_COUNT == 24
+    assert len(set(ROTATIONS)) == 24
+    for r in range(24):
+        assert rot_from_rpy(list(rpy_of(r))) == r
+    for rpy in itertools.product((0, 90, 180, 270, -90, 360), repeat=3):
+        assert 0 <= rot_from_rpy(list(rpy)) < 24
+
+
+def test_rotation_convention_rz_ry_rx() -> None:
+    yaw90 = rot_from_rpy([0, 0, 90])
+    assert FACE_NAMES[world_face(yaw90, FACE_NAMES.index("+x"))] == "+y"
+    pitch90 = rot_from_rpy([0, 90, 0])
+    assert FACE_NAMES[world_face(pitch90, FACE_NAMES.index("+x"))] == "-z"
+    # Rz(90) Rx(90): local +y -> Rx: +z -> Rz: +z
+    r = rot_from_rpy([90, 0, 90])
+    assert FACE_NAMES[world_face(r, FACE_NAMES.index("+y"))] == "+z"
+
+
+@pytest.mark.parametrize("bad", [[45, 0, 0], [0, 0, 1], [0, 0], [0.0, 0, 90]])
+def test_rotation_rejects_non_multiples_of_90(bad: list[int]) -> None:
+    with pytest.raises(ValueError):
+        rot_from_rpy(bad)
+
+
+def test_pose_validates_offset_and_orientation() -> None:
+    with pytest.raises(ValueError):
+        ServicerPose((0, 0, 0), (2, 0, 0), 0)
+    with pytest.raises(ValueError):
+        ServicerPose((0, 0, 0), (0, 0, 0), 8)
+    assert ServicerPose((1, 2, 3), (0, 1, 0), 3).doubled() == (2, 5, 6)
+
+
+def _stack(n: int = 4) -> WorldState:
+    return parse_scenario(stack_scenario(n, 1)).state
+
+
+def test_predicates() -> None:
+    s = _stack()
+    assert s.occupied((2, 0, 0)) == "M2"
+    assert s.occupied((9, 9, 9)) is None
+    assert s.at("M3") == (3, 0, 0)
+    assert s.taken() is None
+    assert s.locked(("M0", "+x"), ("M1", "-x"))
+    assert s.empty_neighbours((1, 0, 0)) == 4
+    assert isinstance(s.occupant, dict)
+
+
+def test_undo_restores_everything() -> None:
+    s = _stack()
+    before = (dict(s.cell_of), dict(s.partner), dict(s.parent), s.pose, dict(s.moved))
+    m = s.mark()
+    s.add_lock(WORKER_TOOL, ("M3", "+y"))
+    assert s.remove_lock(("M3", "-x"), ("M2", "+x"))
+    s.move_module("M3", (-1, 0, 0), 0)
+    s.add_lock(("M3", "+x"), ("M0", "-x"))
+    assert s.remove_lock(WORKER_TOOL, ("M3", "+y"))
+    s.set_pose(ServicerPose((5, 5, 5)))
+    assert check_invariants(s) == []
+    s.undo_to(m)
+    assert (dict(s.cell_of), dict(s.partner), dict(s.parent), s.pose, dict(s.moved)) == before
+    assert check_invariants(s) == []
+
+
+def test_unlock_refuses_to_leave_modules_floating() -> None:
+    s = _stack()
+    assert not s.remove_lock(("M1", "+x"), ("M2", "-x"))
+    assert s.locked(("M1", "+x"), ("M2", "-x"))
+    s.add_lock(WORKER_TOOL, ("M2", "+y"))
+    assert s.remove_lock(("M1", "+x"), ("M2", "-x"))  # M2, M3 hang from the gripper now
+    assert not s.remove_lock(WORKER_TOOL, ("M2", "+y"))
+    assert check_invariants(s) == []
+
+
+def test_dependents_are_what_hangs_from_a_module() -> None:
+    s = _stack(5)
+    assert s.dependents("M4") == []
+    assert s.dependents("M2") == ["M3", "M4"]
+
+
+def test_check_invariants_reports_each_kind() -> None:
+    s = _stack()
+    s.partner.pop(("M1", "+x"))
+    s.partner.pop(("M2", "-x"))
+    msgs = check_invariants(s)
+    assert any("invariant 2" in m and "M2" in m for m in msgs)
+    s = _stack()
+    s.partner[("M0", "+y")] = ("M3", "-y")
+    s.partner[("M3", "-y")] = ("M0", "+y")
+    assert any("invariant 3" in m for m in check_invariants(s))
