@@ -24,18 +24,40 @@ def add_session_arguments(parser: argparse.ArgumentParser) -> None:
     """Adds the shared flags to a node's argument parser."""
     g = parser.add_argument_group("zenoh session")
     g.add_argument("--servicer", default="servicer1", help="servicer id (namespace oos/<id>)")
-    g.add_argument("--connect", action="append", default=[], metavar="ENDPOINT",
-                   help="endpoint to connect to, e.g. tcp/127.0.0.1:7447 (repeatable)")
-    g.add_argument("--listen", action="append", default=[], metavar="ENDPOINT",
-                   help="endpoint to listen on (repeatable)")
-    g.add_argument("--lease-ms", type=int, default=DEFAULT_LEASE_MS,
-                   help="transport lease: how long a silent peer counts as alive")
-    g.add_argument("--zenoh-config", default=None, metavar="FILE",
-                   help="a zenoh JSON5 config file to start from")
+    g.add_argument(
+        "--connect",
+        action="append",
+        default=[],
+        metavar="ENDPOINT",
+        help="endpoint to connect to, e.g. tcp/127.0.0.1:7447 (repeatable)",
+    )
+    g.add_argument(
+        "--listen",
+        action="append",
+        default=[],
+        metavar="ENDPOINT",
+        help="endpoint to listen on (repeatable)",
+    )
+    g.add_argument(
+        "--lease-ms",
+        type=int,
+        default=DEFAULT_LEASE_MS,
+        help="transport lease: how long a silent peer counts as alive",
+    )
+    g.add_argument(
+        "--zenoh-config",
+        default=None,
+        metavar="FILE",
+        help="a zenoh JSON5 config file to start from",
+    )
 
 
-def session_config(connect: Sequence[str] = (), listen: Sequence[str] = (),
-                   lease_ms: int = DEFAULT_LEASE_MS, config_file: str | None = None) -> zenoh.Config:
+def session_config(
+    connect: Sequence[str] = (),
+    listen: Sequence[str] = (),
+    lease_ms: int = DEFAULT_LEASE_MS,
+    config_file: str | None = None,
+) -> zenoh.Config:
     """A peer-mode config talking only to the given endpoints."""
     conf = zenoh.Config.from_file(config_file) if config_file else zenoh.Config()
     conf.insert_json5("mode", '"peer"')
@@ -45,8 +67,13 @@ def session_config(connect: Sequence[str] = (), listen: Sequence[str] = (),
     conf.insert_json5("listen/endpoints", json.dumps(list(listen)))
     conf.insert_json5("transport/link/tx/lease", str(lease_ms))
     conf.insert_json5("transport/link/tx/keep_alive", "4")
-    # Keep retrying a configured endpoint: a node may start before its peer.
+    # Keep retrying a configured endpoint (a node may start before its peer, a contact window
+    # may open), quickly: the default back-off grows to seconds and blurs a window's start.
     conf.insert_json5("connect/timeout_ms", "-1")
+    conf.insert_json5(
+        "connect/retry",
+        '{"period_init_ms": 100, "period_max_ms": 500, "period_increase_factor": 1.5}',
+    )
     conf.insert_json5("connect/exit_on_failure", "false")
     return conf
 

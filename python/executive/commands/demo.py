@@ -121,8 +121,8 @@ def run(args: argparse.Namespace) -> int:
         conf = session_config(connect=[endpoint(link_port)], lease_ms=LEASE_MS)
         watcher = GroundWatcher()
         with zenoh.open(conf) as session:
+            sub = session.declare_subscriber(keys.all_tm())  # subscribe first, then announce
             token = session.liveliness().declare_token(keys.alive("ground", "oos/servicer1"))
-            sub = session.declare_subscriber(keys.all_tm())
             ns = "oos/servicer1"
             goal_sent_at = time.time()
             schedule.write_text(

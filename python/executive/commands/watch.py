@@ -95,8 +95,10 @@ def watch(
     console = console or Console(stderr=False)
     start = time.monotonic()
     with zenoh.open(conf) as session:
-        token = session.liveliness().declare_token(keys.alive("ground", ns))
+        # Subscribe before announcing: the executive delivers buffered telemetry when it sees
+        # the token, so the subscription must reach it first.
         sub = session.declare_subscriber(keys.all_tm(ns))
+        token = session.liveliness().declare_token(keys.alive("ground", ns))
         bar = Progress(
             TextColumn("{task.description}"),
             BarColumn(),

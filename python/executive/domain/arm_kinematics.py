@@ -15,7 +15,7 @@ are not modelled (they move with it; checking that is motion planning, paper sec
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from functools import lru_cache
 
 import numpy as np
@@ -30,7 +30,12 @@ from kin_core.workspace import offset_index, offset_vector
 Target = tuple[Cell, Face]
 GRASPED_TAG = 1
 OTHER_TAG = 0
-Neighbourhood = tuple[tuple[Cell, str, int], ...]
+Neighbourhood = tuple[tuple[Cell, tuple[str, ...], int], ...]
+_MISSING = object()
+
+
+def _first(entry: tuple[Cell, tuple[str, ...], int]) -> Cell:
+    return entry[0]
 
 
 class ArmKinematics:
@@ -52,7 +57,7 @@ class ArmKinematics:
         r = self.arm.reach / self.edge + math.sqrt(3) / 2 + 0.5
         n = math.ceil(r)
         self._near_r2 = r * r
-        self._near = [
+        self._near = [  # in cell order (i, then j, then k)
             (i, j, k)
             for i in range(-n, n + 1)
             for j in range(-n, n + 1)
@@ -65,11 +70,24 @@ class ArmKinematics:
         self._confirmed: dict[tuple[object, ...], tuple[float, ...] | None] = {}
         self._fits: dict[tuple[object, ...], bool] = {}
         self._body_boxes: dict[tuple[Cell, int], list[Cell]] = {}
+        self._relative: dict[tuple[Target, ...], NDArray[np.int32]] = {}
+        self._body_at: dict[ServicerPose, tuple[Cell, ...]] = {}
+        self._bases: dict[int, tuple[NDArray[np.float64], NDArray[np.float64]]] = {}
 
     # -- the workspace model -------------------------------------------------------------
     def poses_reaching(self, targets: Sequence[Target]) -> Sequence[ServicerPose]:
-        """Poses reaching every target per the workspace model, best rated first."""
-        return _LazyPoses(self.model.poses_reaching_all([(c, f) for c, f in targets]))
+        """Poses reaching every target per the workspace model, best rated first.
+
+        The model is the same at every cell and its ranking (quality, pose kind, cell
+        order) is unchanged by a shift, so answers are kept per target set relative to its
+        first cell and shifted back: a plan asks about the same few shapes again and again.
+        """
+        c0 = targets[0][0]
+        rel = tuple(((c[0] - c0[0], c[1] - c0[1], c[2] - c0[2]), f) for c, f in targets)
+        rows = self._relative.get(rel)
+        if rows is None:
+            rows = self._relative[rel] = self.model.poses_reaching_all(list(rel))[0]
+        return _LazyPoses(rows, c0)
 
     def reaches(self, pose: ServicerPose, cell: Cell, face: Face) -> bool:
         """Workspace-model lookup for one target."""
@@ -81,30 +99,41 @@ class ArmKinematics:
     def confirm(
         self, state: WorldState, pose: ServicerPose, cell: Cell, face: Face, held: str | None
     ) -> tuple[float, ...] | None:
-        """IK + collision for grasping `face` of the module at `cell` from `pose`; the joints."""
-        near = self._neighbourhood(state, pose, exclude=held)
-        key = (pose, cell, face, held is not None, near)
-        if key in self._confirmed:
-            return self._confirmed[key]
-        base = _base(pose, self.edge)
-        scene = self._scene(state, near, grasped_cell=cell)
-        target = _base_inverse(pose, self.edge) @ kin_core.face_target(cell, face, self.edge)
+        """IK + collision for grasping `face` of the module at `cell` from `pose`; the joints.
+
+        The problem is posed in a frame at the pose's cell (integer offsets, so two
+        problems that differ by a whole-cell shift are bit-identical), and memoised on what
+        it depends on: the pose class, the target relative to the base cell, and the
+        modules near the base (relative cell, face kinds, rotation).
+        """
+        c = pose.cell
+        d = (cell[0] - c[0], cell[1] - c[1], cell[2] - c[2])
+        near = self._neighbourhood(state, c, exclude=held)
+        key = (pose.offset, pose.orientation, d, face, held is not None, near)
+        got = self._confirmed.get(key, _MISSING)
+        if got is not _MISSING:
+            return got  # type: ignore[return-value]
         kind = 8 * offset_index(pose.offset) + pose.orientation
-        d = (cell[0] - pose.cell[0], cell[1] - pose.cell[1], cell[2] - pose.cell[2])
+        base, base_inverse = self._local_base(kind)
+        scene = self._scene(near, grasped=d)
+        target = base_inverse @ kin_core.face_target(d, face, self.edge)
         seed = self.model.seed_joints(kind, d, face)
         if seed is None:
             seed = self.seed
         else:  # start where the build found it, with the roll it found (roll is free)
             target = _with_roll_of(target, self.arm.forward(seed))
         result = self.ik.solve_in_scene(target, seed, scene, base, GRASPED_TAG)
-        joints = tuple(float(q) for q in result.q) if result.success else None
+        joints = tuple(result.q.tolist()) if result.success else None
         self._confirmed[key] = joints
         return joints
 
     def servicer_fits(self, state: WorldState, pose: ServicerPose) -> bool:
         """The servicer body at `pose` overlaps no module."""
-        cells = self._body_cells(pose)
-        occupied = tuple((c, state.occupant[c]) for c in cells if c in state.occupant)
+        cells = self._body_at.get(pose)
+        if cells is None:
+            cells = self._body_at[pose] = tuple(self._body_cells(pose))
+        occupant = state.occupant
+        occupied = tuple((c, occupant[c]) for c in cells if c in occupant)
         if not occupied:
             return True
         key = (pose, occupied)
@@ -115,45 +144,56 @@ class ArmKinematics:
             self._fits[key] = not scene.body_collides(_base(pose, self.edge))
         return self._fits[key]
 
-    def _neighbourhood(
-        self, state: WorldState, pose: ServicerPose, exclude: str | None
-    ) -> Neighbourhood:
-        """The modules (cell, id, rotation) that the arm at `pose` could touch, in cell order."""
-        c = pose.cell
+    def _local_base(self, kind: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The base frame of pose class `kind` at cell (0, 0, 0), and its inverse."""
+        got = self._bases.get(kind)
+        if got is None:
+            base = np.asarray(
+                kin_core.base_transform((0, 0, 0), kind // 8, kind % 8, self.edge), dtype=float
+            )
+            got = self._bases[kind] = (base, np.asarray(np.linalg.inv(base), dtype=float))
+        return got
+
+    def _neighbourhood(self, state: WorldState, c: Cell, exclude: str | None) -> Neighbourhood:
+        """The modules that the arm based at cell `c` could touch, as (cell - c, face kinds,
+        rotation), in cell order."""
         occupant = state.occupant
-        out: list[tuple[Cell, str, int]] = []
+        specs = state.specs
+        rot_of = state.rot_of
+        out: list[tuple[Cell, tuple[str, ...], int]] = []
         if len(occupant) < len(self._near):  # a small client: look at its modules
             r2 = self._near_r2
-            for cell in sorted(occupant):
-                m = occupant[cell]
-                d = (cell[0] - c[0], cell[1] - c[1], cell[2] - c[2])
-                if m != exclude and d[0] * d[0] + d[1] * d[1] + d[2] * d[2] <= r2:
-                    out.append((cell, m, state.rot_of[m]))
+            cx, cy, cz = c
+            for cell, m in occupant.items():
+                dx, dy, dz = cell[0] - cx, cell[1] - cy, cell[2] - cz
+                if dx * dx + dy * dy + dz * dz <= r2 and m != exclude:
+                    out.append(((dx, dy, dz), specs[m].faces, rot_of[m]))
+            out.sort(key=_first)
             return tuple(out)
-        for d in self._near:  # a large one: look at the cells near the arm
-            cell = (c[0] + d[0], c[1] + d[1], c[2] + d[2])
-            found = occupant.get(cell)
+        cx, cy, cz = c
+        for d in self._near:  # a large one: look at the cells near the arm, in cell order
+            found = occupant.get((cx + d[0], cy + d[1], cz + d[2]))
             if found is not None and found != exclude:
-                out.append((cell, found, state.rot_of[found]))
-        return tuple(sorted(out))
+                out.append((d, specs[found].faces, rot_of[found]))
+        return tuple(out)
 
-    def _scene(
-        self, state: WorldState, near: Neighbourhood, grasped_cell: Cell
-    ) -> kin_core.CollisionScene:
+    def _scene(self, near: Neighbourhood, grasped: Cell) -> kin_core.CollisionScene:
+        """The collision scene of `near` (cells relative to the base cell); the module at
+        `grasped` (or, if none is there, the carried one placed there) may touch the tool."""
         scene = kin_core.CollisionScene(self.arm)
         size = [self.edge] * 3
         grasped_present = False
-        for cell, m, rot in near:
-            tag = GRASPED_TAG if cell == grasped_cell else OTHER_TAG
+        for cell, faces, rot in near:
+            tag = GRASPED_TAG if cell == grasped else OTHER_TAG
             grasped_present |= tag == GRASPED_TAG
             scene.add_box(self._centre(cell), size, tag)
-            for local, kind in enumerate(state.specs[m].faces):
+            for local, kind in enumerate(faces):
                 if kind != INTERFACE:
-                    d = FACE_VECTORS[world_face(rot, local)]
-                    front = (cell[0] + d[0], cell[1] + d[1], cell[2] + d[2])
+                    v = FACE_VECTORS[world_face(rot, local)]
+                    front = (cell[0] + v[0], cell[1] + v[1], cell[2] + v[2])
                     scene.add_box(self._centre(front), size, kin_core.NO_TAG)
         if not grasped_present:  # place: the carried module, at its target
-            scene.add_box(self._centre(grasped_cell), size, GRASPED_TAG)
+            scene.add_box(self._centre(grasped), size, GRASPED_TAG)
         return scene
 
     def _centre(self, cell: Cell) -> list[float]:
@@ -190,11 +230,13 @@ def _with_roll_of(target: NDArray[np.float64], reached: NDArray[np.float64]) -> 
 
 
 class _LazyPoses(Sequence[ServicerPose]):
-    """The model's ranked candidates, turned into ServicerPose only when looked at: the
-    heuristics read a few of the first, of sets that can hold thousands."""
+    """The model's ranked candidates (rows relative to `origin`), turned into ServicerPose
+    only when looked at: the heuristics read a few of the first, of sets that can hold
+    thousands."""
 
-    def __init__(self, found: tuple[NDArray[np.int32], NDArray[np.float32]]) -> None:
-        self._rows = found[0].tolist()
+    def __init__(self, rows: NDArray[np.int32], origin: Cell) -> None:
+        self._rows = rows
+        self._origin = origin
         self._made: dict[int, ServicerPose] = {}
 
     def __len__(self) -> int:
@@ -203,10 +245,18 @@ class _LazyPoses(Sequence[ServicerPose]):
     def __getitem__(self, i: int) -> ServicerPose:  # type: ignore[override]
         if i < 0:
             i += len(self._rows)
-        if i not in self._made:
-            x, y, z, o, n = self._rows[i]
-            self._made[i] = _pose((x, y, z), o, n)
-        return self._made[i]
+        made = self._made.get(i)
+        if made is None:
+            if not 0 <= i < len(self._rows):
+                raise IndexError(i)
+            x, y, z, o, n = self._rows[i].tolist()
+            c = self._origin
+            made = self._made[i] = _pose((x + c[0], y + c[1], z + c[2]), o, n)
+        return made
+
+    def __iter__(self) -> Iterator[ServicerPose]:
+        for i in range(len(self._rows)):
+            yield self[i]
 
 
 def _pose(cell: Cell, offset: int, orientation: int) -> ServicerPose:
@@ -217,13 +267,6 @@ def _pose(cell: Cell, offset: int, orientation: int) -> ServicerPose:
 def _base_cached(pose: ServicerPose, edge: float) -> bytes:
     m = kin_core.base_transform(pose.cell, offset_index(pose.offset), pose.orientation, edge)
     return m.tobytes()
-
-
-@lru_cache(maxsize=65536)
-def _base_inverse(pose: ServicerPose, edge: float) -> NDArray[np.float64]:
-    """The inverse of the base frame, for expressing targets in the base frame."""
-    inverse: NDArray[np.float64] = np.asarray(np.linalg.inv(_base(pose, edge)), dtype=np.float64)
-    return inverse
 
 
 def _base(pose: ServicerPose, edge: float) -> NDArray[np.float64]:

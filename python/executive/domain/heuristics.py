@@ -6,8 +6,9 @@ engine as `Options`, so backtracking walks down the ranking.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
+from itertools import islice
 
 from executive.domain.kinematics import Kinematics, Target
 from executive.scenario.goals import Goal
@@ -56,6 +57,15 @@ def get_servicer_position(
     fails IK + collision are dropped; if the longest set has none left, shorter prefixes
     are tried.
     """
+    return list(islice(servicer_positions(state, kin, targets, held), limit))
+
+
+def servicer_positions(
+    state: WorldState, kin: Kinematics, targets: Sequence[Target], held: str | None
+) -> Iterator[ServicerPose]:
+    """`get_servicer_position` as a lazy stream: each pose is confirmed (IK + collision)
+    only when it is asked for, so candidates that backtracking never reaches cost nothing.
+    The state must be the same whenever the stream advances (the engine restores it)."""
     sets: list[Sequence[ServicerPose]] = []
     for n in range(1, len(targets) + 1):
         got = kin.poses_reaching(targets[:n])
@@ -63,18 +73,17 @@ def get_servicer_position(
             break
         sets.append(got)
     cell, face = targets[0]
-    out: list[ServicerPose] = []
+    here = state.pose
+    out: set[ServicerPose] = set()
     for poses in reversed(sets):
         for p in poses:
-            if len(out) >= limit:
-                return out
-            if p in out or p == state.pose or not kin.servicer_fits(state, p):
+            if p in out or p == here or not kin.servicer_fits(state, p):
                 continue
             if kin.confirm(state, p, cell, face, held) is not None:
-                out.append(p)
+                out.add(p)
+                yield p
         if out:
-            return out
-    return out
+            return
 
 
 _DEPTHS = (5, 10, 20)

@@ -21,11 +21,13 @@ decision sees the state the previous clearing left.
 
 from __future__ import annotations
 
+from itertools import islice
+
 from executive.domain.heuristics import (
     PlanContext,
     get_place_position,
-    get_servicer_position,
     place_problem,
+    servicer_positions,
 )
 from executive.domain.kinematics import Target
 from executive.domain.operators import ARM, Operators
@@ -432,10 +434,16 @@ class Methods:
             self.kin.confirm(state, state.pose, cell, face, held) is not None
         ):
             return []
-        poses = get_servicer_position(state, self.kin, targets, held, self.ctx.max_options)
-        if not poses:
+        # Get Servicer Position, lazily: the first pose now, the others (each confirmed by
+        # IK + collision, up to max_options in all) only if backtracking asks for them.
+        poses = servicer_positions(state, self.kin, targets, held)
+        first = next(poses, None)
+        if first is None:
             return Failure(f"no servicer pose reaches face {FACE_NAMES[face]} at {list(cell)}")
-        return Options(tuple([("position_servicer", p)] for p in poses))
+        rest = islice(poses, self.ctx.max_options - 1)
+        return Options(
+            ([("position_servicer", first)],), lambda: ([("position_servicer", p)] for p in rest)
+        )
 
 
 def _ring(cell: Cell) -> tuple[Cell, ...]:

@@ -60,9 +60,15 @@ class Success:
 
 @dataclass(frozen=True)
 class Options:
-    """Alternative decompositions of one task, best first."""
+    """Alternative decompositions of one task, best first.
+
+    `more`, if given, produces further alternatives after `choices`, only when the engine
+    backtracks to them; it runs in the state the method saw (the engine restores it first),
+    so a heuristic can defer expensive checks of candidates that may never be tried.
+    """
 
     choices: tuple[list[Task], ...]
+    more: Callable[[], Iterator[list[Task]]] | None = None
 
 
 Operator = Callable[..., Success | Failure]
@@ -184,9 +190,14 @@ class _Search:
             if isinstance(got, Failure):
                 self.fail(node, got.reason)
             elif isinstance(got, Options):
+                i = -1
                 for i, sub in enumerate(got.choices):
                     yield f"{m.__name__}#{i}", sub
-                if not got.choices:
+                if got.more is not None:
+                    for sub in got.more():
+                        i += 1
+                        yield f"{m.__name__}#{i}", sub
+                if i < 0:
                     self.fail(node, f"{m.__name__}: no alternatives")
             else:
                 yield m.__name__, got

@@ -1,0 +1,337 @@
+"""The executive, the arm stub and the link simulator as separate processes over real Zenoh.
+
+Each test starts its own nodes on free loopback ports (short leases, a fast arm), talks to
+the executive as a ground station would, and stops every process at the end, however the
+test ends.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import time
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+
+import pytest
+import yaml
+import zenoh
+
+import msgs
+from executive.commands.ground import send
+from executive.commands.processes import Nodes, endpoint, free_port, running_nodes, wait_for
+from executive.commands.watch import GroundWatcher
+from executive.scenario.loader import load_scenario
+from executive.world.geometry import rpy_of
+from msgs import keys
+from msgs.session import session_config
+
+ROOT = Path(__file__).resolve().parents[3]
+NS = "oos/servicer1"
+LEASE = 500
+EXCHANGE = ROOT / "data" / "scenarios" / "exchange-plate-3x3.yaml"
+STACK = ROOT / "data" / "scenarios" / "stack-10-move-3.yaml"
+
+
+@pytest.fixture(scope="module")
+def cache_env(tmp_path_factory: pytest.TempPathFactory) -> dict[str, str]:
+    """A workspace cache built once, shared by every child process."""
+    import kin_core
+    from kin_core import workspace
+
+    cache = tmp_path_factory.mktemp("cache")
+    workspace.load_or_build(
+        kin_core.load_arm(ROOT / "data/arms/lwr4.yaml"), cache / "workspace.sqlite"
+    )
+    return {"OOS_CACHE_DIR": str(cache)}
+
+
+@dataclass
+class Station:
+    """A ground station session (connected to `port`) that collects telemetry."""
+
+    session: zenoh.Session
+    sub: zenoh.Subscriber[zenoh.Handler[zenoh.Sample]]
+    watcher: GroundWatcher
+    token: zenoh.LivelinessToken  # held: the executive buffers telemetry while it is gone
+
+    def drain(self) -> None:
+        while (s := self.sub.try_recv()) is not None:
+            self.watcher.take(str(s.key_expr), s.payload.to_bytes())
+
+    def until(self, predicate: object, timeout: float) -> bool:
+        assert callable(predicate)
+        return wait_for(lambda: (self.drain(), predicate())[1], timeout)
+
+    def state(self) -> str | None:
+        return None if self.watcher.status is None else str(self.watcher.status.state)
+
+    def raw_tc(self, payload: bytes) -> msgs.Ack:
+        for reply in self.session.get(keys.tc(NS), payload=payload, timeout=10):
+            if reply.ok is not None:
+                return msgs.decode(reply.ok.payload.to_bytes(), msgs.Ack)
+        raise AssertionError("no reply to the telecommand")
+
+
+@pytest.fixture
+def station_at() -> Iterator[object]:
+    opened: list[zenoh.Session] = []
+
+    def open_at(port: int) -> Station:
+        session = zenoh.open(session_config(connect=[endpoint(port)], lease_ms=LEASE))
+        opened.append(session)
+        # Subscribe before announcing: the executive flushes its buffer when it sees the
+        # token, and the subscription must already be known to it by then.
+        sub = session.declare_subscriber(keys.all_tm(NS))
+        token = session.liveliness().declare_token(keys.alive("ground", NS))
+        return Station(session, sub, GroundWatcher(), token)
+
+    yield open_at
+    for s in opened:
+        s.close()
+
+
+def goal(path: Path, goal_id: str = "g1") -> msgs.Goal:
+    sc = load_scenario(path)
+    placements = tuple(
+        msgs.Placement(module=g.module, cell=g.cell, orientation=rpy_of(g.rot)) for g in sc.goals
+    )
+    return msgs.Goal(id=goal_id, placements=placements)
+
+
+def start_exec(
+    nodes: Nodes, port: int, scenario: Path, env: dict[str, str], db: Path, name: str = "exec"
+) -> None:
+    nodes.start(
+        name,
+        [
+            "exec",
+            "--scenario",
+            str(scenario),
+            "--listen",
+            endpoint(port),
+            "--state-db",
+            str(db),
+            "--lease-ms",
+            str(LEASE),
+            "--step-timeout",
+            "10",
+        ],
+        env,
+    )
+
+
+def start_sim(
+    nodes: Nodes, port: int, scenario: Path, env: dict[str, str], report: Path, *extra: str
+) -> None:
+    nodes.start(
+        "sim",
+        [
+            "sim",
+            "--scenario",
+            str(scenario),
+            "--connect",
+            endpoint(port),
+            "--speed",
+            "20",
+            "--lease-ms",
+            str(LEASE),
+            "--report",
+            str(report),
+            *extra,
+        ],
+        env,
+    )
+
+
+def arm_up(st: Station) -> bool:
+    return (
+        st.watcher.status is not None
+        and st.watcher.status.links.get("arm-worker") == msgs.LinkState.UP
+    )
+
+
+def final_report(path: Path) -> dict[str, object]:
+    data: dict[str, object] = json.loads(path.read_text())
+    return data
+
+
+def truth_equals_model(st: Station, report: dict[str, object]) -> bool:
+    world = report["world"]
+    assert isinstance(world, dict)
+    model = msgs.encode(st.watcher.worlds[-1].world.modules) if st.watcher.worlds else b""
+    import msgspec
+
+    return model == msgspec.json.encode(msgspec.convert(world, msgs.WorldSnapshot).modules)
+
+
+def test_goal_reached_truth_equals_model_and_no_invariant_broken(
+    tmp_path: Path, cache_env: dict[str, str], station_at: object
+) -> None:
+    assert callable(station_at)
+    port = free_port()
+    with running_nodes(tmp_path / "logs") as nodes:
+        start_exec(nodes, port, EXCHANGE, cache_env, tmp_path / "exec.sqlite")
+        start_sim(nodes, port, EXCHANGE, cache_env, tmp_path / "report.json")
+        st = station_at(port)
+        assert st.until(lambda: arm_up(st), 60), nodes.log("exec") + nodes.log("sim")
+        assert send(st.session, NS, goal(EXCHANGE)).code == msgs.ReplyCode.OK
+        assert st.until(st.watcher.finished, 90), nodes.log("exec")
+        assert st.state() == "done"
+        assert st.until(lambda: st.watcher.worlds and not st.watcher.gaps(), 5)
+    report = final_report(tmp_path / "report.json")
+    assert report["violations"] == []
+    assert truth_equals_model(st, report)
+
+
+def test_injected_failure_replans_and_reaches_the_goal(
+    tmp_path: Path, cache_env: dict[str, str], station_at: object
+) -> None:
+    assert callable(station_at)
+    port = free_port()
+    with running_nodes(tmp_path / "logs") as nodes:
+        start_exec(nodes, port, STACK, cache_env, tmp_path / "exec.sqlite")
+        start_sim(
+            nodes, port, STACK, cache_env, tmp_path / "report.json", "--fail", "3:EXECUTION_ERROR"
+        )
+        st = station_at(port)
+        assert st.until(lambda: arm_up(st), 60)
+        assert send(st.session, NS, goal(STACK)).code == msgs.ReplyCode.OK
+        assert st.until(st.watcher.finished, 90), nodes.log("exec")
+    kinds = [e.kind for e in st.watcher.events]
+    assert "step_failed" in kinds and "replan" in kinds
+    assert st.state() == "done" and st.watcher.status is not None and st.watcher.status.replans >= 1
+    assert truth_equals_model(st, final_report(tmp_path / "report.json"))
+
+
+def test_arm_link_drop_waits_then_completes(
+    tmp_path: Path, cache_env: dict[str, str], station_at: object
+) -> None:
+    assert callable(station_at)
+    port = free_port()
+    states: list[str] = []
+    with running_nodes(tmp_path / "logs") as nodes:
+        start_exec(nodes, port, STACK, cache_env, tmp_path / "exec.sqlite")
+        start_sim(nodes, port, STACK, cache_env, tmp_path / "report.json", "--drop-link", "4:3")
+        st = station_at(port)
+        assert st.until(lambda: arm_up(st), 60)
+        assert send(st.session, NS, goal(STACK)).code == msgs.ReplyCode.OK
+
+        def seen_all() -> bool:
+            if st.watcher.status is not None:
+                states.append(str(st.watcher.status.state))
+            return st.watcher.finished()
+
+        assert st.until(seen_all, 90), nodes.log("exec") + nodes.log("sim")
+    assert "waiting_link" in states
+    assert st.state() == "done"
+    assert truth_equals_model(st, final_report(tmp_path / "report.json"))
+
+
+def test_killed_executive_resumes_without_repeating_or_skipping(
+    tmp_path: Path, cache_env: dict[str, str], station_at: object
+) -> None:
+    assert callable(station_at)
+    port = free_port()
+    db = tmp_path / "exec.sqlite"
+    with running_nodes(tmp_path / "logs") as nodes:
+        start_exec(nodes, port, STACK, cache_env, db)
+        start_sim(nodes, port, STACK, cache_env, tmp_path / "report.json")
+        st = station_at(port)
+        assert st.until(lambda: arm_up(st), 60)
+        assert send(st.session, NS, goal(STACK)).code == msgs.ReplyCode.OK
+        assert st.until(
+            lambda: st.watcher.status is not None and st.watcher.status.step_index >= 6, 60
+        )
+        child = nodes.children["exec"]
+        os.killpg(child.pid, signal.SIGKILL)  # no goodbye: the state file is all that is left
+        child.wait(10)
+        nodes.children.pop("exec")
+        st2 = station_at(port)  # listening before the new executive says anything
+        start_exec(nodes, port, STACK, cache_env, db, name="exec2")
+        assert st2.until(st2.watcher.finished, 90), nodes.log("exec2")
+    assert st2.state() == "done"
+    report = final_report(tmp_path / "report.json")
+    executed = report["executed"]
+    assert isinstance(executed, list)
+    assert len(executed) == len(set(executed))  # nothing ran twice
+    assert "resumed_after_restart" in [e.kind for e in st2.watcher.events]
+    assert truth_equals_model(st2, report)
+
+
+def test_ground_blackout_loses_no_telemetry(
+    tmp_path: Path, cache_env: dict[str, str], station_at: object
+) -> None:
+    assert callable(station_at)
+    port, link_port = free_port(), free_port()
+    schedule = tmp_path / "contact.yaml"
+    schedule.write_text(yaml.safe_dump({"blackouts": [{"start": 8.0, "duration": 3.0}]}))
+    with running_nodes(tmp_path / "logs") as nodes:
+        nodes.start(
+            "link",
+            [
+                "link",
+                "--listen",
+                str(link_port),
+                "--target",
+                f"127.0.0.1:{port}",
+                "--schedule",
+                str(schedule),
+            ],
+        )
+        start_exec(nodes, port, STACK, cache_env, tmp_path / "exec.sqlite")
+        nodes.start(
+            "sim",
+            [
+                "sim",
+                "--scenario",
+                str(STACK),
+                "--connect",
+                endpoint(port),
+                "--speed",
+                "1.5",
+                "--lease-ms",
+                str(LEASE),
+                "--report",
+                str(tmp_path / "report.json"),
+            ],
+            cache_env,
+        )
+        ground = station_at(link_port)  # the only ground station, behind the link
+        assert ground.until(lambda: arm_up(ground), 60), nodes.log("exec") + nodes.log("link")
+        assert send(ground.session, NS, goal(STACK)).code == msgs.ReplyCode.OK
+        assert ground.until(ground.watcher.finished, 90), nodes.log("exec") + nodes.log("link")
+        assert ground.until(lambda: not ground.watcher.gaps(), 10)
+    kinds = [e.message for e in ground.watcher.events if e.kind == "link_lost"]
+    assert any(k.startswith("ground") for k in kinds)  # the blackout really happened
+    first = min(ground.watcher.seen)
+    assert ground.watcher.gaps() == []
+    assert max(ground.watcher.seen) - first + 1 == len(ground.watcher.seen)
+
+
+def test_bad_telecommands_get_codes_and_the_executive_keeps_serving(
+    tmp_path: Path, cache_env: dict[str, str], station_at: object
+) -> None:
+    assert callable(station_at)
+    port = free_port()
+    with running_nodes(tmp_path / "logs") as nodes:
+        start_exec(nodes, port, STACK, cache_env, tmp_path / "exec.sqlite")
+        st = station_at(port)
+        assert st.until(lambda: st.watcher.status is not None, 60), nodes.log("exec")
+        C = msgs.ReplyCode
+        assert st.raw_tc(b"not json").code == C.FORMAT_ERROR
+        assert (
+            st.raw_tc(b'{"schema": "oos.tc/1", "kind": "launch", "id": "x"}').code == C.FORMAT_ERROR
+        )
+        bad_angle = b'{"schema":"oos.tc/1","kind":"goal","id":"g","placements":[{"module":"M9","cell":[1,2,3],"orientation":[45,0,0]}]}'
+        assert st.raw_tc(bad_angle).code == C.VALIDATION_ERROR
+        unknown = msgs.Goal(id="g2", placements=(msgs.Placement(module="M42", cell=(5, 5, 5)),))
+        ack = send(st.session, NS, unknown)
+        assert ack.code == C.VALIDATION_ERROR and "M42" in ack.message
+        assert send(st.session, NS, msgs.Resume(id="r1")).code == C.INFEASIBLE
+        # Still serving: a good goal is accepted (no arm: it waits for the link).
+        assert send(st.session, NS, goal(STACK, "g3")).code == C.OK
+        assert st.until(lambda: st.state() == "waiting_link", 10)
+        assert nodes.children["exec"].poll() is None
