@@ -393,13 +393,13 @@ class ExecutiveCore:
             step=step_message(p.plan[p.index]),
         )
         p.pending = msgspec.to_builtins(cmd)
+        out.append(Dispatch(cmd))  # first: "step_started" then means "sent"
         self._event(
             out,
             now,
             msgs.EventKind.STEP_STARTED,
             f"{cmd.id}: step {p.index + 1}/{len(p.plan)} {p.plan[p.index]['op']}",
         )
-        out.append(Dispatch(cmd))
         self._status(out, now)
 
     # -- telemetry -----------------------------------------------------------------------

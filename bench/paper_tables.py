@@ -1,0 +1,249 @@
+"""The paper's Tables 1 and 2 (section 7) with the real kinematics, beside the paper's figures.
+
+A stack of N modules; the k at the far end move to the other end, in the same order
+(Table 1) or the reversed order (Table 2, which forces temporary places). Each cell is the
+median planning time in ms over `--repeats` runs of `plan_goals` with a fresh
+`ArmKinematics` (the KUKA LWR 4+ workspace model, KDL IK and FCL collision of kin_core), so
+no kinematic cache carries over from one run to the next; the workspace model itself is
+loaded (or built) once. The time is wall time around `plan_goals`, kinematics included;
+parsing the scenario and building the adapter are not timed.
+
+Beyond the paper: N = 100 and 1000 with k = 9 (ratio to N = 10, which should stay <= 1.5)
+and k = 25, 50 at N = 100 (growth with the number of modules moved). Every plan is checked
+by the independent validator of tests/executive/plan_validator.py (workspace-model reach
+and servicer body included) or, if that is not importable, replayed with `apply_step`; the
+repeats of one cell must give the same plan (determinism).
+
+Run: .venv/bin/python bench/paper_tables.py [--json] [--repeats R] [--db PATH]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import statistics
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import kin_core
+from executive.domain.arm_kinematics import ArmKinematics
+from executive.domain.operators import Operators
+from executive.domain.planner import plan_goals
+from executive.domain.steps import apply_step, step_message
+from executive.scenario.loader import parse_scenario
+from executive.scenario.writer import stack_scenario
+from executive.world.pose import ServicerPose
+from kin_core import workspace
+
+ROOT = Path(__file__).resolve().parent.parent
+BLOCKS = (10, 12, 14, 16, 20)
+MOVES = (1, 3, 6, 9)
+PAPER: dict[bool, dict[int, list[float]]] = {
+    False: {
+        10: [2.34, 6.73, 14.01, 21.96],
+        12: [2.19, 6.79, 14.01, 21.96],
+        14: [2.21, 6.75, 14.08, 21.87],
+        16: [2.23, 6.79, 14.16, 22.05],
+        20: [2.29, 7.01, 14.57, 22.61],
+    },
+    True: {
+        10: [2.14, 14.78, 75.67, 21425.14],
+        12: [2.01, 14.48, 89.27, 1411.93],
+        14: [2.04, 14.31, 84.41, 1398.97],
+        16: [2.09, 13.58, 77.76, 1409.27],
+        20: [2.14, 14.82, 83.93, 1428.91],
+    },
+}
+LARGE = (100, 1000)
+MANY_MOVES = (25, 50)
+
+Validator = Callable[[dict[str, Any], list[dict[str, Any]]], list[str]]
+
+
+def _validator(kin: ArmKinematics) -> tuple[str, Validator]:
+    """The independent validator over the workspace model, else a replay with apply_step."""
+    sys.path.insert(0, str(ROOT / "tests" / "executive"))
+    try:
+        from plan_validator import FACES, validate_plan
+    except ImportError:
+        return "apply_step replay", _replay
+    finally:
+        sys.path.pop(0)
+    face_of = {v: i for i, v in enumerate(FACES.values())}
+
+    def pose(p: dict[str, Any]) -> ServicerPose:
+        return ServicerPose(tuple(p["cell"]), tuple(p.get("offset", [0, 0, 0])), p["orientation"])
+
+    def check(doc: dict[str, Any], steps: list[dict[str, Any]]) -> list[str]:
+        return validate_plan(
+            doc,
+            steps,
+            reaches=lambda p, cell, d: kin.reaches(pose(p), cell, face_of[d]),
+            body_cells=lambda p: kin._body_cells(pose(p)),
+        )
+
+    return "tests/executive/plan_validator.py", check
+
+
+def _replay(doc: dict[str, Any], steps: list[dict[str, Any]]) -> list[str]:
+    """Replays the plan with the operators (no kinematics) and checks the goals."""
+    sc = parse_scenario(doc)
+    ops = Operators(_Permissive())
+    for i, s in enumerate(steps):
+        got = apply_step(ops, sc.state, step_message(s))
+        if not got:
+            return [f"step {i} {s['op']}: {getattr(got, 'reason', got)}"]
+    return [f"goal not met: {g.module}" for g in sc.goals if sc.state.cell_of[g.module] != g.cell]
+
+
+class _Permissive:
+    """Kinematics that accept everything: the replay checks the symbolic rules only."""
+
+    def poses_reaching(self, targets: Any) -> list[ServicerPose]:
+        return []
+
+    def reaches(self, pose: Any, cell: Any, face: Any) -> bool:
+        return True
+
+    def confirm(self, state: Any, pose: Any, cell: Any, face: Any, held: Any) -> tuple[float, ...]:
+        return (0.0,) * 7
+
+    def servicer_fits(self, state: Any, pose: Any) -> bool:
+        return True
+
+
+def run_cell(
+    arm: kin_core.ArmFile,
+    model: kin_core.WorkspaceModel,
+    blocks: int,
+    move: int,
+    reverse: bool,
+    repeats: int,
+    validate: Validator,
+) -> dict[str, Any]:
+    """`repeats` timed plans of one scenario; the median and the plan's shape."""
+    doc = stack_scenario(blocks, move, reverse)
+    times: list[float] = []
+    first: list[dict[str, Any]] | None = None
+    expansions = 0
+    for _ in range(repeats):
+        sc = parse_scenario(doc, f"<{doc['name']}>")
+        kin = ArmKinematics(arm, model)
+        t0 = time.perf_counter()
+        out = plan_goals(sc.state, sc.goals, kin)
+        times.append((time.perf_counter() - t0) * 1e3)
+        if out.steps is None:
+            return {"scenario": doc["name"], "blocks": blocks, "move": move,
+                    "reversed": reverse, "median_ms": times[-1], "min_ms": times[-1],
+                    "expansions": out.expansions, "steps": 0, "picks": 0,
+                    "failure": out.failure}  # fmt: skip
+        if first is None:
+            first, expansions = out.steps, out.expansions
+        elif out.steps != first:
+            raise SystemExit(f"{doc['name']}: the repeats gave different plans")
+    assert first is not None
+    errors = validate(doc, first)
+    if errors:
+        raise SystemExit(f"{doc['name']}: invalid plan: {errors[:3]}")
+    return {
+        "scenario": doc["name"],
+        "blocks": blocks,
+        "move": move,
+        "reversed": reverse,
+        "median_ms": statistics.median(times),
+        "min_ms": min(times),
+        "expansions": expansions,
+        "steps": len(first),
+        "picks": sum(1 for s in first if s["op"] == "pick"),
+    }
+
+
+def _table(title: str, rows: dict[tuple[int, int], dict[str, Any]], paper: Any) -> list[str]:
+    head = " | ".join(f"k={k}" for k in MOVES)
+    out = [title, "", f"| N | {head} |", "| --- |" + " --- |" * len(MOVES)]
+    for n in BLOCKS:
+        cells = []
+        for j, k in enumerate(MOVES):
+            r = rows[(n, k)]
+            cells.append(f"{r['median_ms']:.2f} ({paper[n][j]:.2f})")
+        out.append(f"| {n} | " + " | ".join(cells) + " |")
+    return out
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=7, help="runs per cell (median)")
+    parser.add_argument("--db", type=Path, default=None, help="workspace model cache")
+    parser.add_argument("--json", action="store_true", help="print a JSON line last")
+    args = parser.parse_args()
+
+    arm = kin_core.load_arm(ROOT / "data" / "arms" / "lwr4.yaml")
+    t0 = time.perf_counter()
+    model, info = workspace.load_or_build(arm, args.db or workspace.default_db_path())
+    load_s = time.perf_counter() - t0
+    how, validate = _validator(ArmKinematics(arm, model))
+    # Warm up (imports, first C++ calls) on a scenario that is not measured first.
+    plan_goals(*_state_goals(stack_scenario(10, 3, True)), ArmKinematics(arm, model))
+
+    results: list[dict[str, Any]] = []
+    table: dict[bool, dict[tuple[int, int], dict[str, Any]]] = {False: {}, True: {}}
+    for reverse in (False, True):
+        for n in BLOCKS:
+            for k in MOVES:
+                r = run_cell(arm, model, n, k, reverse, args.repeats, validate)
+                table[reverse][(n, k)] = r
+                results.append(r)
+    large: list[dict[str, Any]] = []
+    for reverse in (False, True):
+        for n in LARGE:
+            r = run_cell(arm, model, n, 9, reverse, args.repeats, validate)
+            r["ratio_to_10"] = r["median_ms"] / table[reverse][(10, 9)]["median_ms"]
+            large.append(r)
+        for k in MANY_MOVES:
+            large.append(run_cell(arm, model, 100, k, reverse, args.repeats, validate))
+    results += large
+
+    print(
+        f"oos planner, real kinematics (LWR 4+ workspace model + KDL IK + FCL), "
+        f"median of {args.repeats} runs, ms; paper's figure in brackets"
+    )
+    print(
+        f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
+        f"Python {platform.python_version()}; workspace model {info.reason} in {load_s:.1f} s; "
+        f"plans checked by {how}"
+    )
+    print()
+    for line in _table("Table 1: same order", table[False], PAPER[False]):
+        print(line)
+    print()
+    for line in _table("Table 2: reversed order (temporary places)", table[True], PAPER[True]):
+        print(line)
+    print()
+    print("Larger clients and more modules moved")
+    print()
+    print("| scenario | median ms | ratio to N=10 | picks | expansions |")
+    print("| --- | --- | --- | --- | --- |")
+    for r in large:
+        ratio = f"{r['ratio_to_10']:.2f}" if "ratio_to_10" in r else "-"
+        picks = f"no plan: {r['failure']}" if "failure" in r else r["picks"]
+        print(f"| {r['scenario']} | {r['median_ms']:.2f} | {ratio} | {picks} | {r['expansions']} |")
+    worst = max(r["median_ms"] for r in results if r["blocks"] in BLOCKS and r["move"] in MOVES)
+    print()
+    print(f"slowest cell of Tables 1-2: {worst:.2f} ms")
+    if args.json:
+        print(json.dumps({"repeats": args.repeats, "cpu_count": os.cpu_count(),
+                          "results": results}))  # fmt: skip
+
+
+def _state_goals(doc: dict[str, Any]) -> tuple[Any, Any]:
+    sc = parse_scenario(doc)
+    return sc.state, sc.goals
+
+
+if __name__ == "__main__":
+    main()
