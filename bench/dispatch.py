@@ -118,7 +118,7 @@ def replan_latency(logs: Path, repeats: int) -> list[float]:
                 status = s.declare_subscriber(keys.tm_status(NS))
                 token = s.liveliness().declare_token(keys.alive("ground", NS))  # else it buffers
 
-                def arm_up() -> bool:
+                def arm_up(status: zenoh.Subscriber[zenoh.Handler[zenoh.Sample]] = status) -> bool:
                     while (x := status.try_recv()) is not None:
                         st = msgs.decode(x.payload.to_bytes(), msgs.Status)
                         if st.links.get("arm-worker") == msgs.LinkState.UP:
@@ -176,7 +176,8 @@ def main() -> None:
     )
     print(
         f"replanning latency, failure report -> next dispatch, {len(rp)} runs: median "
-        f"{figures['replan_latency_median_ms']} ms (target <= 20 ms), max {figures['replan_latency_max_ms']} ms"
+        f"{figures['replan_latency_median_ms']} ms (target <= 20 ms), "
+        f"max {figures['replan_latency_max_ms']} ms"
     )
     if args.json:
         print(json.dumps(figures))
