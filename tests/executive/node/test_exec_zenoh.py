@@ -10,7 +10,6 @@ from __future__ import annotations
 import json
 import os
 import signal
-import time
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -325,7 +324,10 @@ def test_bad_telecommands_get_codes_and_the_executive_keeps_serving(
         assert (
             st.raw_tc(b'{"schema": "oos.tc/1", "kind": "launch", "id": "x"}').code == C.FORMAT_ERROR
         )
-        bad_angle = b'{"schema":"oos.tc/1","kind":"goal","id":"g","placements":[{"module":"M9","cell":[1,2,3],"orientation":[45,0,0]}]}'
+        bad_angle = (
+            b'{"schema":"oos.tc/1","kind":"goal","id":"g","placements":'
+            b'[{"module":"M9","cell":[1,2,3],"orientation":[45,0,0]}]}'
+        )
         assert st.raw_tc(bad_angle).code == C.VALIDATION_ERROR
         unknown = msgs.Goal(id="g2", placements=(msgs.Placement(module="M42", cell=(5, 5, 5)),))
         ack = send(st.session, NS, unknown)
@@ -335,3 +337,37 @@ def test_bad_telecommands_get_codes_and_the_executive_keeps_serving(
         assert send(st.session, NS, goal(STACK, "g3")).code == C.OK
         assert st.until(lambda: st.state() == "waiting_link", 10)
         assert nodes.children["exec"].poll() is None
+
+
+@pytest.mark.soak
+@pytest.mark.parametrize("seed", range(8))
+def test_soak_random_faults_still_reach_the_goal(
+    tmp_path: Path, cache_env: dict[str, str], station_at: object, seed: int
+) -> None:
+    """`make soak`: the exchange under a random mix of failed commands, link drops, delayed
+    and duplicated feedback; the goal is reached and the truth equals the model."""
+    import random
+
+    assert callable(station_at)
+    rng = random.Random(seed)
+    faults = ["--fail", f"{rng.randint(2, 12)}:EXECUTION_ERROR"]
+    if rng.random() < 0.5:
+        faults += ["--drop-link", f"{rng.randint(3, 15)}:{rng.choice([1, 2])}"]
+    if rng.random() < 0.5:
+        faults += ["--duplicate-feedback"]
+    if rng.random() < 0.3:
+        faults += ["--feedback-delay", "0.2"]
+    port = free_port()
+    with running_nodes(tmp_path / "logs") as nodes:
+        start_exec(nodes, port, EXCHANGE, cache_env, tmp_path / "exec.sqlite")
+        start_sim(nodes, port, EXCHANGE, cache_env, tmp_path / "report.json", *faults)
+        st = station_at(port)
+        assert st.until(lambda: arm_up(st), 60)
+        assert send(st.session, NS, goal(EXCHANGE)).code == msgs.ReplyCode.OK
+        assert st.until(st.watcher.finished, 180), f"{faults}\n" + nodes.log("exec")
+    assert st.state() == "done", faults
+    report = final_report(tmp_path / "report.json")
+    assert report["violations"] == []
+    executed = report["executed"]
+    assert isinstance(executed, list) and len(executed) == len(set(executed))
+    assert truth_equals_model(st, report)
