@@ -20,12 +20,11 @@ import msgspec
 import yaml
 import zenoh
 from rich.console import Console
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
 import msgs
 from executive.commands.client_figure import draw_before_after
 from executive.commands.processes import endpoint, free_port, running_nodes, wait_for
-from executive.commands.watch import GroundWatcher
+from executive.commands.watch import QUIET_EVENTS, GroundWatcher, follow
 from executive.exit_codes import ExitCode
 from msgs import keys
 from msgs.session import session_config
@@ -164,7 +163,7 @@ def run(args: argparse.Namespace) -> int:
             console.print(f"goal {goal.id}: {ack.code} {ack.message}")
             if ack.code != msgs.ReplyCode.OK:
                 return ExitCode.NO_PLAN
-            _follow(sub, watcher, console, args.timeout)
+            follow(sub, watcher, console, args.timeout, quiet=QUIET_EVENTS)
             elapsed = time.monotonic() - started
             # Let the last buffered telemetry arrive.
             wait_for(lambda: _drain(sub, watcher) or not watcher.gaps(), 5)
@@ -184,47 +183,6 @@ def _drain(sub: zenoh.Subscriber[zenoh.Handler[zenoh.Sample]], watcher: GroundWa
         watcher.take(str(s.key_expr), s.payload.to_bytes())
         got = True
     return got
-
-
-def _follow(
-    sub: zenoh.Subscriber[zenoh.Handler[zenoh.Sample]],
-    watcher: GroundWatcher,
-    console: Console,
-    timeout: float,
-) -> None:
-    bar = Progress(
-        TextColumn("{task.description}"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TimeElapsedColumn(),
-        console=console,
-    )
-    task = bar.add_task("executing", total=None)
-    end = time.monotonic() + timeout
-    last_rx = time.monotonic()
-    with bar:
-        while time.monotonic() < end and not watcher.finished():
-            s = sub.try_recv()
-            if s is None:
-                if time.monotonic() - last_rx > 1.5:
-                    bar.update(task, description="[yellow]ground link down: no telemetry[/yellow]")
-                time.sleep(0.02)
-                continue
-            last_rx = time.monotonic()
-            msg = watcher.take(str(s.key_expr), s.payload.to_bytes())
-            if isinstance(msg, msgs.Event) and msg.kind not in ("step_started", "step_succeeded"):
-                bar.console.print(f"  [dim]{msg.seq:>4}[/dim] {msg.kind:<18} {msg.message}")
-            st = watcher.status
-            if st is not None:
-                op = ""
-                if st.current_step is not None:
-                    op = str(msgspec.to_builtins(st.current_step).get("op"))
-                bar.update(
-                    task,
-                    completed=st.step_index,
-                    total=st.step_total or None,
-                    description=f"[{st.state}] {op}",
-                )
 
 
 def _summary(

@@ -11,6 +11,7 @@ import sys
 import time
 from dataclasses import dataclass, field
 
+import msgspec
 import zenoh
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
@@ -82,62 +83,75 @@ class GroundWatcher:
         )
 
 
-def watch(
-    conf: zenoh.Config,
-    ns: str,
-    until_done: bool,
+QUIET_EVENTS = ("step_started", "step_succeeded")
+
+
+def follow(
+    sub: zenoh.Subscriber[zenoh.Handler[zenoh.Sample]],
+    watcher: GroundWatcher,
+    console: Console,
     timeout: float,
-    watcher: GroundWatcher | None = None,
-    console: Console | None = None,
-) -> int:
-    """Prints events and a progress bar until the goal ends (if `until_done`) or Ctrl-C."""
-    watcher = watcher or GroundWatcher()
-    console = console or Console(stderr=False)
-    start = time.monotonic()
+    until_done: bool = True,
+    quiet: tuple[str, ...] = (),
+) -> bool:
+    """Feeds `watcher` from `sub`, printing events (but `quiet` kinds) above a progress bar of
+    the goal's steps, until the goal ends (if `until_done`) or `timeout` seconds pass (0:
+    never). A silence of more than 1.5 s shows as "no telemetry" (a blackout, say).
+    Returns False on timeout."""
+    bar = Progress(
+        TextColumn("{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeElapsedColumn(),
+        console=console,
+    )
+    task = bar.add_task("waiting for the executive", total=None)
+    end = time.monotonic() + timeout if timeout else float("inf")
+    last_rx = time.monotonic()
+    with bar:
+        while not (until_done and watcher.finished()):
+            if time.monotonic() > end:
+                return False
+            sample = sub.try_recv()
+            if sample is None:
+                if time.monotonic() - last_rx > 1.5:
+                    bar.update(
+                        task, description="[yellow]no telemetry (ground link down?)[/yellow]"
+                    )
+                time.sleep(0.02)
+                continue
+            last_rx = time.monotonic()
+            msg = watcher.take(str(sample.key_expr), sample.payload.to_bytes())
+            if isinstance(msg, msgs.Event) and msg.kind not in quiet:
+                bar.console.print(f"  [dim]{msg.seq:>4}[/dim] {msg.kind:<18} {msg.message}")
+            st = watcher.status
+            if st is not None:
+                op = ""
+                if st.current_step is not None and st.state == msgs.ExecState.EXECUTING:
+                    op = str(msgspec.to_builtins(st.current_step).get("op"))
+                bar.update(
+                    task,
+                    completed=st.step_index,
+                    total=st.step_total or None,
+                    description=f"[{st.state}] {op}",
+                )
+    return True
+
+
+def watch(conf: zenoh.Config, ns: str, until_done: bool, timeout: float) -> int:
+    """`oos ground watch`: events and a progress bar until the goal ends or Ctrl-C."""
+    watcher = GroundWatcher()
     with zenoh.open(conf) as session:
         # Subscribe before announcing: the executive delivers buffered telemetry when it sees
         # the token, so the subscription must reach it first.
         sub = session.declare_subscriber(keys.all_tm(ns))
         token = session.liveliness().declare_token(keys.alive("ground", ns))
-        bar = Progress(
-            TextColumn("{task.description}"),
-            BarColumn(),
-            MofNCompleteColumn(),
-            TimeElapsedColumn(),
-            console=console,
-            transient=not console.is_terminal,
-        )
-        task = bar.add_task("waiting for the executive", total=None)
-        with bar:
-            while True:
-                if timeout and time.monotonic() - start > timeout:
-                    console.print("[red]watch: timed out[/red]")
-                    return ExitCode.ERROR
-                sample = sub.try_recv()
-                if sample is None:
-                    if until_done and watcher.finished():
-                        break
-                    time.sleep(0.02)
-                    continue
-                msg = watcher.take(str(sample.key_expr), sample.payload.to_bytes())
-                if isinstance(msg, msgs.Event):
-                    bar.console.print(f"[dim]{msg.seq:>5}[/dim] {msg.kind:<20} {msg.message}")
-                elif isinstance(msg, msgs.Status):
-                    st = watcher.status
-                    assert st is not None
-                    step = ""
-                    if st.current_step is not None and st.state == msgs.ExecState.EXECUTING:
-                        import msgspec
-
-                        step = " " + str(msgspec.to_builtins(st.current_step).get("op"))
-                    bar.update(
-                        task,
-                        completed=st.step_index,
-                        total=st.step_total or None,
-                        description=f"[{st.state}]{step}",
-                    )
+        finished = follow(sub, watcher, Console(), timeout, until_done)
         token.undeclare()  # type: ignore[no-untyped-call]
+    if not finished:
+        print("watch: timed out", file=sys.stderr)
+        return ExitCode.ERROR
     st = watcher.status
     if st is not None:
-        print(f"final: {st.state} ({st.detail})", file=sys.stdout)
+        print(f"final: {st.state} ({st.detail})")
     return ExitCode.OK

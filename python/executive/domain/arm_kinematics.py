@@ -32,6 +32,7 @@ GRASPED_TAG = 1
 OTHER_TAG = 0
 Neighbourhood = tuple[tuple[Cell, tuple[str, ...], int], ...]
 _MISSING = object()
+_NO_ROWS: NDArray[np.int32] = np.zeros((0, 5), dtype=np.int32)
 
 
 def _first(entry: tuple[Cell, tuple[str, ...], int]) -> Cell:
@@ -71,6 +72,9 @@ class ArmKinematics:
         self._fits: dict[tuple[object, ...], bool] = {}
         self._body_boxes: dict[tuple[Cell, int], list[Cell]] = {}
         self._relative: dict[tuple[Target, ...], NDArray[np.int32]] = {}
+        self._boxes: dict[Face, tuple[Cell, Cell]] = {}
+        self._near_state: WorldState | None = None
+        self._near_memo: dict[tuple[int, Cell, str | None], Neighbourhood] = {}
         self._body_at: dict[ServicerPose, tuple[Cell, ...]] = {}
         self._bases: dict[int, tuple[NDArray[np.float64], NDArray[np.float64]]] = {}
 
@@ -86,8 +90,42 @@ class ArmKinematics:
         rel = tuple(((c[0] - c0[0], c[1] - c0[1], c[2] - c0[2]), f) for c, f in targets)
         rows = self._relative.get(rel)
         if rows is None:
-            rows = self._relative[rel] = self.model.poses_reaching_all(list(rel))[0]
+            if len(rel) > 1 and not self._boxes_meet(rel):
+                rows = _NO_ROWS
+            else:
+                rows = self.model.poses_reaching_all(list(rel))[0]
+            self._relative[rel] = rows
         return _LazyPoses(rows, c0)
+
+    def _boxes_meet(self, targets: Sequence[Target]) -> bool:
+        """Whether the bounding boxes of the base cells reaching each target overlap: if
+        not, no pose reaches them all (a necessary condition, so the answer is exact)."""
+        lo = [-(1 << 30)] * 3
+        hi = [1 << 30] * 3
+        for c, f in targets:
+            flo, fhi = self._face_box(f)
+            for a in range(3):
+                lo[a] = max(lo[a], c[a] + flo[a])
+                hi[a] = min(hi[a], c[a] + fhi[a])
+                if lo[a] > hi[a]:
+                    return False
+        return True
+
+    def _face_box(self, face: Face) -> tuple[Cell, Cell]:
+        """Bounds of the base cells (relative to the module) of the poses reaching `face`."""
+        got = self._boxes.get(face)
+        if got is None:
+            rel: tuple[Target, ...] = (((0, 0, 0), face),)
+            rows = self._relative.get(rel)
+            if rows is None:
+                rows = self._relative[rel] = self.model.poses_reaching_all(list(rel))[0]
+            if len(rows) == 0:
+                got = ((1, 1, 1), (0, 0, 0))  # an empty box
+            else:
+                lo, hi = rows[:, :3].min(axis=0).tolist(), rows[:, :3].max(axis=0).tolist()
+                got = ((lo[0], lo[1], lo[2]), (hi[0], hi[1], hi[2]))
+            self._boxes[face] = got
+        return got
 
     def reaches(self, pose: ServicerPose, cell: Cell, face: Face) -> bool:
         """Workspace-model lookup for one target."""
@@ -156,7 +194,17 @@ class ArmKinematics:
 
     def _neighbourhood(self, state: WorldState, c: Cell, exclude: str | None) -> Neighbourhood:
         """The modules that the arm based at cell `c` could touch, as (cell - c, face kinds,
-        rotation), in cell order."""
+        rotation), in cell order; kept per occupancy version of the state."""
+        if state is not self._near_state:
+            self._near_state = state
+            self._near_memo.clear()
+        key = (state.occupancy_version, c, exclude)
+        got = self._near_memo.get(key)
+        if got is None:
+            got = self._near_memo[key] = self._scan(state, c, exclude)
+        return got
+
+    def _scan(self, state: WorldState, c: Cell, exclude: str | None) -> Neighbourhood:
         occupant = state.occupant
         specs = state.specs
         rot_of = state.rot_of

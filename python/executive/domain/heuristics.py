@@ -12,7 +12,7 @@ from itertools import islice
 
 from executive.domain.kinematics import Kinematics, Target
 from executive.scenario.goals import Goal
-from executive.world.geometry import Cell, neighbour, world_face
+from executive.world.geometry import Cell, neighbour, ring, world_face
 from executive.world.pose import ServicerPose
 from executive.world.state import INTERFACE, WorldState
 
@@ -95,14 +95,14 @@ def _cells_near(state: WorldState, start: Cell, depth: int) -> list[Cell]:
     seen = {start}
     frontier = [start]
     empty: set[Cell] = set()
+    occupant = state.occupant
     for _ in range(depth):
         nxt = []
         for c in frontier:
-            for f in range(6):
-                n = neighbour(c, f)
+            for n in ring(c):
                 if n in seen:
                     continue
-                if n in state.occupant:
+                if n in occupant:
                     seen.add(n)
                     nxt.append(n)
                 else:
@@ -192,15 +192,17 @@ def _rate_cells(
     rot = state.rot_of[module]
     grasped = state.grasped_face() or 0
     gdir = world_face(rot, grasped)
+    get = state.occupant.get
     for c in _cells_near(state, home, depth):
         if c in avoid:
             continue
+        # A cell rated once is not rated again by a deeper pass (which runs only when
+        # this one found nothing): its rating does not depend on the depth.
+        avoid.add(c)
         owner = ctx.goal_cells.get(c)
         if owner is not None and owner != module:
             continue
-        neighbours = [
-            o for f in range(6) if (o := state.occupant.get(neighbour(c, f))) not in (None, module)
-        ]
+        neighbours = [o for n in ring(c) if (o := get(n)) is not None and o != module]
         if not 1 <= len(neighbours) <= 3 or place_problem(state, module, c, rot):
             continue
         supports = [

@@ -21,6 +21,7 @@ decision sees the state the previous clearing left.
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from itertools import islice
 
 from executive.domain.heuristics import (
@@ -33,7 +34,7 @@ from executive.domain.kinematics import Target
 from executive.domain.operators import ARM, Operators
 from executive.htn.engine import Domain, Failure, Options, Task
 from executive.scenario.goals import Goal
-from executive.world.geometry import FACE_NAMES, Cell, neighbour, opposite, world_face
+from executive.world.geometry import FACE_NAMES, Cell, neighbour, opposite, ring, world_face
 from executive.world.state import INTERFACE, WORKER_TOOL, WorldState
 
 Decomposition = list[Task] | Options | Failure
@@ -88,29 +89,57 @@ class Methods:
         pending_cells = {g.cell for g in pending}
         pending_modules = {g.module for g in pending}
 
+        get = state.occupant.get
+
         def group(g: Goal) -> tuple[bool, ...]:
             m, cell, rot = g.module, g.cell, g.rot
             supports = {b[0] for _, b in state.touching_interfaces(m, cell, rot) if b[0] != m}
-            ring = [neighbour(cell, f) for f in range(6)]
+            around = ring(cell)
             return (
                 not supports
                 or bool(self._payload_blockers(state, m, cell, rot))
                 or bool(self._payloads_facing(state, cell, m)),
                 not any(self.ctx.satisfied(state, o) for o in supports),
-                any(state.occupant.get(c) in pending_modules - {m} for c in ring),
-                any(c in pending_cells and state.empty_neighbours(c, ignore=m) <= 3 for c in ring),
-                state.empty_neighbours(state.cell_of[m]) < 3 or bool(state.dependents(m)),
+                any((o := get(c)) is not None and o != m and o in pending_modules for c in around),
+                any(
+                    c in pending_cells and state.empty_neighbours(c, ignore=m) <= 3 for c in around
+                ),
             )
 
-        ranked = sorted(pending, key=group)  # stable: file order within a group
-        choices = [[("move", g.module, g.cell, g.rot), ("process_goal",)] for g in ranked]
+        def pickable_later(g: Goal) -> bool:  # the last flag; its cost grows with what hangs
+            m = g.module
+            return state.empty_neighbours(state.cell_of[m]) < 3 or state.has_dependents(m)
+
+        # Sorted by all five flags, stable (file order within a group); the last flag is
+        # worked out only for the groups of the first four that backtracking reaches.
+        keyed = [(group(g), g) for g in pending]
+        keyed.sort(key=lambda kg: kg[0])
+        runs: list[list[Goal]] = []
+        last: tuple[bool, ...] | None = None
+        for k, g in keyed:
+            if k != last:
+                runs.append([])
+                last = k
+            runs[-1].append(g)
+
+        def moves(run: list[Goal]) -> list[list[Task]]:
+            ranked = sorted(run, key=pickable_later)
+            return [[("move", g.module, g.cell, g.rot), ("process_goal",)] for g in ranked]
+
         # Last resort: a displaced non-goal module may be the support a goal is missing,
         # so put one back (if its home is free) and carry on.
+        back: list[list[Task]] = []
         for m in state.moved:
             if m not in self.ctx.goals and state.home[m][0] not in state.occupant:
-                choices.append([("move_back", m), ("process_goal",)])
+                back.append([("move_back", m), ("process_goal",)])
                 break
-        return Options(tuple(choices))
+
+        def rest() -> Iterator[list[Task]]:
+            for run in runs[1:]:
+                yield from moves(run)
+            yield from back
+
+        return Options(tuple(moves(runs[0])), rest)
 
     def _put_down_held(self, state: WorldState, held: str) -> Decomposition:
         """Planning can start with a module in the gripper (a replan after a failed
@@ -446,8 +475,7 @@ class Methods:
         )
 
 
-def _ring(cell: Cell) -> tuple[Cell, ...]:
-    return tuple(neighbour(cell, f) for f in range(6))
+_ring = ring
 
 
 def _then(first: Options | Failure, task: Task) -> Decomposition:

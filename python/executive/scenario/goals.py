@@ -52,21 +52,35 @@ def goal_problems(state: WorldState, goals: tuple[Goal, ...]) -> list[tuple[int,
             seen_cell[g.cell] = i
     if out:
         return out
-    final: dict[Cell, tuple[str, int]] = {}
-    for m in sorted(state.cell_of):
-        if m not in seen_module and state.cell_of[m] not in seen_cell:
-            final[state.cell_of[m]] = (m, state.rot_of[m])
-    for g in goals:
-        final[g.cell] = (g.module, g.rot)
-    for cell in sorted(final):
-        m, rot = final[cell]
+
+    # The final layout: goal modules at their goals, the others where they stand (unless
+    # a goal takes their cell). Only payload faces can conflict, so only modules with a
+    # payload are visited: the check costs the goals and payloads, not the client's size.
+    def final_at(cell: Cell) -> tuple[str, int] | None:
+        i = seen_cell.get(cell)
+        if i is not None:
+            return goals[i].module, goals[i].rot
+        m = state.occupant.get(cell)
+        if m is None or m in seen_module:
+            return None
+        return m, state.rot_of[m]
+
+    for m in state.payload_modules:
+        if m in seen_module:
+            g = goals[seen_module[m]]
+            cell, rot = g.cell, g.rot
+        else:
+            cell, rot = state.cell_of[m], state.rot_of[m]
+            if cell in seen_cell:
+                continue
         for local, kind in enumerate(state.specs[m].faces):
             if kind == INTERFACE:
                 continue
             front = neighbour(cell, world_face(rot, local))
-            if front not in final:
+            there = final_at(front)
+            if there is None:
                 continue
-            other = final[front][0]
+            other = there[0]
             blamed = seen_cell.get(front, seen_module.get(m))
             if blamed is None:
                 continue

@@ -59,6 +59,12 @@ def neighbour(cell: Cell, face: Face) -> Cell:
     return (cell[0] + d[0], cell[1] + d[1], cell[2] + d[2])
 
 
+def ring(cell: Cell) -> tuple[Cell, Cell, Cell, Cell, Cell, Cell]:
+    """The six neighbour cells of `cell`, in face order (`ring(c)[f] == neighbour(c, f)`)."""
+    x, y, z = cell
+    return (x + 1, y, z), (x - 1, y, z), (x, y + 1, z), (x, y - 1, z), (x, y, z + 1), (x, y, z - 1)
+
+
 def _matmul(a: Matrix, b: Matrix) -> Matrix:
     rows = [tuple(sum(a[i][k] * b[k][j] for k in range(3)) for j in range(3)) for i in range(3)]
     return (rows[0], rows[1], rows[2])  # type: ignore[return-value]

@@ -25,7 +25,7 @@ from executive.world.geometry import (
     Face,
     local_face_of,
     neighbour,
-    opposite,
+    ring,
     world_face,
 )
 from executive.world.pose import ServicerPose
@@ -71,6 +71,13 @@ class WorldState:
     ) -> None:
         self.edge = edge
         self.specs: dict[str, ModuleSpec] = {k: specs[k] for k in sorted(specs)}
+        # Modules with a payload face, sorted (specs never change): what payload checks visit.
+        self.payload_modules: tuple[str, ...] = tuple(
+            m for m, s in self.specs.items() if any(f != INTERFACE for f in s.faces)
+        )
+        # Bumped by every change of a module's cell or rotation (and its undo), never reused:
+        # a cache of answers that depend on where modules are may key on it.
+        self.occupancy_version = 0
         self.anchor = anchor
         self.pose = pose
         self.cell_of: dict[str, Cell] = {}
@@ -134,20 +141,22 @@ class WorldState:
 
     def empty_neighbours(self, cell: Cell, ignore: str | None = None) -> int:
         """How many of the six neighbour cells hold no module (`ignore` counts as absent)."""
+        get = self.occupant.get
         n = 0
-        for f in range(6):
-            o = self.occupant.get(neighbour(cell, f))
+        for c in ring(cell):
+            o = get(c)
             if o is None or o == ignore:
                 n += 1
         return n
 
     def payload_facing(self, cell: Cell, ignore: str | None = None) -> str | None:
         """Why `cell` must stay empty because a neighbour's payload faces it, or None."""
-        for f in range(6):
-            o = self.occupant.get(neighbour(cell, f))
+        get = self.occupant.get
+        for f, c in enumerate(ring(cell)):
+            o = get(c)
             if o is None or o == ignore:
                 continue
-            local = local_face_of(self.rot_of[o], opposite(f))
+            local = local_face_of(self.rot_of[o], f ^ 1)
             kind = self.specs[o].faces[local]
             if kind != INTERFACE:
                 return f"payload {kind!r} of {o} (face {FACE_NAMES[local]}) faces it"
@@ -162,17 +171,19 @@ class WorldState:
         """
         cell = self.cell_of[module] if cell is None else cell
         rot = self.rot_of[module] if rot is None else rot
-        spec = self.specs[module]
+        faces = self.specs[module].faces
+        around = ring(cell)
+        get = self.occupant.get
         out: list[tuple[Port, Port]] = []
         for local in range(6):
-            if not spec.is_interface(local):
+            if faces[local] != INTERFACE:
                 continue
             w = world_face(rot, local)
-            o = self.occupant.get(neighbour(cell, w))
+            o = get(around[w])
             if o is None or o == module:
                 continue
-            theirs = local_face_of(self.rot_of[o], opposite(w))
-            if self.specs[o].is_interface(theirs):
+            theirs = local_face_of(self.rot_of[o], w ^ 1)
+            if self.specs[o].faces[theirs] == INTERFACE:
                 out.append(((module, FACE_NAMES[local]), (o, FACE_NAMES[theirs])))
         return out
 
@@ -240,6 +251,12 @@ class WorldState:
 
         self._log.append(undo)
 
+    def has_dependents(self, module: str) -> bool:
+        """`bool(dependents(module))`, at once when nothing hangs below `module`."""
+        if not self.children.get(module):
+            return False
+        return bool(self.dependents(module))
+
     def dependents(self, module: str) -> list[str]:
         """Modules that would float if `module` were lifted out with all its locks, sorted.
 
@@ -290,8 +307,10 @@ class WorldState:
         self.rot_of[module] = rot
         first_move = module not in self.moved
         self.moved[module] = None
+        self.occupancy_version += 1
 
         def undo() -> None:
+            self.occupancy_version += 1
             if first_move:
                 del self.moved[module]
             del self.occupant[cell]
