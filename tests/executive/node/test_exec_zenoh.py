@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import os
+import time
 import signal
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -371,3 +372,53 @@ def test_soak_random_faults_still_reach_the_goal(
     executed = report["executed"]
     assert isinstance(executed, list) and len(executed) == len(set(executed))
     assert truth_equals_model(st, report)
+
+
+def test_pause_resume_abort_and_the_ground_cli(
+    tmp_path: Path, cache_env: dict[str, str], station_at: object
+) -> None:
+    """The ground station commands through the `oos ground` CLI, as a person would use it."""
+    from executive.cli import main
+
+    assert callable(station_at)
+    port = free_port()
+    goal_file = tmp_path / "goal.yaml"
+    doc = yaml.safe_load(STACK.read_text())
+    goal_file.write_text(yaml.safe_dump({"goal": doc["goal"]}))
+    flags = ["--connect", endpoint(port), "--lease-ms", str(LEASE)]
+    with running_nodes(tmp_path / "logs") as nodes:
+        start_exec(nodes, port, STACK, cache_env, tmp_path / "exec.sqlite")
+        nodes.start(
+            "sim",
+            [
+                "sim",
+                "--scenario",
+                str(STACK),
+                "--connect",
+                endpoint(port),
+                "--speed",
+                "2",
+                "--lease-ms",
+                str(LEASE),
+            ],
+            cache_env,
+        )
+        st = station_at(port)
+        assert st.until(lambda: arm_up(st), 60)
+        assert main(["ground", "submit", str(goal_file), "--id", "g7", *flags]) == 0
+        assert main(["ground", "submit", str(goal_file), "--id", "g8", *flags]) == 2  # BUSY
+        assert main(["ground", "pause", *flags]) == 0
+        assert st.until(lambda: st.state() == "paused", 10)
+        index = st.watcher.status.step_index if st.watcher.status else -1
+        time.sleep(1.5)
+        st.drain()
+        assert st.watcher.status is not None and st.watcher.status.step_index <= index + 1
+        assert main(["ground", "resume", *flags]) == 0
+        assert st.until(lambda: st.state() == "executing", 10)
+        assert main(["ground", "status", *flags]) == 0
+        assert main(["ground", "abort", *flags]) == 0
+        assert st.until(lambda: st.state() == "aborted", 10)
+        assert main(["ground", "abort", *flags]) == 3  # nothing left to abort: INFEASIBLE
+        bad = tmp_path / "bad.yaml"
+        bad.write_text("goal: [{module: M9}]")
+        assert main(["ground", "submit", str(bad), *flags]) == 2
