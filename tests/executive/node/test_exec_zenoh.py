@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import json
 import os
-import time
 import signal
+import time
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
