@@ -2,6 +2,6 @@
 
 from types import ModuleType
 
-from executive.commands import demo, ground, nodes, onboard, planning, workspace
+from executive.commands import demo, ground, nodes, onboard, planning, replay, workspace
 
-COMMANDS: list[ModuleType] = [demo, planning, onboard, nodes, ground, workspace]
+COMMANDS: list[ModuleType] = [demo, planning, onboard, nodes, ground, replay, workspace]

@@ -43,6 +43,13 @@ def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) 
     p.add_argument("--blackout", type=float, default=5.0, help="blackout length, seconds")
     p.add_argument("--no-fault", action="store_true", help="skip the injected failure")
     p.add_argument("--timeout", type=float, default=180.0)
+    p.add_argument(
+        "--record",
+        type=Path,
+        default=None,
+        metavar="FILE.mcap",
+        help="record the executive onboard (verify with oos replay --verify)",
+    )
     p.set_defaults(run=run)
 
 
@@ -99,6 +106,7 @@ def run(args: argparse.Namespace) -> int:
                 endpoint(exec_port),
                 "--state-db",
                 str(out / "exec.sqlite"),
+                *(["--record", str(args.record)] if args.record else []),
                 *common,
             ],
         )

@@ -28,6 +28,13 @@ def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) 
         help="seconds an operator may take before the arm link counts as lost",
     )
     p.add_argument("--db", type=Path, default=None, help="workspace cache file")
+    p.add_argument(
+        "--record",
+        type=Path,
+        default=None,
+        metavar="FILE.mcap",
+        help="record every input and output onboard (for oos replay --verify)",
+    )
     add_session_arguments(p)
     p.set_defaults(run=run)
 
@@ -54,7 +61,23 @@ def run(args: argparse.Namespace) -> int:
     core = ExecutiveCore(
         scenario.state, load_kinematics(arm_path, args.db), scenario.name, args.step_timeout
     )
-    run_executive(
-        config_from_args(args), namespace_from_args(args), core, args.state_db, args.lease_ms / 1000
-    )
+    ns = namespace_from_args(args)
+    recorder = None
+    if args.record is not None:
+        import kin_core
+        from executive.recording.onboard import OnboardLog
+
+        restored = args.state_db is not None and args.state_db.exists()
+        recorder = OnboardLog(args.record, ns, {
+            "scenario": str(args.scenario.resolve()), "scenario_name": scenario.name,
+            "arm_model_hash": kin_core.load_arm(arm_path).content_hash,
+            "servicer_id": args.servicer, "step_timeout": str(args.step_timeout),
+            "restored": "yes" if restored else "no"})  # fmt: skip
+    try:
+        run_executive(
+            config_from_args(args), ns, core, args.state_db, args.lease_ms / 1000, recorder
+        )
+    finally:
+        if recorder is not None:
+            recorder.close()
     return ExitCode.OK

@@ -14,14 +14,14 @@ import queue
 import signal
 import threading
 import time
-from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 import zenoh
 
 import msgs
 from executive.node.core import Dispatch, ExecutiveCore, Output, Publish, QueryArmState
+from executive.node.inputs import Input, ack_input, alive_input, feed
 from executive.node.store import ExecutiveStore
 from executive.node.telemetry import TelemetryBuffer
 from msgs import keys
@@ -44,13 +44,13 @@ class ExecutiveNode:
         core: ExecutiveCore,
         store: ExecutiveStore | None,
         lease_s: float,
-        record: Callable[[str, float, bytes], None] | None = None,
+        recorder: Recorder | None = None,
     ) -> None:
         self.session = session
         self.ns = ns
         self.core = core
         self.store = store
-        self.record = record  # (input kind, time, payload) of every input, for replay
+        self.recorder = recorder  # every input and output, for `oos replay --verify`
         self.inbox: queue.Queue[Item] = queue.Queue()
         self.stopping = threading.Event()
         self._publishers = {
@@ -127,39 +127,43 @@ class ExecutiveNode:
                 log.exception("handling %s failed", kind)
 
     def _handle(self, kind: str, value: Any, now: float) -> list[Output]:
-        core = self.core
-        if kind == "tc":
-            return self._telecommand(value, now)
+        """Turns one inbox item into `Input`s (recorded), feeds them, replies to telecommands."""
         if kind == "tick":
             return self._tick(now)
         if kind == "alive":
             key, up = value
             node = keys.alive_node(key, self.ns)
+            if node is None:
+                return []
             if node == "ground":
                 if up:
                     self.telemetry.ground_back()
                 else:
                     self.telemetry.ground_lost()
-            if node is None:
-                return []
-            self._record("alive", now, f"{node}={'up' if up else 'down'}".encode())
-            out = core.on_link(node, up, now)
+            out = self._feed(alive_input(now, node, up))
             if node == "arm-worker" and up and self._restarted:
                 self._restarted = False
-                out += core.on_start(now)
+                out += self._feed(Input("start", now, b"{}"))
             return out
-        self._record(kind, now, value if kind != "ack" else value[1])
-        try:
-            if kind == "feedback":
-                return core.on_feedback(msgs.decode(value, msgs.ArmFeedback), now)
-            if kind == "ack":
-                cid, payload = value
-                return core.on_ack(cid, msgs.decode(payload, msgs.Ack), now)
-            if kind == "state":
-                return core.on_arm_state(msgs.decode(value, msgs.StateReply), now)
-        except msgs.DecodeError as e:
-            log.warning("dropped a malformed %s message: %s", kind, e)
-        return []
+        if kind == "tc":
+            query: zenoh.Query = value
+            payload = b"" if query.payload is None else query.payload.to_bytes()
+            item = Input("tc", now, payload)
+            self._record(item)
+            out, ack = feed(self.core, item)
+            with query:
+                query.reply(
+                    keys.tc(self.ns), msgs.encode(ack or msgs.Ack(id=None, code=msgs.ReplyCode.OK))
+                )
+            return out
+        if kind == "ack":
+            cid, payload = value
+            return self._feed(ack_input(now, cid, payload))
+        return self._feed(Input(kind, now, value))
+
+    def _feed(self, item: Input) -> list[Output]:
+        self._record(item)
+        return feed(self.core, item)[0]
 
     def _tick(self, now: float) -> list[Output]:
         core = self.core
@@ -170,39 +174,35 @@ class ExecutiveNode:
         overdue = pending is not None and now > pending["deadline"]
         if overdue or now - self._last_status >= STATUS_EVERY_S:
             self._last_status = now
-            self._record("tick", now, b"")
-            out += core.on_tick(now)
-        return out
-
-    def _telecommand(self, query: zenoh.Query, now: float) -> list[Output]:
-        payload = b"" if query.payload is None else query.payload.to_bytes()
-        self._record("tc", now, payload)
-        out: list[Output] = []
-        try:
-            tc = msgs.decode_tc(payload)
-        except msgs.DecodeError as e:
-            ack = msgs.Ack(id=e.id, code=e.code, message=str(e))
-        else:
-            ack, out = self.core.on_telecommand(tc, now)
-        with query:
-            query.reply(keys.tc(self.ns), msgs.encode(ack))
+            out += self._feed(Input("tick", now, b"{}"))
         return out
 
     def _carry_out(self, outputs: list[Output]) -> None:
         for o in outputs:
+            if self.recorder is not None:
+                self.recorder.output(o, time.time())
             if isinstance(o, Dispatch):
                 self._dispatch(o.command)
             elif isinstance(o, QueryArmState):
                 self._query_state()
             elif isinstance(o, Publish):
-                self.telemetry.publish(_key(o.message, self.ns), msgs.encode(o.message))
+                self.telemetry.publish(output_key(o.message, self.ns), msgs.encode(o.message))
 
-    def _record(self, kind: str, now: float, payload: bytes) -> None:
-        if self.record is not None:
-            self.record(kind, now, payload)
+    def _record(self, item: Input) -> None:
+        if self.recorder is not None:
+            self.recorder.input(item)
 
 
-def _key(message: Any, ns: str) -> str:
+class Recorder(Protocol):
+    """Where the node writes every input and output (executive.recording.OnboardLog)."""
+
+    def input(self, item: Input) -> None: ...
+
+    def output(self, o: Output, now: float) -> None: ...
+
+
+def output_key(message: Any, ns: str) -> str:
+    """The telemetry key expression a published message goes to."""
     if isinstance(message, msgs.Status):
         return keys.tm_status(ns)
     if isinstance(message, msgs.Plan):
@@ -213,12 +213,17 @@ def _key(message: Any, ns: str) -> str:
 
 
 def run_executive(
-    conf: zenoh.Config, ns: str, core: ExecutiveCore, state_db: Path | None, lease_s: float
+    conf: zenoh.Config,
+    ns: str,
+    core: ExecutiveCore,
+    state_db: Path | None,
+    lease_s: float,
+    recorder: Recorder | None = None,
 ) -> int:
     """Runs the executive node until SIGINT/SIGTERM."""
     store = ExecutiveStore(state_db) if state_db is not None else None
     with zenoh.open(conf) as session:
-        node = ExecutiveNode(session, ns, core, store, lease_s)
+        node = ExecutiveNode(session, ns, core, store, lease_s, recorder)
         for sig in (signal.SIGINT, signal.SIGTERM):
             signal.signal(sig, lambda *_: node.stopping.set())
         entities = node.declare()

@@ -1,0 +1,147 @@
+"""MCAP files of oos: one channel per topic, JSON messages, the msgs JSON Schemas registered.
+
+`McapLog` writes (thread-safe; the Zenoh node and its callbacks may both write); `read_log`
+reads back in log-time order and, for a truncated file, yields everything before the cut and
+then says where it stopped (`TruncatedLog`).
+"""
+
+from __future__ import annotations
+
+import json
+import threading
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+from typing import IO
+
+from mcap.exceptions import McapError
+from mcap.reader import make_reader
+from mcap.writer import CompressionType, Writer
+
+from executive.version import VERSION
+
+SCHEMAS = Path(__file__).resolve().parents[3] / "msgs" / "schemas"
+# Topic suffix -> schema file (msgs/schemas); inputs of the executive have their own names.
+TOPIC_SCHEMAS = {
+    "tm/status": "tm_status",
+    "tm/plan": "tm_plan",
+    "tm/event": "tm_event",
+    "tm/world": "tm_world",
+    "tc": "tc",
+    "arm/worker/cmd": "arm_cmd",
+    "arm/worker/feedback": "arm_feedback",
+    "arm/worker/state": "arm_state",
+    "exec/in/tc": "tc",
+    "exec/in/feedback": "arm_feedback",
+    "exec/in/state": "arm_state",
+}
+GENERIC_SCHEMA = {"type": "object", "description": "an oos record (see executive.node.inputs)"}
+
+
+class TruncatedLog(ValueError):
+    """A log that ends in the middle of a record: everything before `messages` was read."""
+
+    def __init__(self, path: Path, messages: int, why: str) -> None:
+        super().__init__(f"{path}: truncated or damaged after {messages} messages ({why})")
+        self.messages = messages
+
+
+@dataclass(frozen=True)
+class Record:
+    """One message of a log."""
+
+    topic: str
+    log_time: int  # ns since the UNIX epoch
+    data: bytes
+
+    def json(self) -> object:
+        return json.loads(self.data)
+
+
+def _schema_for(topic: str) -> tuple[str, bytes]:
+    for suffix, name in TOPIC_SCHEMAS.items():
+        if topic.endswith(suffix):
+            return name, (SCHEMAS / f"{name}.json").read_bytes()
+    return "oos.record", json.dumps(GENERIC_SCHEMA).encode()
+
+
+class McapLog:
+    """An MCAP file being written; `close()` writes its summary and index."""
+
+    def __init__(self, path: Path, metadata: dict[str, str]) -> None:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        self._file: IO[bytes] = open(path, "wb")  # noqa: SIM115 (closed in close())
+        # Small chunks: a recorder that dies loses at most the last one (read_log reads the rest).
+        self._writer = Writer(self._file, chunk_size=16 * 1024, compression=CompressionType.NONE)
+        self._writer.start(profile="", library=f"oos {VERSION}")
+        self._writer.add_metadata("oos", {"software_version": VERSION, **metadata})
+        self._schemas: dict[str, int] = {}
+        self._channels: dict[str, int] = {}
+        self._lock = threading.Lock()
+        self.count = 0
+
+    def write(self, topic: str, data: bytes, log_ns: int, publish_ns: int | None = None) -> None:
+        """Adds one JSON message on `topic` (a channel is created the first time)."""
+        with self._lock:
+            channel = self._channels.get(topic)
+            if channel is None:
+                name, schema = _schema_for(topic)
+                if name not in self._schemas:
+                    self._schemas[name] = self._writer.register_schema(name, "jsonschema", schema)
+                channel = self._writer.register_channel(topic, "json", self._schemas[name])
+                self._channels[topic] = channel
+            self._writer.add_message(
+                channel, log_ns, data, publish_ns or log_ns, sequence=self.count
+            )
+            self.count += 1
+
+    def flush(self) -> None:
+        with self._lock:
+            self._file.flush()
+
+    def close(self) -> None:
+        with self._lock:
+            self._writer.finish()  # type: ignore[no-untyped-call]
+            self._file.close()
+
+
+def metadata(path: Path) -> dict[str, str]:
+    """The `oos` metadata record of a log (empty when there is none)."""
+    with open(path, "rb") as f:
+        try:
+            for m in make_reader(f).iter_metadata():
+                if m.name == "oos":
+                    return dict(m.metadata)
+        except (McapError, EOFError, ValueError):
+            pass
+    return {}
+
+
+def read_log(path: Path) -> Iterator[Record]:
+    """Every record in log-time order (the order written, for a file without a summary).
+
+    A truncated file (a recorder that died) has no summary: it is read front to back, every
+    complete record is yielded, and then `TruncatedLog` is raised.
+    """
+    count = 0
+    with open(path, "rb") as f:
+        reader = make_reader(f)
+        try:
+            summary = reader.get_summary()
+        except (McapError, EOFError, ValueError):
+            summary = None
+        try:
+            if summary is not None:
+                messages = reader.iter_messages(log_time_order=True)
+            else:
+                f.seek(0)
+                from mcap.reader import NonSeekingReader
+
+                messages = NonSeekingReader(f).iter_messages(log_time_order=False)
+            for _schema, channel, message in messages:
+                count += 1
+                yield Record(channel.topic, message.log_time, message.data)
+        except (McapError, EOFError, ValueError, AssertionError) as e:
+            raise TruncatedLog(path, count, f"{type(e).__name__}: {e}") from e
+        if summary is None:
+            raise TruncatedLog(path, count, "no summary section")

@@ -1,0 +1,137 @@
+"""Onboard recording (MCAP) of a real run with a failure and a blackout, and its replay."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import msgspec
+import pytest
+from mcap.reader import make_reader
+
+import msgs
+from executive.cli import main
+from executive.recording.mcap_log import McapLog, TruncatedLog, metadata, read_log
+from executive.recording.verify import core_for, verify
+
+ROOT = Path(__file__).resolve().parents[3]
+TYPES: dict[str, type] = {
+    "tm_status": msgs.Status,
+    "tm_plan": msgs.Plan,
+    "tm_event": msgs.Event,
+    "tm_world": msgs.WorldTelemetry,
+    "arm_cmd": msgs.ArmCommand,
+    "arm_feedback": msgs.ArmFeedback,
+    "arm_state": msgs.StateReply,
+    "tc": msgs.Goal,
+}
+
+
+@pytest.fixture(scope="module")
+def recording(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """`oos demo --record`: the Fig. 4 exchange with an ungraspable face and a blackout."""
+    import kin_core
+    from kin_core import workspace
+
+    tmp = tmp_path_factory.mktemp("rec")
+    workspace.load_or_build(
+        kin_core.load_arm(ROOT / "data/arms/lwr4.yaml"), tmp / "cache" / "workspace.sqlite"
+    )
+    out = tmp / "session.mcap"
+    env = {**os.environ, "OOS_CACHE_DIR": str(tmp / "cache")}
+    done = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "executive.cli",
+            "demo",
+            "--record",
+            str(out),
+            "--out",
+            str(tmp / "demo"),
+            "--speed",
+            "6",
+            "--blackout-start",
+            "2",
+            "--blackout",
+            "3",
+        ],
+        env=env,
+        capture_output=True,
+        timeout=240,
+        check=False,
+    )
+    assert done.returncode == 0, done.stdout.decode()[-3000:] + done.stderr.decode()[-3000:]
+    return out
+
+
+def test_verify_passes_on_the_recorded_run(recording: Path) -> None:
+    report = verify(recording, core_for(recording))
+    assert report.ok, report.divergence
+    assert report.plans == 2 and report.commands > 10  # the replan after the failure is in it
+
+
+def test_altered_feedback_fails_verification_naming_the_divergence(
+    recording: Path, tmp_path: Path
+) -> None:
+    records = list(read_log(recording))
+    altered = tmp_path / "altered.mcap"
+    log = McapLog(
+        altered, {k: v for k, v in metadata(recording).items() if k != "software_version"}
+    )
+    changed = False
+    for r in records:
+        data = r.data
+        if not changed and r.topic == "exec/in/feedback":
+            fb = json.loads(data)
+            if fb["status"] == "succeeded":  # the arm now says the first success failed
+                fb.update(status="failed", code="EXECUTION_ERROR", message="altered")
+                data, changed = json.dumps(fb).encode(), True
+        log.write(r.topic, data, r.log_time)
+    log.close()
+    assert changed
+    report = verify(altered, core_for(altered))
+    assert not report.ok
+    assert report.divergence is not None
+    assert (
+        "feedback" in report.divergence.after_input and "altered" in report.divergence.after_input
+    )
+    assert main(["replay", "--verify", str(altered)]) == 1
+
+
+def test_file_passes_the_mcap_reader_with_summary_and_schemas(recording: Path) -> None:
+    with open(recording, "rb") as f:
+        reader = make_reader(f)
+        summary = reader.get_summary()
+        assert summary is not None and summary.statistics is not None
+        assert summary.chunk_indexes  # indexed
+        count = 0
+        for schema, channel, message in reader.iter_messages():
+            count += 1
+            assert schema is not None and schema.encoding == "jsonschema"
+            assert channel.message_encoding == "json"
+            if schema.name in TYPES:  # each message decodes as its schema's type
+                target = msgs.Telecommand if schema.name == "tc" else TYPES[schema.name]
+                msgspec.json.decode(message.data, type=target)
+        assert count == summary.statistics.message_count
+    meta = metadata(recording)
+    assert {"software_version", "scenario", "arm_model_hash", "servicer_id"} <= set(meta)
+
+
+def test_truncated_file_is_reported_and_everything_before_the_cut_is_read(
+    recording: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    cut = tmp_path / "cut.mcap"
+    data = recording.read_bytes()
+    cut.write_bytes(data[: len(data) * 2 // 3])
+    got = []
+    with pytest.raises(TruncatedLog) as e:
+        for r in read_log(cut):
+            got.append(r)
+    assert len(got) > 20 and e.value.messages == len(got)
+    assert main(["replay", "--summary", str(cut), "--out", str(tmp_path / "t.png")]) == 0
+    assert "truncated" in capsys.readouterr().out
+    assert (tmp_path / "t.png").exists()
