@@ -69,7 +69,7 @@ def _validator(kin: ArmKinematics) -> tuple[str, Validator]:
     """The independent validator over the workspace model, else a replay with apply_step."""
     sys.path.insert(0, str(ROOT / "tests" / "executive"))
     try:
-        from plan_validator import FACES, validate_plan
+        from plan_validator import FACES, validate_plan  # type: ignore[import-not-found]
     except ImportError:
         return "apply_step replay", _replay
     finally:
@@ -80,12 +80,13 @@ def _validator(kin: ArmKinematics) -> tuple[str, Validator]:
         return ServicerPose(tuple(p["cell"]), tuple(p.get("offset", [0, 0, 0])), p["orientation"])
 
     def check(doc: dict[str, Any], steps: list[dict[str, Any]]) -> list[str]:
-        return validate_plan(
+        errors: list[str] = validate_plan(
             doc,
             steps,
             reaches=lambda p, cell, d: kin.reaches(pose(p), cell, face_of[d]),
             body_cells=lambda p: kin._body_cells(pose(p)),
         )
+        return errors
 
     return "tests/executive/plan_validator.py", check
 
@@ -98,7 +99,13 @@ def _replay(doc: dict[str, Any], steps: list[dict[str, Any]]) -> list[str]:
         got = apply_step(ops, sc.state, step_message(s))
         if not got:
             return [f"step {i} {s['op']}: {getattr(got, 'reason', got)}"]
-    return [f"goal not met: {g.module}" for g in sc.goals if sc.state.cell_of[g.module] != g.cell]
+    st = sc.state
+    errors = [
+        f"goal not met: {g.module}"
+        for g in sc.goals
+        if (st.cell_of[g.module], st.rot_of[g.module]) != (g.cell, g.rot)
+    ]
+    return errors + ([f"arm still holds {st.taken()}"] if st.taken() is not None else [])
 
 
 class _Permissive:
@@ -117,50 +124,63 @@ class _Permissive:
         return True
 
 
-def run_cell(
+Cell = tuple[int, int, bool]
+
+
+def run_once(arm: kin_core.ArmFile, model: kin_core.WorkspaceModel, cell: Cell) -> Any:
+    """One timed plan (fresh scenario state and fresh ArmKinematics); (ms, outcome)."""
+    blocks, move, reverse = cell
+    doc = stack_scenario(blocks, move, reverse)
+    sc = parse_scenario(doc, f"<{doc['name']}>")
+    kin = ArmKinematics(arm, model)
+    t0 = time.perf_counter()
+    out = plan_goals(sc.state, sc.goals, kin)
+    return (time.perf_counter() - t0) * 1e3, out
+
+
+def run_cells(
     arm: kin_core.ArmFile,
     model: kin_core.WorkspaceModel,
-    blocks: int,
-    move: int,
-    reverse: bool,
+    cells: list[Cell],
     repeats: int,
     validate: Validator,
-) -> dict[str, Any]:
-    """`repeats` timed plans of one scenario; the median and the plan's shape."""
-    doc = stack_scenario(blocks, move, reverse)
-    times: list[float] = []
-    first: list[dict[str, Any]] | None = None
-    expansions = 0
+) -> dict[Cell, dict[str, Any]]:
+    """`repeats` rounds over all `cells` (round-robin, so a burst of load elsewhere on the
+    machine touches one run of many cells rather than every run of one); per cell the
+    median and the plan's shape. The repeats of a cell must give the same plan."""
+    times: dict[Cell, list[float]] = {c: [] for c in cells}
+    first: dict[Cell, Any] = {}
     for _ in range(repeats):
-        sc = parse_scenario(doc, f"<{doc['name']}>")
-        kin = ArmKinematics(arm, model)
-        t0 = time.perf_counter()
-        out = plan_goals(sc.state, sc.goals, kin)
-        times.append((time.perf_counter() - t0) * 1e3)
+        for c in cells:
+            ms, out = run_once(arm, model, c)
+            times[c].append(ms)
+            if c not in first:
+                first[c] = out
+            elif out.steps != first[c].steps:
+                raise SystemExit(f"{c}: the repeats gave different plans")
+    rows: dict[Cell, dict[str, Any]] = {}
+    for c in cells:
+        blocks, move, reverse = c
+        doc = stack_scenario(blocks, move, reverse)
+        out = first[c]
+        row: dict[str, Any] = {
+            "scenario": doc["name"],
+            "blocks": blocks,
+            "move": move,
+            "reversed": reverse,
+            "median_ms": statistics.median(times[c]),
+            "min_ms": min(times[c]),
+            "expansions": out.expansions,
+        }
         if out.steps is None:
-            return {"scenario": doc["name"], "blocks": blocks, "move": move,
-                    "reversed": reverse, "median_ms": times[-1], "min_ms": times[-1],
-                    "expansions": out.expansions, "steps": 0, "picks": 0,
-                    "failure": out.failure}  # fmt: skip
-        if first is None:
-            first, expansions = out.steps, out.expansions
-        elif out.steps != first:
-            raise SystemExit(f"{doc['name']}: the repeats gave different plans")
-    assert first is not None
-    errors = validate(doc, first)
-    if errors:
-        raise SystemExit(f"{doc['name']}: invalid plan: {errors[:3]}")
-    return {
-        "scenario": doc["name"],
-        "blocks": blocks,
-        "move": move,
-        "reversed": reverse,
-        "median_ms": statistics.median(times),
-        "min_ms": min(times),
-        "expansions": expansions,
-        "steps": len(first),
-        "picks": sum(1 for s in first if s["op"] == "pick"),
-    }
+            row.update(steps=0, picks=0, failure=out.failure)
+        else:
+            errors = validate(doc, out.steps)
+            if errors:
+                raise SystemExit(f"{doc['name']}: invalid plan: {errors[:3]}")
+            row.update(steps=len(out.steps), picks=sum(1 for s in out.steps if s["op"] == "pick"))
+        rows[c] = row
+    return rows
 
 
 def _table(title: str, rows: dict[tuple[int, int], dict[str, Any]], paper: Any) -> list[str]:
@@ -190,23 +210,18 @@ def main() -> None:
     # Warm up (imports, first C++ calls) on a scenario that is not measured first.
     plan_goals(*_state_goals(stack_scenario(10, 3, True)), ArmKinematics(arm, model))
 
-    results: list[dict[str, Any]] = []
+    paper_cells = [(n, k, rev) for rev in (False, True) for n in BLOCKS for k in MOVES]
+    extra_cells = [(n, 9, rev) for rev in (False, True) for n in LARGE]
+    extra_cells += [(100, k, rev) for rev in (False, True) for k in MANY_MOVES]
+    rows = run_cells(arm, model, paper_cells + extra_cells, args.repeats, validate)
     table: dict[bool, dict[tuple[int, int], dict[str, Any]]] = {False: {}, True: {}}
-    for reverse in (False, True):
-        for n in BLOCKS:
-            for k in MOVES:
-                r = run_cell(arm, model, n, k, reverse, args.repeats, validate)
-                table[reverse][(n, k)] = r
-                results.append(r)
-    large: list[dict[str, Any]] = []
-    for reverse in (False, True):
-        for n in LARGE:
-            r = run_cell(arm, model, n, 9, reverse, args.repeats, validate)
-            r["ratio_to_10"] = r["median_ms"] / table[reverse][(10, 9)]["median_ms"]
-            large.append(r)
-        for k in MANY_MOVES:
-            large.append(run_cell(arm, model, 100, k, reverse, args.repeats, validate))
-    results += large
+    for n, k, rev in paper_cells:
+        table[rev][(n, k)] = rows[(n, k, rev)]
+    large = [rows[c] for c in extra_cells]
+    for r in large:
+        if r["blocks"] in LARGE and r["move"] == 9:
+            r["ratio_to_10"] = r["median_ms"] / table[r["reversed"]][(10, 9)]["median_ms"]
+    results = [rows[c] for c in paper_cells] + large
 
     print(
         f"oos planner, real kinematics (LWR 4+ workspace model + KDL IK + FCL), "

@@ -6,12 +6,13 @@ import argparse
 from pathlib import Path
 
 from executive.exit_codes import ExitCode
+from msgs.session import add_session_arguments, config_from_args, namespace_from_args
 
 
 def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    p = subparsers.add_parser("replay", help="verify or summarise a recording (MCAP)")
+    p = subparsers.add_parser("replay", help="play back, verify or summarise a recording (MCAP)")
     p.add_argument("file", type=Path)
-    mode = p.add_mutually_exclusive_group(required=True)
+    mode = p.add_mutually_exclusive_group()
     mode.add_argument(
         "--verify",
         action="store_true",
@@ -19,12 +20,54 @@ def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) 
     )
     mode.add_argument("--summary", action="store_true", help="print a timeline, write a PNG")
     p.add_argument("--out", type=Path, default=None, help="timeline PNG (default FILE.png)")
+    play = p.add_argument_group("playback (no --verify/--summary)")
+    play.add_argument("--rate", type=float, default=1.0, help="time scale (2 = twice as fast)")
+    play.add_argument("--start", type=float, default=0.0, help="seconds from the first message")
+    play.add_argument("--end", type=float, default=None, help="seconds from the first message")
+    play.add_argument("--topics", nargs="*", default=[], help="keep topics containing these words")
+    play.add_argument("--loop", action="store_true")
+    add_session_arguments(p)
     p.set_defaults(run=run)
+
+    r = subparsers.add_parser("record", help="record the namespace to MCAP (a ground recorder)")
+    r.add_argument("--out", type=Path, required=True)
+    r.add_argument(
+        "--no-ground-token",
+        action="store_true",
+        help="do not count as a ground station (the executive then buffers)",
+    )
+    add_session_arguments(r)
+    r.set_defaults(run=run_record)
+
+
+def run_record(args: argparse.Namespace) -> int:
+    from executive.recording.recorder import record
+    from executive.version import VERSION
+
+    meta = {"servicer_id": args.servicer, "software_version": VERSION}
+    n = record(
+        config_from_args(args), namespace_from_args(args), args.out, meta, not args.no_ground_token
+    )
+    print(f"recorded {n} messages to {args.out}")
+    return ExitCode.OK
 
 
 def run(args: argparse.Namespace) -> int:
     if not args.file.exists():
         raise ValueError(f"{args.file}: no such file")
+    if not args.verify and not args.summary:
+        import zenoh
+
+        from executive.recording.playback import play
+
+        if args.rate <= 0:
+            raise ValueError(f"--rate: expected a positive factor, got {args.rate}")
+        with zenoh.open(config_from_args(args)) as session:
+            sent, note = play(
+                session, args.file, args.rate, args.start, args.end, args.topics, args.loop
+            )
+        print(f"played {sent} messages from {args.file}" + (f" ({note})" if note else ""))
+        return ExitCode.OK
     if args.verify:
         from executive.recording.verify import core_for, verify
 

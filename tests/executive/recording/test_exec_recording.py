@@ -6,6 +6,7 @@ import json
 import os
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import msgspec
@@ -135,3 +136,66 @@ def test_truncated_file_is_reported_and_everything_before_the_cut_is_read(
     assert main(["replay", "--summary", str(cut), "--out", str(tmp_path / "t.png")]) == 0
     assert "truncated" in capsys.readouterr().out
     assert (tmp_path / "t.png").exists()
+
+
+def test_playback_delivers_every_message_in_order(recording: Path) -> None:
+    """`oos replay FILE` to a subscriber in another session: all tm/* messages, in order."""
+    import zenoh
+
+    from executive.commands.processes import endpoint, free_port
+    from executive.recording.playback import play, select
+    from msgs import keys
+    from msgs.session import session_config
+
+    expected = [r.data for r in select(list(read_log(recording)), 0.0, None, ["tm/"])]
+    assert len(expected) > 50
+    port = free_port()
+    got: list[bytes] = []
+    with zenoh.open(session_config(listen=[endpoint(port)])) as listener:
+        sub = listener.declare_subscriber(keys.all_tm(), zenoh.handlers.FifoChannel(100_000))
+        with zenoh.open(session_config(connect=[endpoint(port)])) as player:
+            time.sleep(1.0)  # let the subscription reach the player
+            sent, note = play(player, recording, rate=50.0, topics=["tm/"])
+        deadline = time.monotonic() + 10
+        while len(got) < len(expected) and time.monotonic() < deadline:
+            s = sub.try_recv()
+            if s is None:
+                time.sleep(0.01)
+            else:
+                got.append(s.payload.to_bytes())
+    assert note is None and sent == len(expected)
+    assert got == expected
+
+
+def test_ground_recorder_writes_what_it_hears(tmp_path: Path) -> None:
+    """`oos record`: everything published under the namespace, liveliness included."""
+    import threading
+
+    import zenoh
+
+    from executive.commands.processes import endpoint, free_port
+    from executive.recording.recorder import record
+    from msgs import keys
+    from msgs.session import session_config
+
+    port = free_port()
+    out = tmp_path / "ground.mcap"
+    stop, ready = threading.Event(), threading.Event()
+    with zenoh.open(session_config(listen=[endpoint(port)])) as onboard:
+        rec = threading.Thread(
+            target=record,
+            args=(session_config(connect=[endpoint(port)]), "oos/servicer1", out, {"test": "yes"}),
+            kwargs={"stop": stop, "ready": ready},
+        )
+        rec.start()
+        assert ready.wait(10)
+        time.sleep(1.0)
+        pub = onboard.declare_publisher(keys.tm_event())
+        for i in range(200):
+            pub.put(msgs.encode(msgs.Event(seq=i, time=1.0, kind="note", message=str(i))))
+        time.sleep(1.0)
+        stop.set()
+        rec.join(10)
+    events = [json.loads(r.data)["seq"] for r in read_log(out) if r.topic.endswith("tm/event")]
+    assert events == list(range(200))
+    assert any("alive/ground" in r.topic for r in read_log(out))
