@@ -22,7 +22,7 @@ $(STAMPS)/venv: $(STAMPS)/system pyproject.toml
 	@echo "setup: installing Python packages into .venv"
 	@$(PIP) install -q --disable-pip-version-check --upgrade pip
 	@$(PIP) install -q --disable-pip-version-check scikit-build-core pybind11 cmake ninja \
-	  numpy pyyaml msgspec "eclipse-zenoh>=1,<2" mcap matplotlib rich \
+	  numpy pyyaml msgspec "eclipse-zenoh>=1,<2" mcap foxglove-sdk matplotlib rich \
 	  pytest hypothesis mypy ruff types-PyYAML
 	@touch $@
 

@@ -100,6 +100,11 @@ def alive(node: str, ns: str = DEFAULT_NS) -> str:
     return f"{_ns(ns)}/alive/{_chunk(node, 'node')}"
 
 
+def exec_log(ns: str = DEFAULT_NS) -> str:
+    """Queryable of the executive's onboard recording (`oos ground fetch-log`)."""
+    return f"{_ns(ns)}/exec/log"
+
+
 def all_keys(ns: str = DEFAULT_NS) -> str:
     """Wildcard for everything of one servicer (what a recorder subscribes to)."""
     return f"{_ns(ns)}/**"

@@ -33,6 +33,10 @@ def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) 
         c.add_argument("--id", default=None)
         add_session_arguments(c)
         c.set_defaults(run=run_simple, kind=name)
+    fl = sub.add_parser("fetch-log", help="fetch the executive's onboard recording (MCAP)")
+    fl.add_argument("--out", type=Path, required=True)
+    add_session_arguments(fl)
+    fl.set_defaults(run=run_fetch_log)
     st = sub.add_parser("status", help="print the executive's next status")
     st.add_argument("--timeout", type=float, default=5.0)
     add_session_arguments(st)
@@ -45,6 +49,12 @@ def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) 
         help="stop when the goal ends (done, aborted, holding safe)",
     )
     w.add_argument("--timeout", type=float, default=0, help="give up after this many seconds")
+    w.add_argument(
+        "--foxglove",
+        action="store_true",
+        help="also serve the client in 3D to Foxglove (WebSocket)",
+    )
+    w.add_argument("--foxglove-port", type=int, default=8765)
     add_session_arguments(w)
     w.set_defaults(run=run_watch)
 
@@ -114,6 +124,22 @@ def run_simple(args: argparse.Namespace) -> int:
         return _exit(send(session, namespace_from_args(args), tc))
 
 
+def run_fetch_log(args: argparse.Namespace) -> int:
+    """Writes what the executive has recorded so far to --out (blackouts included)."""
+    with zenoh.open(config_from_args(args)) as session:
+        for reply in session.get(keys.exec_log(namespace_from_args(args)), timeout=REPLY_TIMEOUT_S):
+            if reply.ok is not None:
+                data = reply.ok.payload.to_bytes()
+                args.out.write_bytes(data)
+                print(f"fetched {len(data)} bytes to {args.out}")
+                return ExitCode.OK
+            if reply.err is not None:
+                print(msgs.decode(reply.err.payload.to_bytes(), msgs.Ack).message, file=sys.stderr)
+                return ExitCode.ERROR
+    print("no reply from the executive", file=sys.stderr)
+    return ExitCode.ERROR
+
+
 def run_status(args: argparse.Namespace) -> int:
     ns = namespace_from_args(args)
     with zenoh.open(config_from_args(args)) as session:
@@ -153,6 +179,7 @@ def msgspec_op(step: msgs.Step) -> str:
 def run_watch(args: argparse.Namespace) -> int:
     from executive.commands.watch import watch
 
+    port = args.foxglove_port if args.foxglove else None
     return watch(
-        config_from_args(args), namespace_from_args(args), args.until == "done", args.timeout
+        config_from_args(args), namespace_from_args(args), args.until == "done", args.timeout, port
     )

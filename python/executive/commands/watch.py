@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import msgspec
@@ -93,6 +94,7 @@ def follow(
     timeout: float,
     until_done: bool = True,
     quiet: tuple[str, ...] = (),
+    on_sample: Callable[[str, bytes], None] | None = None,
 ) -> bool:
     """Feeds `watcher` from `sub`, printing events (but `quiet` kinds) above a progress bar of
     the goal's steps, until the goal ends (if `until_done`) or `timeout` seconds pass (0:
@@ -121,6 +123,8 @@ def follow(
                 time.sleep(0.02)
                 continue
             last_rx = time.monotonic()
+            if on_sample is not None:
+                on_sample(str(sample.key_expr), sample.payload.to_bytes())
             msg = watcher.take(str(sample.key_expr), sample.payload.to_bytes())
             if isinstance(msg, msgs.Event) and msg.kind not in quiet:
                 bar.console.print(f"  [dim]{msg.seq:>4}[/dim] {msg.kind:<18} {msg.message}")
@@ -138,15 +142,32 @@ def follow(
     return True
 
 
-def watch(conf: zenoh.Config, ns: str, until_done: bool, timeout: float) -> int:
-    """`oos ground watch`: events and a progress bar until the goal ends or Ctrl-C."""
+def watch(
+    conf: zenoh.Config, ns: str, until_done: bool, timeout: float, foxglove_port: int | None = None
+) -> int:
+    """`oos ground watch`: events and a progress bar until the goal ends or Ctrl-C; with
+    `foxglove_port`, also a Foxglove WebSocket server showing the client in 3D live."""
     watcher = GroundWatcher()
+    on_sample = None
+    if foxglove_port is not None:
+        import foxglove
+
+        from executive.recording.foxglove_scene import FoxgloveMirror
+
+        context = foxglove.Context()
+        server = foxglove.start_server(name="oos", port=foxglove_port, context=context)
+        mirror = FoxgloveMirror(context)
+        print(f"Foxglove: open ws://127.0.0.1:{server.port}", file=sys.stderr)
+
+        def on_sample(key: str, data: bytes) -> None:
+            mirror.take(key, data, time.time_ns())
+
     with zenoh.open(conf) as session:
         # Subscribe before announcing: the executive delivers buffered telemetry when it sees
         # the token, so the subscription must reach it first.
         sub = session.declare_subscriber(keys.all_tm(ns))
         token = session.liveliness().declare_token(keys.alive("ground", ns))
-        finished = follow(sub, watcher, Console(), timeout, until_done)
+        finished = follow(sub, watcher, Console(), timeout, until_done, on_sample=on_sample)
         token.undeclare()  # type: ignore[no-untyped-call]
     if not finished:
         print("watch: timed out", file=sys.stderr)

@@ -81,6 +81,7 @@ class ExecutiveNode:
                 history=True,
             ),
             self.session.liveliness().declare_token(keys.alive("executive", ns)),
+            self.session.declare_queryable(keys.exec_log(ns), lambda q: put(("log", q))),
         ]
 
     def _dispatch(self, cmd: msgs.ArmCommand) -> None:
@@ -145,6 +146,21 @@ class ExecutiveNode:
                 self._restarted = False
                 out += self._feed(Input("start", now, b"{}"))
             return out
+        if kind == "log":  # the ground fetches the onboard recording (no decision involved)
+            with value:
+                if self.recorder is None:
+                    value.reply_err(
+                        msgs.encode(
+                            msgs.Ack(
+                                id=None,
+                                code=msgs.ReplyCode.INFEASIBLE,
+                                message="the executive is not recording",
+                            )
+                        )
+                    )
+                else:
+                    value.reply(keys.exec_log(self.ns), self.recorder.snapshot())
+            return []
         if kind == "tc":
             query: zenoh.Query = value
             payload = b"" if query.payload is None else query.payload.to_bytes()
@@ -199,6 +215,8 @@ class Recorder(Protocol):
     def input(self, item: Input) -> None: ...
 
     def output(self, o: Output, now: float) -> None: ...
+
+    def snapshot(self) -> bytes: ...
 
 
 def output_key(message: Any, ns: str) -> str:

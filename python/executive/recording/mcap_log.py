@@ -12,12 +12,13 @@ import threading
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
-from typing import IO
 
+import foxglove
+from foxglove.mcap import MCAPWriteOptions
 from mcap.exceptions import McapError
 from mcap.reader import make_reader
-from mcap.writer import CompressionType, Writer
 
+from executive.recording.foxglove_scene import FoxgloveMirror
 from executive.version import VERSION
 
 SCHEMAS = Path(__file__).resolve().parents[3] / "msgs" / "schemas"
@@ -66,43 +67,49 @@ def _schema_for(topic: str) -> tuple[str, bytes]:
 
 
 class McapLog:
-    """An MCAP file being written; `close()` writes its summary and index."""
+    """An MCAP file being written (foxglove-sdk's writer, so Foxglove's own messages can share
+    the file: `mirror` logs world telemetry as a 3D scene and events as a log); `close()`
+    writes its summary and index."""
 
-    def __init__(self, path: Path, metadata: dict[str, str]) -> None:
+    def __init__(self, path: Path, metadata: dict[str, str], edge: float = 0.40) -> None:
         path.parent.mkdir(parents=True, exist_ok=True)
-        self._file: IO[bytes] = open(path, "wb")  # noqa: SIM115 (closed in close())
+        self.context = foxglove.Context()
         # Small chunks: a recorder that dies loses at most the last one (read_log reads the rest).
-        self._writer = Writer(self._file, chunk_size=16 * 1024, compression=CompressionType.NONE)
-        self._writer.start(profile="", library=f"oos {VERSION}")
-        self._writer.add_metadata("oos", {"software_version": VERSION, **metadata})
-        self._schemas: dict[str, int] = {}
-        self._channels: dict[str, int] = {}
+        options = MCAPWriteOptions(compression=None, chunk_size=16 * 1024)
+        self._writer = foxglove.open_mcap(
+            str(path), allow_overwrite=True, context=self.context, writer_options=options
+        )
+        self._writer.write_metadata("oos", {"software_version": VERSION, **metadata})
+        self.mirror = FoxgloveMirror(self.context, edge)
+        self._channels: dict[str, foxglove.Channel] = {}
         self._lock = threading.Lock()
         self.count = 0
 
     def write(self, topic: str, data: bytes, log_ns: int, publish_ns: int | None = None) -> None:
-        """Adds one JSON message on `topic` (a channel is created the first time)."""
+        """Adds one JSON message on `topic` (a channel is created the first time); world
+        telemetry and events are also mirrored as Foxglove scene and log messages."""
         with self._lock:
             channel = self._channels.get(topic)
             if channel is None:
                 name, schema = _schema_for(topic)
-                if name not in self._schemas:
-                    self._schemas[name] = self._writer.register_schema(name, "jsonschema", schema)
-                channel = self._writer.register_channel(topic, "json", self._schemas[name])
+                channel = foxglove.Channel(
+                    topic,
+                    message_encoding="json",
+                    context=self.context,
+                    schema=foxglove.Schema(name=name, encoding="jsonschema", data=schema),
+                )
                 self._channels[topic] = channel
-            self._writer.add_message(
-                channel, log_ns, data, publish_ns or log_ns, sequence=self.count
-            )
+            channel.log(data, log_time=log_ns)
             self.count += 1
+            self.mirror.take(topic, data, log_ns)
 
     def flush(self) -> None:
         with self._lock:
-            self._file.flush()
+            self._writer.flush()
 
     def close(self) -> None:
         with self._lock:
-            self._writer.finish()  # type: ignore[no-untyped-call]
-            self._file.close()
+            self._writer.close()
 
 
 def metadata(path: Path) -> dict[str, str]:
@@ -139,8 +146,9 @@ def read_log(path: Path) -> Iterator[Record]:
 
                 messages = NonSeekingReader(f).iter_messages(log_time_order=False)
             for _schema, channel, message in messages:
-                count += 1
-                yield Record(channel.topic, message.log_time, message.data)
+                if channel.message_encoding == "json":  # Foxglove's own messages are for Foxglove
+                    count += 1
+                    yield Record(channel.topic, message.log_time, message.data)
         except (McapError, EOFError, ValueError, AssertionError) as e:
             raise TruncatedLog(path, count, f"{type(e).__name__}: {e}") from e
         if summary is None:

@@ -22,6 +22,7 @@ class OnboardLog:
     """A `Recorder` for the executive node, writing MCAP."""
 
     def __init__(self, path: Path, ns: str, metadata: dict[str, str]) -> None:
+        self.path = path
         self.ns = ns
         self.log = McapLog(path, {"namespace": ns, **metadata})
 
@@ -36,6 +37,11 @@ class OnboardLog:
             self.log.write(output_key(o.message, self.ns), msgs.encode(o.message), t)
         else:
             self.log.write("exec/out/state_query", b"{}", t)
+
+    def snapshot(self) -> bytes:
+        """The recording so far, flushed (no summary yet: readers read it as truncated)."""
+        self.log.flush()
+        return self.path.read_bytes()
 
     def close(self) -> None:
         self.log.close()

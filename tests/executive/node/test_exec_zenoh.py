@@ -422,3 +422,87 @@ def test_pause_resume_abort_and_the_ground_cli(
         bad = tmp_path / "bad.yaml"
         bad.write_text("goal: [{module: M9}]")
         assert main(["ground", "submit", str(bad), *flags]) == 2
+
+
+def test_ground_fetches_the_onboard_log(
+    tmp_path: Path, cache_env: dict[str, str], station_at: object
+) -> None:
+    """`oos exec --record` + `oos ground fetch-log`: the recording so far reaches the ground."""
+    from executive.cli import main
+    from executive.recording.mcap_log import TruncatedLog, read_log
+
+    assert callable(station_at)
+    port = free_port()
+    with running_nodes(tmp_path / "logs") as nodes:
+        nodes.start(
+            "exec",
+            [
+                "exec",
+                "--scenario",
+                str(STACK),
+                "--listen",
+                endpoint(port),
+                "--lease-ms",
+                str(LEASE),
+                "--record",
+                str(tmp_path / "onboard.mcap"),
+            ],
+            cache_env,
+        )
+        start_sim(nodes, port, STACK, cache_env, tmp_path / "report.json")
+        st = station_at(port)
+        assert st.until(lambda: arm_up(st), 60)
+        assert send(st.session, NS, goal(STACK)).code == msgs.ReplyCode.OK
+        assert st.until(st.watcher.finished, 90)
+        out = tmp_path / "fetched.mcap"
+        assert main(["ground", "fetch-log", "--out", str(out), "--connect", endpoint(port)]) == 0
+    topics = []
+    with pytest.raises(TruncatedLog):  # still being written: no summary yet, all records readable
+        for r in read_log(out):
+            topics.append(r.topic)
+    assert "exec/in/tc" in topics and any(t.endswith("arm/worker/cmd") for t in topics)
+
+
+def test_watch_serves_foxglove_over_websocket(tmp_path: Path) -> None:
+    """`oos ground watch --foxglove`: a Foxglove WebSocket server answers the handshake."""
+    import socket
+    import subprocess
+    import sys
+
+    port = free_port()
+    child = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "executive.cli",
+            "ground",
+            "watch",
+            "--foxglove",
+            "--foxglove-port",
+            str(port),
+            "--timeout",
+            "8",
+            "--connect",
+            endpoint(free_port()),
+        ],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    try:
+
+        def handshake() -> bytes:
+            try:
+                with socket.create_connection(("127.0.0.1", port), timeout=1) as s:
+                    s.sendall(
+                        b"GET / HTTP/1.1\r\nHost: x\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n"
+                        b"Sec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\nSec-WebSocket-Version: 13\r\n"
+                        b"Sec-WebSocket-Protocol: foxglove.sdk.v1\r\n\r\n"
+                    )
+                    return s.recv(64)
+            except OSError:
+                return b""
+
+        assert wait_for(lambda: handshake().startswith(b"HTTP/1.1 101"), 15)
+    finally:
+        child.kill()
+        child.wait(10)

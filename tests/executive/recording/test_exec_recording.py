@@ -110,14 +110,19 @@ def test_file_passes_the_mcap_reader_with_summary_and_schemas(recording: Path) -
         assert summary is not None and summary.statistics is not None
         assert summary.chunk_indexes  # indexed
         count = 0
+        foxglove_schemas = set()
         for schema, channel, message in reader.iter_messages():
             count += 1
-            assert schema is not None and schema.encoding == "jsonschema"
-            assert channel.message_encoding == "json"
+            assert schema is not None
+            if channel.message_encoding != "json":  # Foxglove's 3D scene and log, for Foxglove
+                foxglove_schemas.add(schema.name)
+                continue
+            assert schema.encoding == "jsonschema"
             if schema.name in TYPES:  # each message decodes as its schema's type
                 target = msgs.Telecommand if schema.name == "tc" else TYPES[schema.name]
                 msgspec.json.decode(message.data, type=target)
         assert count == summary.statistics.message_count
+        assert foxglove_schemas == {"foxglove.SceneUpdate", "foxglove.Log"}
     meta = metadata(recording)
     assert {"software_version", "scenario", "arm_model_hash", "servicer_id"} <= set(meta)
 
