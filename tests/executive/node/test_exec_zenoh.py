@@ -463,6 +463,13 @@ def test_ground_fetches_the_onboard_log(
     assert "exec/in/tc" in topics and any(t.endswith("arm/worker/cmd") for t in topics)
 
 
+WEBSOCKET_HANDSHAKE = (
+    b"GET / HTTP/1.1\r\nHost: x\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n"
+    b"Sec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\n"
+    b"Sec-WebSocket-Version: 13\r\nSec-WebSocket-Protocol: foxglove.sdk.v1\r\n\r\n"
+)
+
+
 def test_watch_serves_foxglove_over_websocket(tmp_path: Path) -> None:
     """`oos ground watch --foxglove`: a Foxglove WebSocket server answers the handshake."""
     import socket
@@ -493,11 +500,7 @@ def test_watch_serves_foxglove_over_websocket(tmp_path: Path) -> None:
         def handshake() -> bytes:
             try:
                 with socket.create_connection(("127.0.0.1", port), timeout=1) as s:
-                    s.sendall(
-                        b"GET / HTTP/1.1\r\nHost: x\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n"
-                        b"Sec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\nSec-WebSocket-Version: 13\r\n"
-                        b"Sec-WebSocket-Protocol: foxglove.sdk.v1\r\n\r\n"
-                    )
+                    s.sendall(WEBSOCKET_HANDSHAKE)
                     return s.recv(64)
             except OSError:
                 return b""
