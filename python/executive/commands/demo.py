@@ -48,7 +48,8 @@ def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) 
         type=Path,
         default=None,
         metavar="FILE.mcap",
-        help="record the executive onboard (verify with oos replay --verify)",
+        help="record the executive onboard here (default: OUT/session.mcap); the demo then "
+        "re-runs it offline with oos replay --verify",
     )
     p.set_defaults(run=run)
 
@@ -80,6 +81,7 @@ def run(args: argparse.Namespace) -> int:
     if out.exists():
         shutil.rmtree(out)
     out.mkdir(parents=True)
+    args.record = args.record or out / "session.mcap"
     goal, preview, name = _plan_preview(args.scenario, console)
     picks = [s for s in preview if s["op"] == "pick"]
     fault = picks[1] if len(picks) > 1 and not args.no_fault else None
@@ -193,6 +195,19 @@ def _drain(sub: zenoh.Subscriber[zenoh.Handler[zenoh.Sample]], watcher: GroundWa
     return got
 
 
+def _verify(recording: Path, console: Console) -> bool:
+    """Re-runs the executive offline on its own recording: the same decisions?"""
+    from executive.recording.verify import core_for, verify
+
+    report = verify(recording, core_for(recording))
+    what = "same decisions" if report.ok else f"DIVERGES at output {report.divergence.index}"  # type: ignore[union-attr]
+    console.print(
+        f"  recording:         {recording} ({report.inputs} inputs, {report.outputs} outputs); "
+        f"oos replay --verify: {what}"
+    )
+    return report.ok
+
+
 def _summary(
     args: argparse.Namespace,
     watcher: GroundWatcher,
@@ -252,8 +267,10 @@ def _summary(
     console.print(f"  time:              {elapsed:.1f} s at speed x{args.speed:g}")
     console.print(f"  picture:           {picture}")
     console.print(f"  logs:              {out / 'logs'}")
+    verified = _verify(args.record, console)
     ok = (
-        st is not None
+        verified
+        and st is not None
         and st.state == msgs.ExecState.DONE
         and agree
         and not violations
