@@ -23,7 +23,7 @@ $(STAMPS)/venv: $(STAMPS)/system pyproject.toml
 	@$(PIP) install -q --disable-pip-version-check --upgrade pip
 	@$(PIP) install -q --disable-pip-version-check scikit-build-core pybind11 cmake ninja \
 	  numpy pyyaml msgspec "eclipse-zenoh>=1,<2" mcap foxglove-sdk matplotlib rich \
-	  pytest hypothesis mypy ruff types-PyYAML
+	  pytest hypothesis mypy ruff types-PyYAML jsonschema
 	@touch $@
 
 # The package itself (editable): rebuilt when C++ sources change or Python files come or go.

@@ -9,6 +9,7 @@ import sys
 import time
 from pathlib import Path
 
+import jsonschema
 import msgspec
 import pytest
 from mcap.reader import make_reader
@@ -111,6 +112,7 @@ def test_file_passes_the_mcap_reader_with_summary_and_schemas(recording: Path) -
         assert summary.chunk_indexes  # indexed
         count = 0
         foxglove_schemas = set()
+        validators: dict[int, jsonschema.Draft202012Validator] = {}
         for schema, channel, message in reader.iter_messages():
             count += 1
             assert schema is not None
@@ -118,7 +120,11 @@ def test_file_passes_the_mcap_reader_with_summary_and_schemas(recording: Path) -
                 foxglove_schemas.add(schema.name)
                 continue
             assert schema.encoding == "jsonschema"
-            if schema.name in TYPES:  # each message decodes as its schema's type
+            validator = validators.setdefault(
+                schema.id, jsonschema.Draft202012Validator(json.loads(schema.data))
+            )
+            validator.validate(json.loads(message.data))  # the channel's schema validates it
+            if schema.name in TYPES:  # and it decodes as its type
                 target = msgs.Telecommand if schema.name == "tc" else TYPES[schema.name]
                 msgspec.json.decode(message.data, type=target)
         assert count == summary.statistics.message_count
@@ -141,6 +147,14 @@ def test_truncated_file_is_reported_and_everything_before_the_cut_is_read(
     assert main(["replay", "--summary", str(cut), "--out", str(tmp_path / "t.png")]) == 0
     assert "truncated" in capsys.readouterr().out
     assert (tmp_path / "t.png").exists()
+    import zenoh
+
+    from executive.recording.playback import play
+    from msgs.session import session_config
+
+    with zenoh.open(session_config()) as session:  # what is before the cut still plays
+        sent, note = play(session, cut, rate=1000.0)
+    assert sent > 0 and note is not None and "truncated" in note
 
 
 def test_playback_delivers_every_message_in_order(recording: Path) -> None:
