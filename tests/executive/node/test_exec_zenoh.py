@@ -124,26 +124,18 @@ def start_exec(
 
 
 def start_sim(
-    nodes: Nodes, port: int, scenario: Path, env: dict[str, str], report: Path, *extra: str
+    nodes: Nodes,
+    port: int,
+    scenario: Path,
+    env: dict[str, str],
+    report: Path,
+    *extra: str,
+    speed: float = 20,
 ) -> None:
-    nodes.start(
-        "sim",
-        [
-            "sim",
-            "--scenario",
-            str(scenario),
-            "--connect",
-            endpoint(port),
-            "--speed",
-            "20",
-            "--lease-ms",
-            str(LEASE),
-            "--report",
-            str(report),
-            *extra,
-        ],
-        env,
-    )
+    """The arm stub, connected to the executive at `port`, fast unless told otherwise."""
+    args = ["--scenario", str(scenario), "--connect", endpoint(port), "--speed", str(speed)]
+    args += ["--lease-ms", str(LEASE), "--report", str(report), *extra]
+    nodes.start("sim", ["sim", *args], env)
 
 
 def arm_up(st: Station) -> bool:
@@ -282,23 +274,7 @@ def test_ground_blackout_loses_no_telemetry(
             ],
         )
         start_exec(nodes, port, STACK, cache_env, tmp_path / "exec.sqlite")
-        nodes.start(
-            "sim",
-            [
-                "sim",
-                "--scenario",
-                str(STACK),
-                "--connect",
-                endpoint(port),
-                "--speed",
-                "1.5",
-                "--lease-ms",
-                str(LEASE),
-                "--report",
-                str(tmp_path / "report.json"),
-            ],
-            cache_env,
-        )
+        start_sim(nodes, port, STACK, cache_env, tmp_path / "report.json", speed=1.5)
         ground = station_at(link_port)  # the only ground station, behind the link
         assert ground.until(lambda: arm_up(ground), 60), nodes.log("exec") + nodes.log("link")
         assert send(ground.session, NS, goal(STACK)).code == msgs.ReplyCode.OK
@@ -388,21 +364,7 @@ def test_pause_resume_abort_and_the_ground_cli(
     flags = ["--connect", endpoint(port), "--lease-ms", str(LEASE)]
     with running_nodes(tmp_path / "logs") as nodes:
         start_exec(nodes, port, STACK, cache_env, tmp_path / "exec.sqlite")
-        nodes.start(
-            "sim",
-            [
-                "sim",
-                "--scenario",
-                str(STACK),
-                "--connect",
-                endpoint(port),
-                "--speed",
-                "2",
-                "--lease-ms",
-                str(LEASE),
-            ],
-            cache_env,
-        )
+        start_sim(nodes, port, STACK, cache_env, tmp_path / "report.json", speed=2)
         st = station_at(port)
         assert st.until(lambda: arm_up(st), 60)
         assert main(["ground", "submit", str(goal_file), "--id", "g7", *flags]) == 0
