@@ -17,6 +17,7 @@ from __future__ import annotations
 import math
 from collections.abc import Iterator, Sequence
 from functools import lru_cache
+from typing import overload
 
 import numpy as np
 from numpy.typing import NDArray
@@ -290,7 +291,15 @@ class _LazyPoses(Sequence[ServicerPose]):
     def __len__(self) -> int:
         return len(self._rows)
 
-    def __getitem__(self, i: int) -> ServicerPose:  # type: ignore[override]
+    @overload
+    def __getitem__(self, i: int) -> ServicerPose: ...
+
+    @overload
+    def __getitem__(self, i: slice) -> list[ServicerPose]: ...
+
+    def __getitem__(self, i: int | slice) -> ServicerPose | list[ServicerPose]:
+        if isinstance(i, slice):
+            return [self[j] for j in range(*i.indices(len(self._rows)))]
         if i < 0:
             i += len(self._rows)
         made = self._made.get(i)

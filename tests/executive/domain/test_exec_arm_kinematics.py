@@ -1,0 +1,82 @@
+"""ArmKinematics: the workspace model proposes, IK + FCL collision in the real scene confirm."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import kin_core
+from executive.domain.arm_kinematics import ArmKinematics
+from executive.scenario.loader import load_scenario
+from executive.world.geometry import FACE_VECTORS
+from executive.world.pose import ServicerPose
+from kin_core import workspace
+
+ROOT = Path(__file__).resolve().parents[3]
+ARM = kin_core.load_arm(ROOT / "data" / "arms" / "lwr4.yaml")
+
+
+@pytest.fixture(scope="module")
+def kin(tmp_path_factory: pytest.TempPathFactory) -> ArmKinematics:
+    model, _ = workspace.load_or_build(ARM, tmp_path_factory.mktemp("ws") / "workspace.sqlite")
+    return ArmKinematics(ARM, model)
+
+
+def _target_in_base(pose: ServicerPose, cell: tuple[int, int, int], face: int) -> np.ndarray:
+    base = kin_core.base_transform(
+        pose.cell, workspace.offset_index(pose.offset), pose.orientation, 0.4
+    )
+    return np.linalg.solve(base, kin_core.face_target(cell, face, 0.4))
+
+
+def test_confirmed_joints_grasp_the_face(kin: ArmKinematics) -> None:
+    state = load_scenario(ROOT / "data" / "scenarios" / "stack-10-move-1.yaml").state
+    cell, face = state.cell_of["M9"], 3  # the -y face of the end module
+    poses = kin.poses_reaching([(cell, face)])
+    assert len(poses) > 10
+    confirmed = 0
+    for pose in list(poses[:8]):
+        assert kin.reaches(pose, cell, face)
+        joints = kin.confirm(state, pose, cell, face, None)
+        if joints is None:
+            continue
+        confirmed += 1
+        reached = ARM.model.forward(np.array(joints))
+        want = _target_in_base(pose, cell, face)
+        np.testing.assert_allclose(reached[:3, 3], want[:3, 3], atol=1e-4)
+        np.testing.assert_allclose(reached[:3, 2], want[:3, 2], atol=1e-3)  # z into the module
+    assert confirmed > 0
+
+
+def test_a_module_where_the_arm_was_is_avoided(kin: ArmKinematics) -> None:
+    """Put a module where the elbow of the confirmed configuration was: the next answer is
+    None or a configuration that the real scene shows collision-free."""
+    state = load_scenario(ROOT / "data" / "scenarios" / "stack-10-move-1.yaml").state
+    cell, face = state.cell_of["M9"], 3
+    pose, joints = next((p, j) for p in kin.poses_reaching([(cell, face)])
+                        if (j := kin.confirm(state, p, cell, face, None)) is not None)  # fmt: skip
+    base = kin_core.base_transform(
+        pose.cell, workspace.offset_index(pose.offset), pose.orientation, 0.4
+    )
+    elbow = base[:3, :3] @ ARM.model.capsules(np.array(joints))[1][1] + base[:3, 3]
+    blocker = tuple(math.floor(v / 0.4 + 0.5) for v in elbow)
+    front = tuple(c + d for c, d in zip(cell, FACE_VECTORS[face], strict=True))
+    assert blocker not in state.occupant and blocker != front  # a free cell the arm passed
+    state.move_module("M5", blocker, 0)  # any module: it only has to be there
+    again = kin.confirm(state, pose, cell, face, None)
+    if again is not None:
+        scene = kin_core.CollisionScene(ARM.model)
+        for c in sorted(state.occupant):
+            scene.add_box([0.4 * v for v in c], [0.4] * 3, 1 if c == cell else 0)
+        assert scene.is_collision_free(base, np.array(again), 1)
+        assert not np.allclose(again, joints)
+
+
+def test_servicer_body_must_not_overlap_a_module(kin: ArmKinematics) -> None:
+    state = load_scenario(ROOT / "data" / "scenarios" / "stack-10-move-1.yaml").state
+    assert kin.servicer_fits(state, state.pose)
+    inside = ServicerPose(cell=state.cell_of["M3"], offset=(0, 0, 0), orientation=0)
+    assert not kin.servicer_fits(state, inside)
