@@ -44,7 +44,7 @@ class ArmKinematics:
     """`Kinematics` over kin_core for one arm and one workspace model (deterministic)."""
 
     def __init__(
-        self, arm: kin_core.ArmFile, model: kin_core.WorkspaceModel, scene_restarts: int = 12
+        self, arm: kin_core.ArmFile, model: kin_core.WorkspaceModel, scene_restarts: int = 4
     ) -> None:
         """`scene_restarts`: IK restarts when the model's own configuration collides in the
         scene; past them the face counts as blocked (deterministic, and bounded in time)."""
