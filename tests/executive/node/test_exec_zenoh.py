@@ -241,6 +241,7 @@ def test_killed_executive_resumes_without_repeating_or_skipping(
         os.killpg(child.pid, signal.SIGKILL)  # no goodbye: the state file is all that is left
         child.wait(10)
         nodes.children.pop("exec")
+        st.session.close()  # one ground station: buffered telemetry goes to the one there is
         st2 = station_at(port)  # listening before the new executive says anything
         start_exec(nodes, port, STACK, cache_env, db, name="exec2")
         assert st2.until(st2.watcher.finished, 90), nodes.log("exec2")
