@@ -195,12 +195,17 @@ def _drain(sub: zenoh.Subscriber[zenoh.Handler[zenoh.Sample]], watcher: GroundWa
     return got
 
 
+def _list(value: object) -> list[object]:
+    return list(value) if isinstance(value, list) else []
+
+
 def _verify(recording: Path, console: Console) -> bool:
     """Re-runs the executive offline on its own recording: the same decisions?"""
     from executive.recording.verify import core_for, verify
 
     report = verify(recording, core_for(recording))
-    what = "same decisions" if report.ok else f"DIVERGES at output {report.divergence.index}"  # type: ignore[union-attr]
+    d = report.divergence
+    what = "same decisions" if d is None else f"DIVERGES at output {d.index}"
     console.print(
         f"  recording:         {recording} ({report.inputs} inputs, {report.outputs} outputs); "
         f"oos replay --verify: {what}"
@@ -221,8 +226,8 @@ def _summary(
 
     st = watcher.status
     kinds = [e.kind for e in watcher.events]
-    executed: list[str] = list(report.get("executed", []))  # type: ignore[call-overload]
-    violations: list[str] = list(report.get("violations", []))  # type: ignore[call-overload]
+    executed = [str(x) for x in _list(report.get("executed"))]
+    violations = [str(x) for x in _list(report.get("violations"))]
     before = world_snapshot(load_scenario(args.scenario).state)
     after = watcher.worlds[-1].world if watcher.worlds else before
     truth = msgspec.convert(report["world"], msgs.WorldSnapshot) if "world" in report else None

@@ -5,9 +5,13 @@ from __future__ import annotations
 import argparse
 import logging
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from executive.exit_codes import ExitCode
 from msgs.session import add_session_arguments, config_from_args, namespace_from_args
+
+if TYPE_CHECKING:
+    from executive.domain.arm_kinematics import ArmKinematics
 
 ROOT = Path(__file__).resolve().parents[3]
 
@@ -39,7 +43,7 @@ def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) 
     p.set_defaults(run=run)
 
 
-def load_kinematics(arm_path: Path, db: Path | None):  # type: ignore[no-untyped-def]
+def load_kinematics(arm_path: Path, db: Path | None) -> ArmKinematics:
     """The real kinematics for an arm file (workspace model from the cache, built if needed)."""
     import kin_core
     from executive.domain.arm_kinematics import ArmKinematics
