@@ -19,14 +19,12 @@ from typing import Any
 
 import msgspec
 
-import kin_core
-import kin_core.workspace
 import msgs
-from executive.domain.arm_kinematics import ArmKinematics
+from executive.domain.arm_kinematics import ArmKinematics, kinematics_for
 from executive.domain.operators import Operators
 from executive.domain.steps import apply_step
 from executive.htn.engine import Failure
-from executive.scenario.loader import Scenario, load_scenario
+from executive.scenario.loader import load_scenario
 from executive.world import WORKER_TOOL, WorldState, check_invariants
 from executive.world.snapshot import world_snapshot
 from sim_stub.faults import FaultPlan, lock_key
@@ -44,31 +42,6 @@ class Outcome:
     def ok(self) -> bool:
         """True when the step was applied to the ground truth."""
         return self.code == msgs.ReplyCode.OK
-
-
-def arm_path(scenario: Scenario) -> Path:
-    """The scenario's arm file: as written if it exists (relative to the working directory),
-    else relative to the scenario's folder or one of its parents (the repository root)."""
-    if scenario.arm is None:
-        raise ValueError(f"{scenario.path}: arm: the arm stub needs an arm file")
-    p = Path(scenario.arm)
-    if p.is_absolute() or p.exists():
-        return p
-    for base in Path(scenario.path).resolve().parents:
-        if (base / p).exists():
-            return base / p
-    raise ValueError(f"{scenario.path}: arm: no such file {scenario.arm!r}")
-
-
-def real_kinematics(scenario: Scenario) -> ArmKinematics:
-    """IK + collision + workspace model of the scenario's arm (cached in $OOS_CACHE_DIR)."""
-    arm = kin_core.load_arm(arm_path(scenario))
-    model, _ = kin_core.workspace.load_or_build(
-        arm,
-        kin_core.workspace.default_db_path(),
-        kin_core.workspace.BuildSettings(edge=scenario.edge),
-    )
-    return ArmKinematics(arm, model)
 
 
 class GroundTruth:
@@ -89,7 +62,7 @@ class GroundTruth:
     def from_scenario(cls, path: str | Path, faults: FaultPlan) -> GroundTruth:
         """The start state of a scenario file, with the real kinematics of its arm."""
         scenario = load_scenario(path)
-        return cls(scenario.state, real_kinematics(scenario), faults)
+        return cls(scenario.state, kinematics_for(scenario), faults)
 
     def check(self, step: msgs.Step) -> str | None:
         """Why `step` is impossible in the true world now, or None; changes nothing."""

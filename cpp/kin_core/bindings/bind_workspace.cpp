@@ -215,18 +215,20 @@ void init_workspace(py::module_& m) {
           [](const WorkspaceModel& w, const Eigen::Vector3i& cell, int face) {
             return PoseGrid::reaching(w, target_from(cell, face));
           },
-          py::arg("model"), py::arg("cell"), py::arg("face"))
-      .def_property_readonly("lo", &PoseGrid::lo)
-      .def_property_readonly("hi", &PoseGrid::hi)
-      .def_property_readonly("cells", &PoseGrid::cells)
-      .def("bits", &PoseGrid::bits, py::arg("cell"))
-      .def("set", &PoseGrid::set, py::arg("cell"), py::arg("kind"))
+          py::arg("model"), py::arg("cell"), py::arg("face"),
+          "The grid just covering the poses that reach face 0..5 of the module in cell, filled.")
+      .def_property_readonly("lo", &PoseGrid::lo, "Lowest base cell (3,), inclusive.")
+      .def_property_readonly("hi", &PoseGrid::hi, "Highest base cell (3,), inclusive.")
+      .def_property_readonly("cells", &PoseGrid::cells, "Number of cells in the grid.")
+      .def("bits", &PoseGrid::bits, py::arg("cell"), "The 64-bit pose set of cell (3,) (0 outside).")
+      .def("set", &PoseGrid::set, py::arg("cell"), py::arg("kind"), "Adds pose kind 0..63 at cell (3,).")
       .def(
           "add_reaching",
           [](PoseGrid& g, const WorkspaceModel& w, const Eigen::Vector3i& cell, int face) {
             g.add_reaching(w, target_from(cell, face));
           },
-          py::arg("model"), py::arg("cell"), py::arg("face"))
+          py::arg("model"), py::arg("cell"), py::arg("face"),
+          "Adds every pose inside the grid that reaches face 0..5 of the module in cell.")
       .def(
           "intersect",
           [](PoseGrid& g, const PoseGrid& other) {
@@ -234,13 +236,14 @@ void init_workspace(py::module_& m) {
             g.intersect(other);
           },
           py::arg("other"), "Keeps only the poses also in other (bitwise AND over the grid).")
-      .def("count", &PoseGrid::count)
+      .def("count", &PoseGrid::count, "Number of poses in the grid.")
       .def("poses",
            [](const PoseGrid& g) {
              py::list out;
              for (const ServicerPose& p : g.poses()) out.append(pose_tuple(p));
              return out;
-           })
+           },
+           "Every pose [(cell, offset, orientation)] in cell order (x fastest), then kind.")
       .def(
           "words", [](PoseGrid& g) { return py::array_t<std::uint64_t>(g.cells(), g.words().data(), py::cast(&g)); },
           "The grid's words (cells,) uint64, x fastest, as a writable view.");

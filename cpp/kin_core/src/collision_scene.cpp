@@ -58,7 +58,12 @@ void check_box(const Eigen::Vector3d& center, const Eigen::Vector3d& size) {
 CollisionScene::CollisionScene(std::shared_ptr<const ArmModel> arm)
     : arm_(std::move(arm)),
       body_geometry_(std::make_shared<fcl::Boxd>(arm_->description().servicer_body.size)),
-      manager_(std::make_unique<fcl::DynamicAABBTreeCollisionManagerd>()) {}
+      manager_(std::make_unique<fcl::DynamicAABBTreeCollisionManagerd>()) {
+  // A link's capsule has the same radius and length in every configuration: make it once.
+  for (const LinkCapsule& c : arm_->capsules(Eigen::VectorXd::Zero(arm_->dof()))) {
+    link_geometries_.push_back(std::make_shared<fcl::Capsuled>(c.radius, (c.b - c.a).norm()));
+  }
+}
 
 int CollisionScene::add_box(const Eigen::Vector3d& center, const Eigen::Vector3d& size, int tag) {
   check_box(center, size);
@@ -97,15 +102,14 @@ void CollisionScene::remove_box(int id) {
 std::vector<std::unique_ptr<fcl::CollisionObjectd>> CollisionScene::link_objects(
     const Eigen::Isometry3d& base, const Eigen::VectorXd& q) const {
   std::vector<std::unique_ptr<fcl::CollisionObjectd>> out;
-  for (const LinkCapsule& c : arm_->capsules(q)) {
-    const Eigen::Vector3d a = base * c.a;
-    const Eigen::Vector3d b = base * c.b;
-    const double length = (b - a).norm();
+  const std::vector<LinkCapsule> capsules = arm_->capsules(q);
+  for (std::size_t i = 0; i < capsules.size(); ++i) {
+    const Eigen::Vector3d a = base * capsules[i].a;
+    const Eigen::Vector3d b = base * capsules[i].b;
     Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
     t.linear() = Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), b - a).toRotationMatrix();
     t.translation() = 0.5 * (a + b);
-    out.push_back(std::make_unique<fcl::CollisionObjectd>(
-        std::make_shared<fcl::Capsuled>(c.radius, length), t));
+    out.push_back(std::make_unique<fcl::CollisionObjectd>(link_geometries_[i], t));
   }
   return out;
 }

@@ -12,24 +12,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 import msgs
-
-_PAYLOAD_DIRS = {
-    "+x": (1, 0, 0),
-    "-x": (-1, 0, 0),
-    "+y": (0, 1, 0),
-    "-y": (0, -1, 0),
-    "+z": (0, 0, 1),
-    "-z": (0, 0, -1),
-}
-
-
-def _rotate(rpy: tuple[int, ...], v: tuple[int, int, int]) -> np.ndarray:
-    r, p, y = np.radians(rpy)
-    rx = np.array([[1, 0, 0], [0, np.cos(r), -np.sin(r)], [0, np.sin(r), np.cos(r)]])
-    ry = np.array([[np.cos(p), 0, np.sin(p)], [0, 1, 0], [-np.sin(p), 0, np.cos(p)]])
-    rz = np.array([[np.cos(y), -np.sin(y), 0], [np.sin(y), np.cos(y), 0], [0, 0, 1]])
-    turned: np.ndarray = np.round(rz @ ry @ rx @ np.array(v, dtype=float))
-    return turned
+from executive.world.geometry import payload_direction
 
 
 def _draw(ax: Any, world: msgs.WorldSnapshot, highlight: set[str], title: str) -> None:
@@ -53,7 +36,7 @@ def _draw(ax: Any, world: msgs.WorldSnapshot, highlight: set[str], title: str) -
         )
         ax.text(x, y, z + 0.55, m.id, ha="center", fontsize=7)
         for face, kind in m.payload.items():
-            d = _rotate(tuple(m.orientation), _PAYLOAD_DIRS[face])
+            d = np.array(payload_direction(m.orientation, face), dtype=float)
             ax.quiver(x, y, z, *(0.9 * d), color="red", linewidth=1.5)
             ax.text(x + d[0], y + d[1], z + d[2], kind, color="red", fontsize=6)
     s = world.servicer

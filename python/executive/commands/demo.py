@@ -58,14 +58,14 @@ def _plan_preview(
     scenario: Path, console: Console
 ) -> tuple[msgs.Goal, list[dict[str, object]], str]:
     """Plans in-process once (building the workspace model if needed) to pick the fault."""
-    from executive.commands.onboard import load_kinematics
+    from executive.domain.arm_kinematics import kinematics_for
     from executive.domain.planner import plan_goals
     from executive.scenario.loader import load_scenario
     from executive.world.geometry import rpy_of
 
     sc = load_scenario(scenario)
     with console.status("workspace model: loading (built on first use, a few seconds)"):
-        kin = load_kinematics(ROOT / (sc.arm or "data/arms/lwr4.yaml"), None)
+        kin = kinematics_for(sc)
     outcome = plan_goals(load_scenario(scenario).state, sc.goals, kin)
     if outcome.steps is None:
         raise ValueError(f"{scenario}: no plan exists: {outcome.failure}")
@@ -133,7 +133,6 @@ def run(args: argparse.Namespace) -> int:
             sub = session.declare_subscriber(keys.all_tm())  # subscribe first, then announce
             token = session.liveliness().declare_token(keys.alive("ground", "oos/servicer1"))
             ns = "oos/servicer1"
-            goal_sent_at = time.time()
             schedule.write_text(
                 yaml.safe_dump(
                     {"blackouts": [{"start": args.blackout_start + 1.0, "duration": args.blackout}]}
@@ -178,7 +177,6 @@ def run(args: argparse.Namespace) -> int:
             # Let the last buffered telemetry arrive.
             wait_for(lambda: _drain(sub, watcher) or not watcher.gaps(), 5)
             token.undeclare()  # type: ignore[no-untyped-call]
-        _ = goal_sent_at
     report = (
         json.loads((out / "arm-report.json").read_text())
         if (out / "arm-report.json").exists()

@@ -7,12 +7,12 @@ import sys
 import time
 import uuid
 from pathlib import Path
-from typing import Any
 
 import yaml
 import zenoh
 
 import msgs
+from executive.domain.steps import step_dict
 from executive.exit_codes import ExitCode
 from msgs import keys
 from msgs.session import add_session_arguments, config_from_args, namespace_from_args
@@ -162,18 +162,11 @@ def describe_status(st: msgs.Status) -> str:
     links = " ".join(f"{k}:{v}" for k, v in sorted(st.links.items()))
     step = ""
     if st.current_step is not None:
-        step = f" next {msgspec_op(st.current_step)}"
+        step = f" next {step_dict(st.current_step)['op']}"
     return (
         f"[{st.state}] goal {st.goal_id or '-'} step {st.step_index}/{st.step_total}{step} "
         f"replans {st.replans} links {links}" + (f" ({st.detail})" if st.detail else "")
     )
-
-
-def msgspec_op(step: msgs.Step) -> str:
-    import msgspec
-
-    d: dict[str, Any] = msgspec.to_builtins(step)
-    return str(d.get("op"))
 
 
 def run_watch(args: argparse.Namespace) -> int:

@@ -11,7 +11,7 @@ from executive.exit_codes import ExitCode
 from msgs.session import add_session_arguments, config_from_args, namespace_from_args
 
 if TYPE_CHECKING:
-    from executive.domain.arm_kinematics import ArmKinematics
+    pass
 
 ROOT = Path(__file__).resolve().parents[3]
 
@@ -43,40 +43,25 @@ def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) 
     p.set_defaults(run=run)
 
 
-def load_kinematics(arm_path: Path, db: Path | None) -> ArmKinematics:
-    """The real kinematics for an arm file (workspace model from the cache, built if needed)."""
-    import kin_core
-    from executive.domain.arm_kinematics import ArmKinematics
-    from kin_core import workspace
-
-    arm = kin_core.load_arm(arm_path)
-    model, _ = workspace.load_or_build(arm, db or workspace.default_db_path())
-    return ArmKinematics(arm, model)
-
-
 def run(args: argparse.Namespace) -> int:
+    from executive.domain.arm_kinematics import kinematics_for
     from executive.node.core import ExecutiveCore
     from executive.node.executive_node import run_executive
     from executive.scenario.loader import load_scenario
 
     logging.basicConfig(level=logging.INFO, format="%(asctime)s exec %(levelname)s %(message)s")
     scenario = load_scenario(args.scenario)
-    arm_path = ROOT / (scenario.arm or "data/arms/lwr4.yaml")
-    core = ExecutiveCore(
-        scenario.state, load_kinematics(arm_path, args.db), scenario.name, args.step_timeout
-    )
+    kin = kinematics_for(scenario, args.db)
+    core = ExecutiveCore(scenario.state, kin, scenario.name, args.step_timeout)
     ns = namespace_from_args(args)
     recorder = None
     if args.record is not None:
-        import kin_core
-        from executive.recording.onboard import OnboardLog
+        from executive.recording.onboard import OnboardLog, scenario_metadata
 
         restored = args.state_db is not None and args.state_db.exists()
-        recorder = OnboardLog(args.record, ns, {
-            "scenario": str(args.scenario.resolve()), "scenario_name": scenario.name,
-            "arm_model_hash": kin_core.load_arm(arm_path).content_hash,
-            "servicer_id": args.servicer, "step_timeout": str(args.step_timeout),
-            "restored": "yes" if restored else "no"})  # fmt: skip
+        meta = scenario_metadata(args.scenario, scenario.name, kin.arm_file, args.servicer)
+        meta |= {"step_timeout": str(args.step_timeout), "restored": "yes" if restored else "no"}
+        recorder = OnboardLog(args.record, ns, meta)
     try:
         run_executive(
             config_from_args(args), ns, core, args.state_db, args.lease_ms / 1000, recorder

@@ -29,13 +29,13 @@ def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) 
 
 
 def run_plan(args: argparse.Namespace) -> int:
-    from executive.commands.onboard import load_kinematics
+    from executive.domain.arm_kinematics import kinematics_for
     from executive.domain.kinematics import Kinematics
     from executive.scenario.loader import Scenario
     from executive.scenario_cli import plan_command
 
     def kinematics(scenario: Scenario) -> Kinematics:
-        return load_kinematics(ROOT / (scenario.arm or "data/arms/lwr4.yaml"), args.db)
+        return kinematics_for(scenario, args.db)
 
     return plan_command(args.scenario, args.json, args.explain, kinematics)
 

@@ -13,7 +13,7 @@ import socket
 import subprocess
 import sys
 import time
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -89,9 +89,8 @@ def running_nodes(logs: Path) -> Iterator[Nodes]:
         nodes.stop_all()
 
 
-def wait_for(predicate: object, timeout: float, interval: float = 0.05) -> bool:
+def wait_for(predicate: Callable[[], object], timeout: float, interval: float = 0.05) -> bool:
     """Polls `predicate()` until true or `timeout` seconds pass."""
-    assert callable(predicate)
     end = time.monotonic() + timeout
     while time.monotonic() < end:
         if predicate():

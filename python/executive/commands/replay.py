@@ -32,6 +32,12 @@ def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) 
     r = subparsers.add_parser("record", help="record the namespace to MCAP (a ground recorder)")
     r.add_argument("--out", type=Path, required=True)
     r.add_argument(
+        "--scenario",
+        type=Path,
+        default=None,
+        help="the scenario being run: its name and arm model hash go in the metadata",
+    )
+    r.add_argument(
         "--no-ground-token",
         action="store_true",
         help="do not count as a ground station (the executive then buffers)",
@@ -42,9 +48,17 @@ def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) 
 
 def run_record(args: argparse.Namespace) -> int:
     from executive.recording.recorder import record
-    from executive.version import VERSION
 
-    meta = {"servicer_id": args.servicer, "software_version": VERSION}
+    meta = {"servicer_id": args.servicer}
+    if args.scenario is not None:
+        import kin_core
+        from executive.domain.arm_kinematics import arm_path
+        from executive.recording.onboard import scenario_metadata
+        from executive.scenario.loader import load_scenario
+
+        sc = load_scenario(args.scenario)
+        arm = kin_core.load_arm(arm_path(sc))
+        meta = scenario_metadata(args.scenario, sc.name, arm, args.servicer)
     n = record(
         config_from_args(args), namespace_from_args(args), args.out, meta, not args.no_ground_token
     )

@@ -12,12 +12,12 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
-import msgspec
 import zenoh
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
 import msgs
+from executive.domain.steps import step_dict
 from executive.exit_codes import ExitCode
 from msgs import keys
 
@@ -132,7 +132,7 @@ def follow(
             if st is not None:
                 op = ""
                 if st.current_step is not None and st.state == msgs.ExecState.EXECUTING:
-                    op = str(msgspec.to_builtins(st.current_step).get("op"))
+                    op = step_dict(st.current_step)["op"]
                 bar.update(
                     task,
                     completed=st.step_index,

@@ -17,15 +17,18 @@ from __future__ import annotations
 import math
 from collections.abc import Iterator, Sequence
 from functools import lru_cache
+from pathlib import Path
 from typing import overload
 
 import numpy as np
 from numpy.typing import NDArray
 
 import kin_core
+from executive.scenario.loader import Scenario
 from executive.world.geometry import FACE_VECTORS, Cell, Face, world_face
 from executive.world.pose import ServicerPose
 from executive.world.state import INTERFACE, WorldState
+from kin_core import workspace
 from kin_core.workspace import offset_index, offset_vector
 
 Target = tuple[Cell, Face]
@@ -48,6 +51,7 @@ class ArmKinematics:
     ) -> None:
         """`scene_restarts`: IK restarts when the model's own configuration collides in the
         scene; past them the face counts as blocked (deterministic, and bounded in time)."""
+        self.arm_file = arm
         self.arm = arm.model
         self.model = model
         self.edge = model.edge
@@ -329,3 +333,30 @@ def _base_cached(pose: ServicerPose, edge: float) -> bytes:
 def _base(pose: ServicerPose, edge: float) -> NDArray[np.float64]:
     """The arm base frame (4, 4) of `pose` in the client frame."""
     return np.frombuffer(_base_cached(pose, edge)).reshape(4, 4)
+
+
+DEFAULT_ARM = Path(__file__).resolve().parents[3] / "data" / "arms" / "lwr4.yaml"
+
+
+def arm_path(scenario: Scenario) -> Path:
+    """The scenario's arm file: as written if it exists (relative to the working directory),
+    else relative to the scenario's folder or one of its parents (the repository root); the
+    LWR 4+ when the scenario names none."""
+    if scenario.arm is None:
+        return DEFAULT_ARM
+    p = Path(scenario.arm)
+    if p.is_absolute() or p.exists():
+        return p
+    for base in Path(scenario.path).resolve().parents:
+        if (base / p).exists():
+            return base / p
+    raise ValueError(f"{scenario.path}: arm: no such file {scenario.arm!r}")
+
+
+def kinematics_for(scenario: Scenario, db: Path | None = None) -> ArmKinematics:
+    """The real kinematics of a scenario: its arm, and the workspace model for its cell edge
+    from the cache (`db`, default $OOS_CACHE_DIR), built on first use."""
+    arm = kin_core.load_arm(arm_path(scenario))
+    settings = workspace.BuildSettings(edge=scenario.edge)
+    model, _ = workspace.load_or_build(arm, db or workspace.default_db_path(), settings)
+    return ArmKinematics(arm, model)

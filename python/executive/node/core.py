@@ -40,6 +40,7 @@ from executive.world.state import WorldState
 
 S = msgs.ExecState
 ARM = "worker"
+STATE_RETRY_S = 1.0  # ask the arm for its state again when a query got no answer
 
 
 @dataclass
@@ -102,7 +103,8 @@ class ExecutiveCore:
         self.seq = 0
         self.arm_up = False
         self.ground_up = False
-        self.reconcile_pending = False
+        self.reconcile_pending = False  # a state query is out; on_arm_state reconciles
+        self._state_asked_at = float("-inf")
         self.on_change: Callable[[], None] | None = None  # persistence hook
 
     # -- inputs --------------------------------------------------------------------------
@@ -137,16 +139,14 @@ class ExecutiveCore:
         if ack.code == msgs.ReplyCode.BUSY:
             self._set(out, now, S.WAITING_LINK, "arm busy with another command; reading its state")
             self.progress.pending = None
-            out.append(QueryArmState())
-            self.reconcile_pending = True
+            self._read_arm_state(out, now)
             return out
         # Rejected as impossible, or too late: the model is wrong somewhere. Read and replan.
         self._event(
             out, now, msgs.EventKind.STEP_FAILED, f"{command_id} rejected: {ack.code} {ack.message}"
         )
         self.progress.pending = None
-        self.reconcile_pending = True
-        out.append(QueryArmState())
+        self._read_arm_state(out, now)
         self._changed()
         return out
 
@@ -163,16 +163,14 @@ class ExecutiveCore:
             self.progress.index += 1
             self._event(out, now, msgs.EventKind.STEP_SUCCEEDED, f"{fb.id} {step_dict(step)['op']}")
             if not isinstance(result, Success):  # the arm did it; our model disagrees: read it
-                self.reconcile_pending = True
-                out.append(QueryArmState())
+                self._read_arm_state(out, now)
             else:
                 self._world(out, now)
                 self._next(out, now)
         else:
             self.faults.record(fb.fault, self.model)
             self._event(out, now, msgs.EventKind.STEP_FAILED, f"{fb.id}: {fb.code} {fb.message}")
-            self.reconcile_pending = True
-            out.append(QueryArmState())
+            self._read_arm_state(out, now)
         self._changed()
         return out
 
@@ -226,8 +224,7 @@ class ExecutiveCore:
         else:
             self._event(out, now, msgs.EventKind.LINK_RESTORED, "arm is back; reading its state")
             if self.progress.goal_id is not None and self.progress.state == S.WAITING_LINK:
-                self.reconcile_pending = True
-                out.append(QueryArmState())
+                self._read_arm_state(out, now)
             elif self.progress.pending is None and self.progress.state == S.EXECUTING:
                 self._next(out, now)
         self._changed()
@@ -245,9 +242,10 @@ class ExecutiveCore:
                 f"no feedback for {pending['id']} by its deadline",
             )
             self._set(out, now, S.WAITING_LINK, "no feedback by the deadline; plan kept")
-            self.reconcile_pending = True
-            out.append(QueryArmState())
+            self._read_arm_state(out, now)
             self._changed()
+        elif self.reconcile_pending and self.arm_up and now - self._state_asked_at > STATE_RETRY_S:
+            self._read_arm_state(out, now)  # the last query got no answer: ask again
         self._status(out, now)
         return out
 
@@ -401,6 +399,12 @@ class ExecutiveCore:
             f"{cmd.id}: step {p.index + 1}/{len(p.plan)} {p.plan[p.index]['op']}",
         )
         self._status(out, now)
+
+    def _read_arm_state(self, out: list[Output], now: float) -> None:
+        """Asks the arm for its ground truth; `on_arm_state` reconciles when it answers."""
+        self.reconcile_pending = True
+        self._state_asked_at = now
+        out.append(QueryArmState())
 
     # -- telemetry -----------------------------------------------------------------------
     def _seq(self) -> int:

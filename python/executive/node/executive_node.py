@@ -20,7 +20,7 @@ from typing import Any, Protocol
 import zenoh
 
 import msgs
-from executive.node.core import Dispatch, ExecutiveCore, Output, Publish, QueryArmState
+from executive.node.core import Dispatch, ExecutiveCore, Output, QueryArmState
 from executive.node.inputs import Input, ack_input, alive_input, feed
 from executive.node.store import ExecutiveStore
 from executive.node.telemetry import TelemetryBuffer
@@ -30,6 +30,7 @@ log = logging.getLogger("oos.exec")
 TICK_S = 0.25
 STATUS_EVERY_S = 1.0
 COMMAND_REPLY_TIMEOUT_S = 3.0
+STATE_QUERY_TOPIC = "exec/out/state_query"  # recordings only: a state query is not a message
 
 Item = tuple[str, Any]
 
@@ -58,8 +59,7 @@ class ExecutiveNode:
             for k in (keys.tm_status(ns), keys.tm_plan(ns), keys.tm_event(ns), keys.tm_world(ns))
         }
         self.telemetry = TelemetryBuffer(lambda k, p: self._publishers[k].put(p), lease_s)
-        self._last_status = 0.0
-        self._last_state_query = 0.0
+        self._last_tick = 0.0
         self._restarted = False
         if store is not None:
             self._restarted = store.load(core)
@@ -84,9 +84,7 @@ class ExecutiveNode:
             self.session.declare_queryable(keys.exec_log(ns), lambda q: put(("log", q))),
         ]
 
-    def _dispatch(self, cmd: msgs.ArmCommand) -> None:
-        cid = cmd.id
-
+    def _dispatch(self, cid: str, payload: bytes) -> None:
         def on_reply(reply: zenoh.Reply) -> None:
             if reply.ok is not None:
                 self.inbox.put(("ack", (cid, reply.ok.payload.to_bytes())))
@@ -94,14 +92,12 @@ class ExecutiveNode:
         self.session.get(
             keys.arm_cmd("worker", self.ns),
             on_reply,
-            payload=msgs.encode(cmd),
+            payload=payload,
             timeout=COMMAND_REPLY_TIMEOUT_S,
             congestion_control=zenoh.CongestionControl.BLOCK,
         )
 
     def _query_state(self) -> None:
-        self._last_state_query = time.time()
-
         def on_reply(reply: zenoh.Reply) -> None:
             if reply.ok is not None:
                 self.inbox.put(("state", reply.ok.payload.to_bytes()))
@@ -118,19 +114,19 @@ class ExecutiveNode:
         """Handles inputs until `stopping` is set."""
         while not self.stopping.is_set():
             try:
-                kind, value = self.inbox.get(timeout=TICK_S)
+                item: Item | None = self.inbox.get(timeout=TICK_S)
             except queue.Empty:
-                kind, value = "tick", None
+                item = None
             now = time.time()
             try:
-                self._carry_out(self._handle(kind, value, now))
+                if item is not None:
+                    self._carry_out(self._handle(*item, now))
+                self._carry_out(self._tick(now))  # also under steady traffic: deadlines
             except Exception:  # a bug must not take the node down: log, keep serving
-                log.exception("handling %s failed", kind)
+                log.exception("handling %s failed", item[0] if item else "tick")
 
     def _handle(self, kind: str, value: Any, now: float) -> list[Output]:
         """Turns one inbox item into `Input`s (recorded), feeds them, replies to telecommands."""
-        if kind == "tick":
-            return self._tick(now)
         if kind == "alive":
             key, up = value
             node = keys.alive_node(key, self.ns)
@@ -182,27 +178,25 @@ class ExecutiveNode:
         return feed(self.core, item)[0]
 
     def _tick(self, now: float) -> list[Output]:
-        core = self.core
-        out: list[Output] = []
-        if core.reconcile_pending and core.arm_up and now - self._last_state_query > 1.0:
-            out.append(QueryArmState())
-        pending = core.progress.pending
+        """A tick input once a second, and as soon as the command in flight is overdue."""
+        pending = self.core.progress.pending
         overdue = pending is not None and now > pending["deadline"]
-        if overdue or now - self._last_status >= STATUS_EVERY_S:
-            self._last_status = now
-            out += self._feed(Input("tick", now, b"{}"))
-        return out
+        if not overdue and now - self._last_tick < STATUS_EVERY_S:
+            return []
+        self._last_tick = now
+        return self._feed(Input("tick", now, b"{}"))
 
     def _carry_out(self, outputs: list[Output]) -> None:
         for o in outputs:
+            topic, payload = output_record(o, self.ns)
             if self.recorder is not None:
-                self.recorder.output(o, time.time())
+                self.recorder.output(topic, payload, time.time())
             if isinstance(o, Dispatch):
-                self._dispatch(o.command)
+                self._dispatch(o.command.id, payload)
             elif isinstance(o, QueryArmState):
                 self._query_state()
-            elif isinstance(o, Publish):
-                self.telemetry.publish(output_key(o.message, self.ns), msgs.encode(o.message))
+            else:
+                self.telemetry.publish(topic, payload)
 
     def _record(self, item: Input) -> None:
         if self.recorder is not None:
@@ -214,20 +208,26 @@ class Recorder(Protocol):
 
     def input(self, item: Input) -> None: ...
 
-    def output(self, o: Output, now: float) -> None: ...
+    def output(self, topic: str, payload: bytes, now: float) -> None: ...
 
     def snapshot(self) -> bytes: ...
 
 
-def output_key(message: Any, ns: str) -> str:
-    """The telemetry key expression a published message goes to."""
-    if isinstance(message, msgs.Status):
-        return keys.tm_status(ns)
-    if isinstance(message, msgs.Plan):
-        return keys.tm_plan(ns)
-    if isinstance(message, msgs.Event):
-        return keys.tm_event(ns)
-    return keys.tm_world(ns)
+def output_record(o: Output, ns: str) -> tuple[str, bytes]:
+    """Where an output goes and what it carries: the one encoding shared by sending,
+    recording (`oos exec --record`) and comparing (`oos replay --verify`)."""
+    if isinstance(o, Dispatch):
+        return keys.arm_cmd("worker", ns), msgs.encode(o.command)
+    if isinstance(o, QueryArmState):
+        return STATE_QUERY_TOPIC, b"{}"
+    m = o.message
+    if isinstance(m, msgs.Status):
+        return keys.tm_status(ns), msgs.encode(m)
+    if isinstance(m, msgs.Plan):
+        return keys.tm_plan(ns), msgs.encode(m)
+    if isinstance(m, msgs.Event):
+        return keys.tm_event(ns), msgs.encode(m)
+    return keys.tm_world(ns), msgs.encode(m)
 
 
 def run_executive(

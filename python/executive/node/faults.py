@@ -54,12 +54,14 @@ class FaultAwareKinematics:
     def confirm(
         self, state: WorldState, pose: ServicerPose, cell: Cell, face: Face, held: str | None
     ) -> tuple[float, ...] | None:
-        module = held if held is not None else state.occupant.get(cell)
-        if module is not None and self.faults.ungraspable:
-            local = FACE_NAMES[state.face_toward(module, face)] if held is None else None
-            if local is not None and (module, local) in self.faults.ungraspable:
-                return None
+        module = state.occupant.get(cell)
+        if held is None and module is not None and self._ungraspable(state, module, face):
+            return None  # a pick of a face the arm reported it cannot hold
         return self.inner.confirm(state, pose, cell, face, held)
 
     def servicer_fits(self, state: WorldState, pose: ServicerPose) -> bool:
         return self.inner.servicer_fits(state, pose)
+
+    def _ungraspable(self, state: WorldState, module: str, world: Face) -> bool:
+        local = FACE_NAMES[state.face_toward(module, world)]
+        return (module, local) in self.faults.ungraspable

@@ -28,23 +28,13 @@ from foxglove.messages import (
 )
 
 import msgs
+from executive.world.geometry import payload_direction
 
-FACE_DIRS = {"+x": (1, 0, 0), "-x": (-1, 0, 0), "+y": (0, 1, 0), "-y": (0, -1, 0), "+z": (0, 0, 1),
-             "-z": (0, 0, -1)}  # fmt: skip
 BLUE = Color(r=0.25, g=0.45, b=0.85, a=0.85)
 GREY = Color(r=0.45, g=0.45, b=0.45, a=0.9)
 ORANGE = Color(r=1.0, g=0.55, b=0.1, a=0.9)
 RED = Color(r=0.9, g=0.1, b=0.1, a=1.0)
 IDENTITY = Quaternion(x=0, y=0, z=0, w=1)
-
-
-def _rotate(rpy: tuple[int, ...], v: tuple[int, int, int]) -> tuple[float, float, float]:
-    r, p, y = (math.radians(a) for a in rpy)
-    x0, y0, z0 = v
-    y1, z1 = y0 * math.cos(r) - z0 * math.sin(r), y0 * math.sin(r) + z0 * math.cos(r)  # Rx
-    x2, z2 = x0 * math.cos(p) + z1 * math.sin(p), -x0 * math.sin(p) + z1 * math.cos(p)  # Ry
-    x3, y3 = x2 * math.cos(y) - y1 * math.sin(y), x2 * math.sin(y) + y1 * math.cos(y)  # Rz
-    return (round(x3), round(y3), round(z2))
 
 
 def scene_update(world: msgs.WorldSnapshot, edge: float) -> SceneUpdate:
@@ -62,7 +52,7 @@ def scene_update(world: msgs.WorldSnapshot, edge: float) -> SceneUpdate:
             )
         ]
         for face in m.payload:
-            d = _rotate(tuple(m.orientation), FACE_DIRS[face])
+            d = payload_direction(m.orientation, face)
             centre = [c[i] + 0.5 * edge * d[i] for i in range(3)]
             size = [edge * 0.8 if d[i] == 0 else edge * 0.04 for i in range(3)]
             cubes.append(

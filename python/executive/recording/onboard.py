@@ -10,12 +10,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import msgs
-from executive.node.core import Dispatch, Output, Publish
-from executive.node.executive_node import output_key
+import kin_core
 from executive.node.inputs import Input
 from executive.recording.mcap_log import McapLog
-from msgs import keys
 
 
 class OnboardLog:
@@ -29,14 +26,8 @@ class OnboardLog:
     def input(self, item: Input) -> None:
         self.log.write(f"exec/in/{item.kind}", item.payload, int(item.time * 1e9))
 
-    def output(self, o: Output, now: float) -> None:
-        t = int(now * 1e9)
-        if isinstance(o, Dispatch):
-            self.log.write(keys.arm_cmd("worker", self.ns), msgs.encode(o.command), t)
-        elif isinstance(o, Publish):
-            self.log.write(output_key(o.message, self.ns), msgs.encode(o.message), t)
-        else:
-            self.log.write("exec/out/state_query", b"{}", t)
+    def output(self, topic: str, payload: bytes, now: float) -> None:
+        self.log.write(topic, payload, int(now * 1e9))
 
     def snapshot(self) -> bytes:
         """The recording so far, flushed (no summary yet: readers read it as truncated)."""
@@ -45,3 +36,11 @@ class OnboardLog:
 
     def close(self) -> None:
         self.log.close()
+
+
+def scenario_metadata(
+    scenario: Path, name: str, arm: kin_core.ArmFile, servicer: str
+) -> dict[str, str]:
+    """What a recording says about the run it holds (beside the software version)."""
+    return {"scenario": str(scenario.resolve()), "scenario_name": name,
+            "arm_model_hash": arm.content_hash, "servicer_id": servicer}  # fmt: skip

@@ -15,10 +15,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import msgs
 from executive.domain.kinematics import Kinematics
-from executive.node.core import Dispatch, ExecutiveCore, Output, Publish
-from executive.node.executive_node import output_key
+from executive.node.core import ExecutiveCore
+from executive.node.executive_node import output_record
 from executive.node.inputs import Input, feed
 from executive.recording.mcap_log import Record, metadata, read_log
 from msgs import keys
@@ -56,14 +55,6 @@ def _normal(topic: str, data: bytes) -> str:
     return f"{topic} {json.dumps(obj, sort_keys=True)}"
 
 
-def _as_output(o: Output, ns: str) -> tuple[str, bytes]:
-    if isinstance(o, Dispatch):
-        return keys.arm_cmd("worker", ns), msgs.encode(o.command)
-    if isinstance(o, Publish):
-        return output_key(o.message, ns), msgs.encode(o.message)
-    return "exec/out/state_query", b"{}"
-
-
 def verify(path: Path, core: ExecutiveCore) -> VerifyReport:
     """Feeds the recorded inputs to `core` (fresh, from the recording's scenario) and compares."""
     meta = metadata(path)
@@ -84,7 +75,7 @@ def verify(path: Path, core: ExecutiveCore) -> VerifyReport:
         )
         outs, _ = feed(core, item)
         for o in outs:
-            replayed.append(_as_output(o, ns))
+            replayed.append(output_record(o, ns))
             produced_after.append(last_input)
     report.outputs = len(recorded)
     report.plans = sum(1 for t, _ in recorded if t.endswith("tm/plan"))
@@ -102,7 +93,7 @@ def verify(path: Path, core: ExecutiveCore) -> VerifyReport:
 
 def core_for(path: Path, kinematics: Kinematics | None = None) -> ExecutiveCore:
     """A fresh core as the recorded executive started: same scenario, arm and settings."""
-    from executive.commands.onboard import ROOT, load_kinematics
+    from executive.domain.arm_kinematics import kinematics_for
     from executive.scenario.loader import load_scenario
 
     meta = metadata(path)
@@ -113,5 +104,5 @@ def core_for(path: Path, kinematics: Kinematics | None = None) -> ExecutiveCore:
             f"{path}: the executive resumed from a state file; verify needs a run from its scenario"
         )
     scenario = load_scenario(meta["scenario"])
-    kin = kinematics or load_kinematics(ROOT / (scenario.arm or "data/arms/lwr4.yaml"), None)
+    kin = kinematics or kinematics_for(scenario)
     return ExecutiveCore(scenario.state, kin, scenario.name, float(meta.get("step_timeout", "30")))

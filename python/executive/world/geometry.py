@@ -148,3 +148,9 @@ def world_face(rot: int, local: Face) -> Face:
 def local_face_of(rot: int, world: Face) -> Face:
     """The local face of a module with rotation `rot` that points in direction `world`."""
     return _LOCAL_FACE[rot][world]
+
+
+def payload_direction(rpy: Sequence[int], local_face: str) -> Cell:
+    """World direction (unit cell vector) of local face `local_face` (e.g. "+z") of a module
+    turned by `rpy` degrees: what a picture needs to draw a payload where it is."""
+    return FACE_VECTORS[world_face(rot_from_rpy(list(rpy)), face_index(local_face))]

@@ -62,6 +62,7 @@ class CollisionScene {
   Box& box(int id);
 
   std::shared_ptr<const ArmModel> arm_;
+  std::vector<std::shared_ptr<fcl::Capsuled>> link_geometries_;  // one per link capsule, fixed
   std::shared_ptr<fcl::Boxd> body_geometry_;
   std::map<int, Box> boxes_;
   int next_id_ = 0;
