@@ -72,7 +72,7 @@ class BuildInfo:
     seconds: float
     ik_calls: int
     targets: int
-    reachable: int
+    reachable: int  # (kind, cell offset, face) entries reachable over all 64 pose kinds
 
 
 def offset_index(offset: tuple[int, int, int]) -> int:
@@ -260,5 +260,5 @@ def load_or_build(
         stats["seconds"],
         int(stats["ik_calls"]),
         int(stats["targets"]),
-        int(stats["reachable"]),
+        model.reachable_entries,
     )

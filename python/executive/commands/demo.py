@@ -14,6 +14,7 @@ import json
 import shutil
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import msgspec
@@ -130,9 +131,9 @@ def run(args: argparse.Namespace) -> int:
         conf = session_config(connect=[endpoint(link_port)], lease_ms=LEASE_MS)
         watcher = GroundWatcher()
         with zenoh.open(conf) as session:
-            sub = session.declare_subscriber(keys.all_tm())  # subscribe first, then announce
-            token = session.liveliness().declare_token(keys.alive("ground", "oos/servicer1"))
-            ns = "oos/servicer1"
+            ns = keys.DEFAULT_NS
+            sub = session.declare_subscriber(keys.all_tm(ns))  # subscribe first, then announce
+            token = session.liveliness().declare_token(keys.alive("ground", ns))
             schedule.write_text(
                 yaml.safe_dump(
                     {"blackouts": [{"start": args.blackout_start + 1.0, "duration": args.blackout}]}
@@ -152,10 +153,11 @@ def run(args: argparse.Namespace) -> int:
             )
             # Peers do not route for each other: the ground sees the arm only through the
             # executive's status (links), which is what a ground station would look at anyway.
-            up = wait_for(
+            up = _drain_until(
+                sub,
+                watcher,
                 lambda: (
-                    _drain(sub, watcher)
-                    and watcher.status is not None
+                    watcher.status is not None
                     and watcher.status.links.get("arm-worker") == msgs.LinkState.UP
                 ),
                 60,
@@ -174,8 +176,7 @@ def run(args: argparse.Namespace) -> int:
                 return ExitCode.NO_PLAN
             follow(sub, watcher, console, args.timeout, quiet=QUIET_EVENTS)
             elapsed = time.monotonic() - started
-            # Let the last buffered telemetry arrive.
-            wait_for(lambda: _drain(sub, watcher) or not watcher.gaps(), 5)
+            _drain_until(sub, watcher, lambda: not watcher.gaps(), 5)  # the last buffered ones
             token.undeclare()  # type: ignore[no-untyped-call]
     report = (
         json.loads((out / "arm-report.json").read_text())
@@ -185,12 +186,20 @@ def run(args: argparse.Namespace) -> int:
     return _summary(args, watcher, report, elapsed, console, out)
 
 
-def _drain(sub: zenoh.Subscriber[zenoh.Handler[zenoh.Sample]], watcher: GroundWatcher) -> bool:
-    got = False
-    while (s := sub.try_recv()) is not None:
-        watcher.take(str(s.key_expr), s.payload.to_bytes())
-        got = True
-    return got
+def _drain_until(
+    sub: zenoh.Subscriber[zenoh.Handler[zenoh.Sample]],
+    watcher: GroundWatcher,
+    done: Callable[[], bool],
+    timeout: float,
+) -> bool:
+    """Feeds `watcher` with what arrives until `done()` holds or `timeout` seconds pass."""
+
+    def drained_and_done() -> bool:
+        while (s := sub.try_recv()) is not None:
+            watcher.take(str(s.key_expr), s.payload.to_bytes())
+        return done()
+
+    return wait_for(drained_and_done, timeout)
 
 
 def _list(value: object) -> list[object]:
