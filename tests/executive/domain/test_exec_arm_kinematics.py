@@ -80,3 +80,20 @@ def test_servicer_body_must_not_overlap_a_module(kin: ArmKinematics) -> None:
     assert kin.servicer_fits(state, state.pose)
     inside = ServicerPose(cell=state.cell_of["M3"], offset=(0, 0, 0), orientation=0)
     assert not kin.servicer_fits(state, inside)
+
+
+def test_arm_path_resolves_or_names_the_field(tmp_path: Path) -> None:
+    import yaml
+
+    from executive.domain.arm_kinematics import DEFAULT_ARM, arm_path
+    from executive.scenario.loader import parse_scenario
+
+    doc = yaml.safe_load((ROOT / "data" / "scenarios" / "stack-10-move-1.yaml").read_text())
+    inside = tmp_path / "a" / "b" / "s.yaml"
+    found = arm_path(parse_scenario(doc, str(ROOT / "data/scenarios/x.yaml")))
+    assert found.resolve() == (ROOT / doc["arm"]).resolve()
+    del doc["arm"]
+    assert arm_path(parse_scenario(doc, str(inside))) == DEFAULT_ARM
+    doc["arm"] = "nowhere/arm.yaml"
+    with pytest.raises(ValueError, match=r"s\.yaml: arm: no such file"):
+        arm_path(parse_scenario(doc, str(inside)))
