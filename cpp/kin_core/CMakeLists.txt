@@ -9,6 +9,8 @@ add_library(kin_core STATIC
   src/ik_solver_pos_lma_jl.cpp
   src/batch_ik.cpp
   src/collision_scene.cpp
+  src/elbow_swivel_check.cpp
+  src/grasp_confirmer.cpp
   src/servicer_pose.cpp
   src/workspace_model.cpp
   src/pose_grid.cpp

@@ -8,6 +8,7 @@ pybind11_add_module(_core
   bind_ik.cpp
   bind_collision_scene.cpp
   bind_workspace.cpp
+  bind_grasp_confirmer.cpp
 )
 target_link_libraries(_core PRIVATE kin_core)
 install(TARGETS _core DESTINATION kin_core)

@@ -3,6 +3,7 @@
 #include "bindings.hpp"
 #include "kin_core/batch_ik.hpp"
 #include "kin_core/collision_scene.hpp"
+#include "kin_core/elbow_swivel_check.hpp"
 
 namespace kin_core::bindings {
 namespace {
@@ -10,10 +11,11 @@ namespace {
 // The solver plus a lock: KDL solvers are not thread-safe, and solve() releases the GIL.
 struct LockedIkSolver {
   LockedIkSolver(std::shared_ptr<const ArmModel> arm, IkOptions options)
-      : arm(arm), options(options), solver(std::move(arm), options) {}
+      : arm(arm), options(options), solver(arm, options), swivel(std::move(arm)) {}
   std::shared_ptr<const ArmModel> arm;
   IkOptions options;
   IkSolverPosLmaJl solver;
+  ElbowSwivelCheck swivel;
   std::mutex mutex;
 };
 
@@ -65,14 +67,15 @@ void init_ik(py::module_& m) {
             const Eigen::Isometry3d b = checked_pose(base, "base");
             py::gil_scoped_release release;
             std::lock_guard<std::mutex> lock(s.mutex);
-            return s.solver.solve(t, seed, [&](const Eigen::VectorXd& q) {
-              return scene.is_collision_free(b, q, grasped_tag);
-            });
+            return s.solver.solve(
+                t, seed, [&](const Eigen::VectorXd& q) { return scene.is_collision_free(b, q, grasped_tag); },
+                [&] { return !s.swivel.always_collides(scene, b, t, grasped_tag); });
           },
           py::arg("target"), py::arg("seed"), py::arg("scene"), py::arg("base"), py::arg("grasped_tag") = kNoTag,
           "As solve(target (4, 4) in the base frame, seed), but a solution counts only when the arm "
           "mounted at base (4, 4, client frame) is collision-free in scene (the tool may touch "
-          "boxes tagged grasped_tag); restarts go on past colliding solutions.")
+          "boxes tagged grasped_tag); restarts go on past colliding solutions, unless the elbow "
+          "swivel check proves that every configuration collides (then attempts == 1).")
       .def(
           "solve_batch",
           [](LockedIkSolver& s, const py::array_t<double, py::array::c_style | py::array::forcecast>& targets,

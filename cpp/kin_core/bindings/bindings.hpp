@@ -19,6 +19,7 @@ void init_arm_model(py::module_& m);
 void init_ik(py::module_& m);
 void init_collision_scene(py::module_& m);
 void init_workspace(py::module_& m);
+void init_grasp_confirmer(py::module_& m);
 
 /// Checks an (N, rows, cols) float array and returns its N matrices.
 inline std::vector<Eigen::Isometry3d> poses_from_array(

@@ -10,4 +10,5 @@ PYBIND11_MODULE(_core, m) {
   kin_core::bindings::init_ik(m);
   kin_core::bindings::init_collision_scene(m);
   kin_core::bindings::init_workspace(m);
+  kin_core::bindings::init_grasp_confirmer(m);
 }

@@ -70,7 +70,7 @@ int CollisionScene::add_box(const Eigen::Vector3d& center, const Eigen::Vector3d
   const int id = next_id_++;
   const Eigen::Vector3d shrunk = (size.array() - 2 * kContactTolerance).max(kContactTolerance).matrix();
   auto geometry = std::make_shared<fcl::Boxd>(shrunk);
-  Box b{std::make_unique<fcl::CollisionObjectd>(geometry), tag};
+  Box b{std::make_unique<fcl::CollisionObjectd>(geometry), tag, 0.5 * shrunk};
   b.object->setTranslation(center);
   b.object->computeAABB();
   auto& stored = boxes_.emplace(id, std::move(b)).first->second;
@@ -143,6 +143,16 @@ double CollisionScene::distance(const Eigen::Isometry3d& base, const Eigen::Vect
     best = std::min(best, query.best);
   }
   return best;
+}
+
+std::vector<CollisionScene::Bounds> CollisionScene::bounds() const {
+  std::vector<Bounds> out;
+  out.reserve(boxes_.size());
+  for (const auto& [id, b] : boxes_) {
+    const Eigen::Vector3d c = b.object->getTranslation();
+    out.push_back({Eigen::AlignedBox3d(c - b.half, c + b.half), b.tag});
+  }
+  return out;
 }
 
 bool CollisionScene::body_collides(const Eigen::Isometry3d& base) const {

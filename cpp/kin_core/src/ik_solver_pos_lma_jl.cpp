@@ -85,7 +85,8 @@ IkResult IkSolverPosLmaJl::solve(const Eigen::Isometry3d& target, const Eigen::V
 }
 
 IkResult IkSolverPosLmaJl::solve(const Eigen::Isometry3d& target, const Eigen::VectorXd& seed,
-                                 const std::function<bool(const Eigen::VectorXd&)>& accept) {
+                                 const std::function<bool(const Eigen::VectorXd&)>& accept,
+                                 const std::function<bool()>& worth_restarting) {
   arm_->check_joints(seed);
   if (!target.matrix().allFinite()) throw InputError("target pose: every entry must be finite");
   const KDL::Frame goal = to_kdl(target);
@@ -100,6 +101,7 @@ IkResult IkSolverPosLmaJl::solve(const Eigen::Isometry3d& target, const Eigen::V
   if (!arm_->may_reach(target)) return result;  // attempts = 0: no IK needed to say no
   for (int run = 0; run <= options_.max_restarts; ++run) {
     if (run > 0) {
+      if (run == 1 && !result.success && worth_restarting && !worth_restarting()) break;
       for (int i = 0; i < arm_->dof(); ++i) start(i) = rng.uniform(arm_->lower()(i), arm_->upper()(i));
     }
     double pos_err = 0.0;

@@ -129,16 +129,20 @@ std::vector<PoseCandidate> WorkspaceModel::poses_reaching(const FaceTarget& targ
 
 std::vector<PoseCandidate> WorkspaceModel::poses_reaching_all(const std::vector<FaceTarget>& targets) const {
   if (targets.empty()) throw InputError("targets: expected at least one");
-  PoseGrid grid = PoseGrid::reaching(*this, targets.front());
-  for (std::size_t i = 1; i < targets.size() && grid.count() > 0; ++i) {
-    grid.intersect(PoseGrid::reaching(*this, targets[i]));
+  // The intersection of the targets' pose sets: the poses reaching the first target (the
+  // inverse list, already in rating order) that the forward table says reach the others too.
+  // A lookup per pose and target, with no grid to allocate: the planner asks this often.
+  std::vector<PoseCandidate> out = poses_reaching(targets.front());
+  if (targets.size() == 1) return out;
+  std::size_t kept = 0;
+  for (const PoseCandidate& c : out) {
+    float worst = c.quality;
+    for (std::size_t i = 1; i < targets.size() && worst >= 0; ++i) {
+      worst = std::min(worst, quality(c.pose.kind(), targets[i].cell - c.pose.cell, targets[i].face));
+    }
+    if (worst >= 0) out[kept++] = {c.pose, worst};
   }
-  std::vector<PoseCandidate> out;
-  for (const ServicerPose& p : grid.poses()) {
-    float worst = 1.0f;
-    for (const FaceTarget& t : targets) worst = std::min(worst, quality(p.kind(), t.cell - p.cell, t.face));
-    out.push_back({p, worst});
-  }
+  out.resize(kept);
   std::sort(out.begin(), out.end(), better);
   return out;
 }

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "kin_core/arm_model.hpp"
+#include "kin_core/random.hpp"
 
 namespace check {
 
@@ -57,6 +58,13 @@ inline kin_core::ArmDescription lwr4() {
   a.tool = {"interface-adapter", {0, 0, 0.12}, 0.05};
   a.servicer_body = {{0.5, 0.5, 0.4}, {0, 0, -0.2}};
   return a;
+}
+
+/// A uniform joint configuration within the arm's limits.
+inline Eigen::VectorXd random_q(const kin_core::ArmModel& a, kin_core::SplitMix64& rng) {
+  Eigen::VectorXd q(a.dof());
+  for (int i = 0; i < a.dof(); ++i) q(i) = rng.uniform(a.lower()(i), a.upper()(i));
+  return q;
 }
 
 }  // namespace check

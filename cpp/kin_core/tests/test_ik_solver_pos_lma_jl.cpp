@@ -7,11 +7,7 @@ using namespace kin_core;
 
 static std::shared_ptr<const ArmModel> arm() { return std::make_shared<const ArmModel>(check::lwr4()); }
 
-static Eigen::VectorXd random_q(const ArmModel& a, SplitMix64& rng) {
-  Eigen::VectorXd q(a.dof());
-  for (int i = 0; i < a.dof(); ++i) q(i) = rng.uniform(a.lower()(i), a.upper()(i));
-  return q;
-}
+using check::random_q;
 
 TEST(round_trips_reach_the_target_within_limits) {
   auto a = arm();

@@ -122,8 +122,18 @@ TEST(pose_grid_intersection_is_set_intersection) {
   CHECK(!both.empty());
   CHECK(from_window == both);
   CHECK(from_big == both);
+  // poses_reaching_all: the same set, rated by the worse of the two, best first.
   const auto all = m.poses_reaching_all({a, b});
-  CHECK(all.size() == both.size());
+  std::set<Key> from_all;
+  for (std::size_t i = 0; i < all.size(); ++i) {
+    const ServicerPose& p = all[i].pose;
+    from_all.insert(key(p));
+    const float worst = std::min(m.quality(p.kind(), a.cell - p.cell, a.face), m.quality(p.kind(), b.cell - p.cell, b.face));
+    CHECK(all[i].quality == worst);
+    if (i > 0) CHECK(all[i - 1].quality >= all[i].quality);
+  }
+  CHECK(from_all == both);
+  CHECK(m.poses_reaching_all({a}).size() == m.poses_reaching(a).size());
 }
 
 TEST(seed_joints_reach_the_face_for_computed_and_turned_kinds) {

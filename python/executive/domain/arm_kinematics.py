@@ -57,8 +57,7 @@ class ArmKinematics:
         self.edge = model.edge
         options = kin_core.IkOptions()
         options.max_restarts = scene_restarts
-        self.ik = kin_core.IkSolver(self.arm, options)
-        self.seed = 0.5 * (self.arm.lower + self.arm.upper)
+        self.confirmer = kin_core.GraspConfirmer(self.arm, model, options)
         # Cell offsets whose module could touch the arm: centre within reach + a half diagonal.
         r = self.arm.reach / self.edge + math.sqrt(3) / 2 + 0.5
         n = math.ceil(r)
@@ -81,7 +80,6 @@ class ArmKinematics:
         self._near_state: WorldState | None = None
         self._near_memo: dict[tuple[int, Cell, str | None], Neighbourhood] = {}
         self._body_at: dict[ServicerPose, tuple[Cell, ...]] = {}
-        self._bases: dict[int, tuple[NDArray[np.float64], NDArray[np.float64]]] = {}
 
     # -- the workspace model -------------------------------------------------------------
     def poses_reaching(self, targets: Sequence[Target]) -> Sequence[ServicerPose]:
@@ -157,16 +155,8 @@ class ArmKinematics:
         if got is not _MISSING:
             return got  # type: ignore[return-value]
         kind = 8 * offset_index(pose.offset) + pose.orientation
-        base, base_inverse = self._local_base(kind)
-        scene = self._scene(near, grasped=d)
-        target = base_inverse @ kin_core.face_target(d, face, self.edge)
-        seed = self.model.seed_joints(kind, d, face)
-        if seed is None:
-            seed = self.seed
-        else:  # start where the build found it, with the roll it found (roll is free)
-            target = _with_roll_of(target, self.arm.forward(seed))
-        result = self.ik.solve_in_scene(target, seed, scene, base, GRASPED_TAG)
-        joints = tuple(result.q.tolist()) if result.success else None
+        found = self.confirmer.confirm(kind, d, face, _scene_cells(near, d), GRASPED_TAG)
+        joints = None if found is None else tuple(found.tolist())
         self._confirmed[key] = joints
         return joints
 
@@ -186,16 +176,6 @@ class ArmKinematics:
                 scene.add_box(self._centre(c), [self.edge] * 3, OTHER_TAG)
             self._fits[key] = not scene.body_collides(_base(pose, self.edge))
         return self._fits[key]
-
-    def _local_base(self, kind: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """The base frame of pose class `kind` at cell (0, 0, 0), and its inverse."""
-        got = self._bases.get(kind)
-        if got is None:
-            base = np.asarray(
-                kin_core.base_transform((0, 0, 0), kind // 8, kind % 8, self.edge), dtype=float
-            )
-            got = self._bases[kind] = (base, np.asarray(np.linalg.inv(base), dtype=float))
-        return got
 
     def _neighbourhood(self, state: WorldState, c: Cell, exclude: str | None) -> Neighbourhood:
         """The modules that the arm based at cell `c` could touch, as (cell - c, face kinds,
@@ -230,25 +210,6 @@ class ArmKinematics:
                 out.append((d, specs[found].faces, rot_of[found]))
         return tuple(out)
 
-    def _scene(self, near: Neighbourhood, grasped: Cell) -> kin_core.CollisionScene:
-        """The collision scene of `near` (cells relative to the base cell); the module at
-        `grasped` (or, if none is there, the carried one placed there) may touch the tool."""
-        scene = kin_core.CollisionScene(self.arm)
-        size = [self.edge] * 3
-        grasped_present = False
-        for cell, faces, rot in near:
-            tag = GRASPED_TAG if cell == grasped else OTHER_TAG
-            grasped_present |= tag == GRASPED_TAG
-            scene.add_box(self._centre(cell), size, tag)
-            for local, kind in enumerate(faces):
-                if kind != INTERFACE:
-                    v = FACE_VECTORS[world_face(rot, local)]
-                    front = (cell[0] + v[0], cell[1] + v[1], cell[2] + v[2])
-                    scene.add_box(self._centre(front), size, kin_core.NO_TAG)
-        if not grasped_present:  # place: the carried module, at its target
-            scene.add_box(self._centre(grasped), size, GRASPED_TAG)
-        return scene
-
     def _centre(self, cell: Cell) -> list[float]:
         return [self.edge * cell[0], self.edge * cell[1], self.edge * cell[2]]
 
@@ -272,14 +233,25 @@ class ArmKinematics:
         return [(c[0] + i, c[1] + j, c[2] + k) for i, j, k in self._body_boxes[key]]
 
 
-def _with_roll_of(target: NDArray[np.float64], reached: NDArray[np.float64]) -> NDArray[np.float64]:
-    """`target` turned about its own z axis so that its x axis matches `reached`'s."""
-    x = reached[:3, 0]
-    roll = math.atan2(float(x @ target[:3, 1]), float(x @ target[:3, 0]))
-    c, s = math.cos(roll), math.sin(roll)
-    turn = np.array([[c, -s, 0, 0], [s, c, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]], dtype=np.float64)
-    turned: NDArray[np.float64] = np.asarray(target @ turn, dtype=np.float64)
-    return turned
+def _scene_cells(near: Neighbourhood, grasped: Cell) -> NDArray[np.int32]:
+    """The scene of `near` (cells relative to the base cell) as GraspConfirmer rows x, y, z,
+    tag: each module is a box; the one at `grasped` (or, if none is there, the carried one
+    placed there) may touch the tool; each payload face keeps the cell in front of it clear."""
+    rows: list[tuple[int, int, int, int]] = []
+    grasped_present = False
+    for cell, faces, rot in near:
+        if cell == grasped:
+            grasped_present = True
+            rows.append((*cell, GRASPED_TAG))
+        else:
+            rows.append((*cell, OTHER_TAG))
+        for local, kind in enumerate(faces):
+            if kind != INTERFACE:
+                v = FACE_VECTORS[world_face(rot, local)]
+                rows.append((cell[0] + v[0], cell[1] + v[1], cell[2] + v[2], kin_core.NO_TAG))
+    if not grasped_present:  # place: the carried module, at its target
+        rows.append((*grasped, GRASPED_TAG))
+    return np.array(rows, dtype=np.int32)
 
 
 class _LazyPoses(Sequence[ServicerPose]):

@@ -74,6 +74,14 @@ class ArmModel {
   /// the iiwa), the shoulder-wrist distance must lie in what the elbow joint can make. Always
   /// true for other arms. Lets IK give up at once on most unreachable targets.
   bool may_reach(const Eigen::Isometry3d& target) const;
+  /// True for an arm whose first three and last three joint axes meet in a shoulder and a
+  /// wrist point with one elbow joint between them (7 joints: the LWR, the iiwa); then
+  /// shoulder() and wrist_in_tool() are meaningful.
+  bool has_spherical_shoulder_and_wrist() const { return has_wrist_test_; }
+  /// The shoulder point, base frame.
+  const Eigen::Vector3d& shoulder() const { return shoulder_; }
+  /// The wrist point in the gripper (tool tip) frame: fixed, whatever the joints.
+  const Eigen::Vector3d& wrist_in_tool() const { return wrist_in_tool_; }
   /// Index (into capsules()) of the first capsule that may touch the servicer body.
   int first_capsule_checked_against_body() const { return 1; }
 

@@ -50,12 +50,21 @@ class CollisionScene {
   /// True when the servicer body mounted at `base` overlaps a box.
   bool body_collides(const Eigen::Isometry3d& base) const;
 
+  /// A box as it is checked (client frame, already shrunk), with its tag.
+  struct Bounds {
+    Eigen::AlignedBox3d box;
+    int tag;
+  };
+  /// Every box as it is checked, in id order: for tests of its own that FCL would do slower.
+  std::vector<Bounds> bounds() const;
+
   const ArmModel& arm() const { return *arm_; }
 
  private:
   struct Box {
     std::unique_ptr<fcl::CollisionObjectd> object;
     int tag;
+    Eigen::Vector3d half;  // shrunk half size
   };
   std::vector<std::unique_ptr<fcl::CollisionObjectd>> link_objects(const Eigen::Isometry3d& base,
                                                                    const Eigen::VectorXd& q) const;

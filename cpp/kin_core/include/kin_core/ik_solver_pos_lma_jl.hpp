@@ -44,9 +44,12 @@ class IkSolverPosLmaJl {
   IkResult solve(const Eigen::Isometry3d& target, const Eigen::VectorXd& seed);
 
   /// As solve(), but a solution counts only when `accept(q)` holds (e.g. collision-free);
-  /// rejected solutions make the solver go on with its restarts.
+  /// rejected solutions make the solver go on with its restarts. `worth_restarting`, if
+  /// given, is asked once when the attempt from the seed found nothing accepted: false
+  /// stops there (a proof that no restart can succeed, such as ElbowSwivelCheck).
   IkResult solve(const Eigen::Isometry3d& target, const Eigen::VectorXd& seed,
-                 const std::function<bool(const Eigen::VectorXd&)>& accept);
+                 const std::function<bool(const Eigen::VectorXd&)>& accept,
+                 const std::function<bool()>& worth_restarting = nullptr);
 
   const ArmModel& arm() const { return *arm_; }
   const IkOptions& options() const { return options_; }

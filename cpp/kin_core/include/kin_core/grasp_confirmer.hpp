@@ -1,0 +1,54 @@
+// The second half of a reachability question (paper section 4): the workspace model says a
+// servicer pose reaches a module face in free space; this confirms it in the current scene,
+// by IK started at the configuration the model's build found, collision-checked.
+//
+// Why in C++: the planner asks this dozens of times per plan. Building the scene, the target
+// and the seed here costs microseconds; in Python it cost more than the IK itself.
+#pragma once
+
+#include <Eigen/Geometry>
+#include <array>
+#include <memory>
+#include <optional>
+#include <vector>
+
+#include "kin_core/arm_model.hpp"
+#include "kin_core/collision_scene.hpp"
+#include "kin_core/elbow_swivel_check.hpp"
+#include "kin_core/ik_solver_pos_lma_jl.hpp"
+#include "kin_core/workspace_model.hpp"
+
+namespace kin_core {
+
+/// A module-sized box of the scene: its cell relative to the base cell, and its tag.
+struct SceneCell {
+  Eigen::Vector3i cell{0, 0, 0};
+  int tag = kNoTag;
+};
+
+/// One per thread (it owns an IK solver, which is not thread-safe).
+class GraspConfirmer {
+ public:
+  /// `options.max_restarts` are the random restarts tried when the model's configuration
+  /// collides, unless ElbowSwivelCheck proves every configuration does.
+  GraspConfirmer(std::shared_ptr<const ArmModel> arm, std::shared_ptr<const WorkspaceModel> model,
+                 IkOptions options = {});
+
+  /// Joints (radians) grasping face `face` of the module at cell offset `d` from a servicer
+  /// pose of kind `kind` whose base cell is the origin, with the arm clear of `cells` (one
+  /// module-sized box each; the tool may touch those tagged `grasped_tag`); nothing when no
+  /// such configuration was found.
+  std::optional<Eigen::VectorXd> confirm(int kind, const Eigen::Vector3i& d, int face,
+                                         const std::vector<SceneCell>& cells, int grasped_tag);
+
+  const WorkspaceModel& model() const { return *model_; }
+
+ private:
+  std::shared_ptr<const ArmModel> arm_;
+  std::shared_ptr<const WorkspaceModel> model_;
+  IkSolverPosLmaJl solver_;
+  ElbowSwivelCheck swivel_;
+  std::array<Eigen::Isometry3d, kPoseKinds> bases_;  // base frame of each kind at cell 0
+};
+
+}  // namespace kin_core

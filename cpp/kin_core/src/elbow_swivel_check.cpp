@@ -1,0 +1,162 @@
+#include "kin_core/elbow_swivel_check.hpp"
+
+#include <cmath>
+
+#include "kin_core/kdl_eigen.hpp"
+#include "kin_core/random.hpp"
+
+namespace kin_core {
+namespace {
+
+constexpr double kExact = 1e-9;   // geometry that must hold exactly (metres)
+constexpr double kMargin = 1e-4;  // an overlap must be this deep to count (FCL's GJK tolerance)
+constexpr int kElbowJoint = 3;    // of the seven: shoulder 0-2, elbow 3, wrist 4-6
+
+// The elbow point: the origin of the elbow joint, base frame.
+Eigen::Vector3d elbow_point(const ArmModel& arm, const Eigen::VectorXd& q) {
+  KDL::Frame f = KDL::Frame::Identity();
+  for (int i = 0; i < kElbowJoint; ++i) f = f * arm.chain().getSegment(static_cast<unsigned int>(i)).pose(q(i));
+  return {f.p.x(), f.p.y(), f.p.z()};
+}
+
+// Where `p` lies on the line from `from` to `to` (0 at from, 1 at to), or NaN if off it.
+double along(const Eigen::Vector3d& p, const Eigen::Vector3d& from, const Eigen::Vector3d& to) {
+  const Eigen::Vector3d d = to - from;
+  const double t = (p - from).dot(d) / d.squaredNorm();
+  return (p - (from + t * d)).norm() < kExact ? t : std::nan("");
+}
+
+bool same(double a, double b) { return std::abs(a - b) < kExact; }
+
+// True when a sphere of radius `r` somewhere on the segment a-b overlaps a box (other than
+// boxes tagged `skip`): every such sphere lies inside the capsule a-b of radius >= r, so this
+// proves the capsule overlaps the box.
+bool spheres_hit(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double r,
+                 const std::vector<CollisionScene::Bounds>& boxes, int skip) {
+  const double reach = r - kMargin;
+  if (reach <= 0.0) return false;
+  const int steps = 1 + static_cast<int>(std::ceil((b - a).norm() / reach));
+  for (int k = 0; k <= steps; ++k) {
+    const Eigen::Vector3d p = a + (b - a) * (static_cast<double>(k) / steps);
+    for (const CollisionScene::Bounds& box : boxes) {
+      if (skip != kNoTag && box.tag == skip) continue;
+      if (box.box.squaredExteriorDistance(p) < reach * reach) return true;
+    }
+  }
+  return false;
+}
+
+}  // namespace
+
+ElbowSwivelCheck::ElbowSwivelCheck(std::shared_ptr<const ArmModel> arm, int samples)
+    : arm_(std::move(arm)), samples_(std::max(8, samples)) {
+  classify();
+}
+
+void ElbowSwivelCheck::classify() {
+  const ArmModel& arm = *arm_;
+  if (!arm.has_spherical_shoulder_and_wrist() || arm.dof() != 7) return;
+  // Where each capsule sits is read off a few configurations: a capsule must keep its place
+  // (on the base, on the gripper, or at fixed fractions of the upper arm or forearm) in all.
+  std::vector<Eigen::VectorXd> qs{Eigen::VectorXd::Zero(7)};
+  SplitMix64 rng(5);
+  for (int n = 0; n < 6; ++n) {
+    Eigen::VectorXd q(7);
+    for (int i = 0; i < 7; ++i) q(i) = rng.uniform(arm.lower()(i), arm.upper()(i));
+    qs.push_back(q);
+  }
+  const Eigen::Vector3d& s = arm.shoulder();
+  std::vector<Eigen::Isometry3d> tool;
+  std::vector<Eigen::Vector3d> elbow;
+  std::vector<Eigen::Vector3d> wrist;
+  std::vector<std::vector<LinkCapsule>> caps;
+  for (const Eigen::VectorXd& q : qs) {
+    tool.push_back(arm.forward(q));
+    elbow.push_back(elbow_point(arm, q));
+    wrist.push_back(tool.back() * arm.wrist_in_tool());
+    caps.push_back(arm.capsules(q));
+  }
+  upper_length_ = (elbow[0] - s).norm();
+  fore_length_ = (wrist[0] - elbow[0]).norm();
+  if (upper_length_ < kExact || fore_length_ < kExact) return;
+  for (std::size_t k = 1; k < qs.size(); ++k) {
+    if (!same((elbow[k] - s).norm(), upper_length_) || !same((wrist[k] - elbow[k]).norm(), fore_length_)) return;
+  }
+  const std::size_t count = caps[0].size();
+  for (std::size_t i = 0; i < count; ++i) {
+    const bool is_tool = i + 1 == count;
+    bool on_base = true;
+    bool on_gripper = true;
+    LineCapsule up{along(caps[0][i].a, s, elbow[0]), along(caps[0][i].b, s, elbow[0]), caps[0][i].radius};
+    LineCapsule fo{along(caps[0][i].a, elbow[0], wrist[0]), along(caps[0][i].b, elbow[0], wrist[0]),
+                   caps[0][i].radius};
+    const Eigen::Vector3d ga = tool[0].inverse() * caps[0][i].a;
+    const Eigen::Vector3d gb = tool[0].inverse() * caps[0][i].b;
+    for (std::size_t k = 1; k < qs.size(); ++k) {
+      const LinkCapsule& c = caps[k][i];
+      on_base &= (c.a - caps[0][i].a).norm() < kExact && (c.b - caps[0][i].b).norm() < kExact;
+      on_gripper &= (tool[k].inverse() * c.a - ga).norm() < kExact && (tool[k].inverse() * c.b - gb).norm() < kExact;
+      up.t0 = same(along(c.a, s, elbow[k]), up.t0) ? up.t0 : std::nan("");
+      up.t1 = same(along(c.b, s, elbow[k]), up.t1) ? up.t1 : std::nan("");
+      fo.t0 = same(along(c.a, elbow[k], wrist[k]), fo.t0) ? fo.t0 : std::nan("");
+      fo.t1 = same(along(c.b, elbow[k], wrist[k]), fo.t1) ? fo.t1 : std::nan("");
+    }
+    if (on_base) {
+      on_base_.push_back({caps[0][i].a, caps[0][i].b, caps[0][i].radius, is_tool});
+    } else if (on_gripper) {
+      on_gripper_.push_back({ga, gb, caps[0][i].radius, is_tool});
+    } else if (!is_tool && !std::isnan(up.t0) && !std::isnan(up.t1)) {
+      upper_.push_back(up);
+    } else if (!is_tool && !std::isnan(fo.t0) && !std::isnan(fo.t1)) {
+      fore_.push_back(fo);
+    } else {
+      return;  // a link that moves some other way: no proof for this arm
+    }
+  }
+  applies_ = true;
+}
+
+bool ElbowSwivelCheck::always_collides(const CollisionScene& scene, const Eigen::Isometry3d& base,
+                                       const Eigen::Isometry3d& target, int grasped_tag) const {
+  if (!applies_) return false;
+  const std::vector<CollisionScene::Bounds> boxes = scene.bounds();
+  if (boxes.empty()) return false;
+  const Eigen::Isometry3d gripper = base * target;
+  for (const FixedCapsule& c : on_base_) {
+    if (spheres_hit(base * c.a, base * c.b, c.radius, boxes, c.is_tool ? grasped_tag : kNoTag)) return true;
+  }
+  for (const FixedCapsule& c : on_gripper_) {
+    if (spheres_hit(gripper * c.a, gripper * c.b, c.radius, boxes, c.is_tool ? grasped_tag : kNoTag)) return true;
+  }
+  // The swivel circle: the elbow lies upper_length_ from the shoulder and fore_length_ from
+  // the wrist, so on the circle where those two spheres meet.
+  const Eigen::Vector3d s = base * arm_->shoulder();
+  const Eigen::Vector3d w = gripper * arm_->wrist_in_tool();
+  const double d = (w - s).norm();
+  if (d < kExact) return false;
+  const double a = (d * d + upper_length_ * upper_length_ - fore_length_ * fore_length_) / (2 * d);
+  const double rho2 = upper_length_ * upper_length_ - a * a;
+  if (rho2 < 0.0) return false;  // out of reach: not a collision question
+  const double rho = std::sqrt(rho2);
+  const Eigen::Vector3d u = (w - s) / d;
+  const Eigen::Vector3d centre = s + a * u;
+  const Eigen::Vector3d v = u.unitOrthogonal();
+  const Eigen::Vector3d v2 = u.cross(v);
+  // Every elbow position is within this of a sample, and so is every point of the two links.
+  const double slack = 2 * rho * std::sin(M_PI / (2 * samples_));
+  for (int j = 0; j < samples_; ++j) {
+    const double phi = 2 * M_PI * j / samples_;
+    const Eigen::Vector3d e = centre + rho * (std::cos(phi) * v + std::sin(phi) * v2);
+    bool hit = false;
+    for (const LineCapsule& c : upper_) {
+      hit = hit || spheres_hit(s + c.t0 * (e - s), s + c.t1 * (e - s), c.radius - slack, boxes, kNoTag);
+    }
+    for (const LineCapsule& c : fore_) {
+      hit = hit || spheres_hit(e + c.t0 * (w - e), e + c.t1 * (w - e), c.radius - slack, boxes, kNoTag);
+    }
+    if (!hit) return false;  // this elbow position may be free: IK must decide
+  }
+  return true;
+}
+
+}  // namespace kin_core

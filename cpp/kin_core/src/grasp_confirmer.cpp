@@ -1,0 +1,51 @@
+#include "kin_core/grasp_confirmer.hpp"
+
+#include <cmath>
+
+#include "kin_core/errors.hpp"
+
+namespace kin_core {
+namespace {
+
+// `target` turned about its own z axis so that its x axis matches `reached`'s: the roll about
+// the face normal is free, so IK keeps the roll of the configuration it starts from.
+Eigen::Isometry3d with_roll_of(const Eigen::Isometry3d& target, const Eigen::Isometry3d& reached) {
+  const Eigen::Vector3d x = reached.linear().col(0);
+  const double roll = std::atan2(x.dot(target.linear().col(1)), x.dot(target.linear().col(0)));
+  return target * Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitZ());
+}
+
+}  // namespace
+
+GraspConfirmer::GraspConfirmer(std::shared_ptr<const ArmModel> arm, std::shared_ptr<const WorkspaceModel> model,
+                               IkOptions options)
+    : arm_(std::move(arm)), model_(std::move(model)), solver_(arm_, options), swivel_(arm_) {
+  for (int kind = 0; kind < kPoseKinds; ++kind) {
+    bases_[static_cast<std::size_t>(kind)] =
+        base_transform(ServicerPose{{0, 0, 0}, kind / kOrientations, kind % kOrientations}, model_->edge());
+  }
+}
+
+std::optional<Eigen::VectorXd> GraspConfirmer::confirm(int kind, const Eigen::Vector3i& d, int face,
+                                                       const std::vector<SceneCell>& cells, int grasped_tag) {
+  if (kind < 0 || kind >= kPoseKinds) throw InputError("kind: expected 0..63, got " + std::to_string(kind));
+  const double edge = model_->edge();
+  const Eigen::Isometry3d& base = bases_[static_cast<std::size_t>(kind)];
+  CollisionScene scene(arm_);
+  const Eigen::Vector3d size = Eigen::Vector3d::Constant(edge);
+  for (const SceneCell& c : cells) scene.add_box(edge * c.cell.cast<double>(), size, c.tag);
+  Eigen::Isometry3d target = base.inverse() * face_target(d, face, edge);
+  Eigen::VectorXd seed = model_->seed_joints(kind, d, face);
+  if (seed.size() == 0) {
+    seed = 0.5 * (arm_->lower() + arm_->upper());
+  } else {
+    target = with_roll_of(target, arm_->forward(seed));
+  }
+  const IkResult r = solver_.solve(
+      target, seed, [&](const Eigen::VectorXd& q) { return scene.is_collision_free(base, q, grasped_tag); },
+      [&] { return !swivel_.always_collides(scene, base, target, grasped_tag); });
+  if (!r.success) return std::nullopt;
+  return r.q;
+}
+
+}  // namespace kin_core
