@@ -70,13 +70,11 @@ class ArmKinematics:
             if i * i + j * j + k * k <= r * r
         ]
         body = self.arm.description.servicer_body
-        self._body_center = np.asarray(body.center, dtype=float)
-        self._body_half = 0.5 * np.asarray(body.size, dtype=float)
+        self._body = (*body.center, *(0.5 * np.asarray(body.size, dtype=float)).tolist())
         self._confirmed: dict[tuple[object, ...], tuple[float, ...] | None] = {}
         self._fits: dict[tuple[object, ...], bool] = {}
-        self._body_boxes: dict[tuple[Cell, int], list[Cell]] = {}
+        self._reach: dict[tuple[object, ...], bool] = {}
         self._relative: dict[tuple[Target, ...], NDArray[np.int32]] = {}
-        self._boxes: dict[Face, tuple[Cell, Cell]] = {}
         self._near_state: WorldState | None = None
         self._near_memo: dict[tuple[int, Cell, str | None], Neighbourhood] = {}
         self._body_at: dict[ServicerPose, tuple[Cell, ...]] = {}
@@ -116,25 +114,18 @@ class ArmKinematics:
 
     def _face_box(self, face: Face) -> tuple[Cell, Cell]:
         """Bounds of the base cells (relative to the module) of the poses reaching `face`."""
-        got = self._boxes.get(face)
-        if got is None:
-            rel: tuple[Target, ...] = (((0, 0, 0), face),)
-            rows = self._relative.get(rel)
-            if rows is None:
-                rows = self._relative[rel] = self.model.poses_reaching_all(list(rel))[0]
-            if len(rows) == 0:
-                got = ((1, 1, 1), (0, 0, 0))  # an empty box
-            else:
-                lo, hi = rows[:, :3].min(axis=0).tolist(), rows[:, :3].max(axis=0).tolist()
-                got = ((lo[0], lo[1], lo[2]), (hi[0], hi[1], hi[2]))
-            self._boxes[face] = got
-        return got
+        return _face_boxes(self.model)[face]
 
     def reaches(self, pose: ServicerPose, cell: Cell, face: Face) -> bool:
-        """Workspace-model lookup for one target."""
-        return self.model.reaches(
-            pose.cell, offset_index(pose.offset), pose.orientation, cell, face
-        )
+        """Workspace-model lookup for one target, kept per target relative to the pose's
+        cell (the model is the same at every cell)."""
+        c = pose.cell
+        key = (pose.offset, pose.orientation, cell[0] - c[0], cell[1] - c[1], cell[2] - c[2], face)
+        got = self._reach.get(key)
+        if got is None:
+            kind = 8 * offset_index(pose.offset) + pose.orientation
+            got = self._reach[key] = self.model.quality(kind, key[2:5], face) >= 0
+        return got
 
     # -- the scene -----------------------------------------------------------------------
     def confirm(
@@ -215,22 +206,45 @@ class ArmKinematics:
 
     def _body_cells(self, pose: ServicerPose) -> list[Cell]:
         """Cells whose cube the servicer body's bounding box touches, in cell order."""
-        key = (pose.offset, pose.orientation)
-        if key not in self._body_boxes:
-            base = _base(ServicerPose((0, 0, 0), pose.offset, pose.orientation), self.edge)
-            signs = [[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]
-            corners = np.array(signs, dtype=float) * self._body_half + self._body_center
-            world = corners @ base[:3, :3].T + base[:3, 3]
-            lo = np.floor(world.min(axis=0) / self.edge + 0.5).astype(int)
-            hi = np.floor(world.max(axis=0) / self.edge + 0.5).astype(int)
-            self._body_boxes[key] = [
-                (i, j, k)
-                for i in range(lo[0], hi[0] + 1)
-                for j in range(lo[1], hi[1] + 1)
-                for k in range(lo[2], hi[2] + 1)
-            ]
         c = pose.cell
-        return [(c[0] + i, c[1] + j, c[2] + k) for i, j, k in self._body_boxes[key]]
+        offsets = _body_offsets(self._body, self.edge, pose.offset, pose.orientation)
+        return [(c[0] + i, c[1] + j, c[2] + k) for i, j, k in offsets]
+
+
+@lru_cache(maxsize=8)
+def _face_boxes(model: kin_core.WorkspaceModel) -> tuple[tuple[Cell, Cell], ...]:
+    """Per face, the bounds of the base cells (relative to the module) of the poses reaching
+    it: facts of the model alone, so shared by every ArmKinematics over it."""
+    out = []
+    for face in range(6):
+        rows = model.poses_reaching_all([((0, 0, 0), face)])[0]
+        if len(rows) == 0:
+            out.append(((1, 1, 1), (0, 0, 0)))  # an empty box
+            continue
+        lo, hi = rows[:, :3].min(axis=0).tolist(), rows[:, :3].max(axis=0).tolist()
+        out.append(((lo[0], lo[1], lo[2]), (hi[0], hi[1], hi[2])))
+    return tuple(out)
+
+
+@lru_cache(maxsize=1024)
+def _body_offsets(
+    body: tuple[float, ...], edge: float, offset: Cell, orientation: int
+) -> tuple[Cell, ...]:
+    """Cells (relative to the pose's cell) whose cube the bounding box of the servicer body
+    (`body` = centre and half size, base frame) touches, in cell order: a fact of the arm
+    and the pose class alone, so shared by every ArmKinematics."""
+    base = _base(ServicerPose((0, 0, 0), offset, orientation), edge)
+    signs = [[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]
+    corners = np.array(signs, dtype=float) * np.array(body[3:]) + np.array(body[:3])
+    world = corners @ base[:3, :3].T + base[:3, 3]
+    lo = np.floor(world.min(axis=0) / edge + 0.5).astype(int).tolist()
+    hi = np.floor(world.max(axis=0) / edge + 0.5).astype(int).tolist()
+    return tuple(
+        (i, j, k)
+        for i in range(lo[0], hi[0] + 1)
+        for j in range(lo[1], hi[1] + 1)
+        for k in range(lo[2], hi[2] + 1)
+    )
 
 
 def _scene_cells(near: Neighbourhood, grasped: Cell) -> NDArray[np.int32]:
@@ -292,8 +306,11 @@ class _LazyPoses(Sequence[ServicerPose]):
             yield self[i]
 
 
+_OFFSETS: tuple[Cell, ...] = tuple(offset_vector(o) for o in range(8))
+
+
 def _pose(cell: Cell, offset: int, orientation: int) -> ServicerPose:
-    return ServicerPose(cell=tuple(cell), offset=offset_vector(offset), orientation=orientation)  # type: ignore[arg-type]
+    return ServicerPose.trusted(cell, _OFFSETS[offset], orientation)
 
 
 @lru_cache(maxsize=65536)

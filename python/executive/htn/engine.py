@@ -83,7 +83,7 @@ class Step:
     data: tuple[tuple[str, Any], ...] = ()
 
 
-@dataclass
+@dataclass(slots=True)
 class TreeNode:
     """A node of the decomposition tree: the task, the method that expanded it, children."""
 

@@ -59,10 +59,26 @@ def neighbour(cell: Cell, face: Face) -> Cell:
     return (cell[0] + d[0], cell[1] + d[1], cell[2] + d[2])
 
 
-def ring(cell: Cell) -> tuple[Cell, Cell, Cell, Cell, Cell, Cell]:
-    """The six neighbour cells of `cell`, in face order (`ring(c)[f] == neighbour(c, f)`)."""
-    x, y, z = cell
-    return (x + 1, y, z), (x - 1, y, z), (x, y + 1, z), (x, y - 1, z), (x, y, z + 1), (x, y, z - 1)
+Ring = tuple[Cell, Cell, Cell, Cell, Cell, Cell]
+_RINGS: dict[Cell, Ring] = {}
+_RINGS_KEPT = 1 << 16
+
+
+def ring(cell: Cell) -> Ring:
+    """The six neighbour cells of `cell`, in face order (`ring(c)[f] == neighbour(c, f)`).
+
+    Kept per cell (the planner asks about the same few cells thousands of times per plan);
+    the store is emptied when it holds more than `_RINGS_KEPT` cells.
+    """
+    got = _RINGS.get(cell)
+    if got is None:
+        if len(_RINGS) >= _RINGS_KEPT:
+            _RINGS.clear()
+        x, y, z = cell
+        got = _RINGS[cell] = (
+            (x + 1, y, z), (x - 1, y, z), (x, y + 1, z), (x, y - 1, z), (x, y, z + 1), (x, y, z - 1)
+        )  # fmt: skip
+    return got
 
 
 def _matmul(a: Matrix, b: Matrix) -> Matrix:

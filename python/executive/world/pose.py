@@ -12,8 +12,7 @@ The base position in metres is `edge * (cell + offset / 2)`.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Final
+from typing import Final, NamedTuple
 
 from executive.world.geometry import Cell
 
@@ -21,22 +20,32 @@ POSE_ORIENTATIONS: Final = tuple(n * 45 for n in range(8))
 """Turn in degrees about the client x axis of each base orientation index."""
 
 
-@dataclass(frozen=True, order=True)
-class ServicerPose:
-    """A servicer pose; frozen and ordered so poses can key caches and sort deterministically."""
-
+class _PoseFields(NamedTuple):
     cell: Cell
     offset: Cell = (0, 0, 0)
     orientation: int = 0
 
-    def __post_init__(self) -> None:
-        if any(o not in (0, 1) for o in self.offset):
-            raise ValueError(f"servicer offset entries must be 0 or 1, got {list(self.offset)}")
-        if not 0 <= self.orientation < len(POSE_ORIENTATIONS):
+
+class ServicerPose(_PoseFields):
+    """A servicer pose; an immutable, ordered tuple so poses key caches and sort
+    deterministically (the planner hashes and compares them constantly: a tuple does that
+    at C speed, a dataclass does not)."""
+
+    __slots__ = ()
+
+    def __new__(cls, cell: Cell, offset: Cell = (0, 0, 0), orientation: int = 0) -> ServicerPose:
+        if any(o not in (0, 1) for o in offset):
+            raise ValueError(f"servicer offset entries must be 0 or 1, got {list(offset)}")
+        if not 0 <= orientation < len(POSE_ORIENTATIONS):
             raise ValueError(
-                f"servicer orientation must be 0..{len(POSE_ORIENTATIONS) - 1}, "
-                f"got {self.orientation}"
+                f"servicer orientation must be 0..{len(POSE_ORIENTATIONS) - 1}, got {orientation}"
             )
+        return super().__new__(cls, tuple(cell), tuple(offset), orientation)  # type: ignore[arg-type]
+
+    @classmethod
+    def trusted(cls, cell: Cell, offset: Cell, orientation: int) -> ServicerPose:
+        """A pose from values already known valid (kin_core's rows): no checks."""
+        return tuple.__new__(cls, (cell, offset, orientation))
 
     def to_json(self) -> dict[str, object]:
         """The file/wire form `{"cell": [..], "offset": [..], "orientation": n}`."""
