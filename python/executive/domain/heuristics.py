@@ -158,7 +158,10 @@ def get_place_position(
     """
     avoid = set(busy_cells)
     scored: list[tuple[tuple[int, int, int, int, int, Cell], Cell]] = []
-    for depth in _DEPTHS:
+    # Near the module first; the whole client (a search through every module) last, so a
+    # free cell is found wherever one is, at a cost that grows with the client only then.
+    whole = len(state.occupant)
+    for depth in (*(d for d in _DEPTHS if d < whole), whole):
         _rate_cells(state, ctx, module, busy_modules, avoid, depth, scored)
         if scored:
             break

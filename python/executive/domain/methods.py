@@ -4,7 +4,7 @@ Task names (compound unless noted):
     process_goal()                       Process Goal: take the unmet goals up one by one
     restore(skipped)                     put temporarily displaced non-goal modules back
     move(m, cell, rot)                   Move: clear obstacles, then Pick and Place
-    move_somewhere(m, busy_m, busy_c)    Move Somewhere: clear, Pick, Place Somewhere
+    move_somewhere(m, busy_m, busy_c, depth)  Move Somewhere: clear, Pick, Place Somewhere
     move_back(m)                         a Move home that clears nothing (cheap or nothing)
     pick_m(m, next_cell, next_rot)       Pick: Position Servicer, pick, Unlock each lock
     place_m(m, cell, rot)                Place: Position Servicer, place, Lock all, open gripper
@@ -15,7 +15,8 @@ Operators: position_servicer, pick, place, lock, unlock (`operators.py`).
 
 `busy_m` are modules an outer Move is clearing for (they will move, so nothing may be
 hung on them); `busy_c` are cells that must stay free (targets and the neighbourhoods the
-outer moves need). Obstacles are cleared one at a time and the Move re-evaluated, so each
+outer moves need); `depth` counts the Move Somewhere levels above (bounded by the pass's
+`max_chain`). Obstacles are cleared one at a time and the Move re-evaluated, so each
 decision sees the state the previous clearing left.
 """
 
@@ -211,24 +212,29 @@ class Methods:
         busy_c = (cell, *_ring(cell), *_ring(state.cell_of[m]))
         if state.taken() == m:
             return [*self._unlock_all(state, m), ("place_m", m, cell, rot)]
-        clear = self._obstacles(state, m, busy_m, busy_c, target=(cell, rot))
+        clear = self._obstacles(state, m, busy_m, busy_c, target=(cell, rot), depth=1)
         if clear is not None:
             return _then(clear, ("move", m, cell, rot))
         return [("pick_m", m, cell, rot), ("place_m", m, cell, rot)]
 
     def m_move_somewhere(
-        self, state: WorldState, m: str, busy_m: tuple[str, ...], busy_c: tuple[Cell, ...]
+        self,
+        state: WorldState,
+        m: str,
+        busy_m: tuple[str, ...],
+        busy_c: tuple[Cell, ...],
+        depth: int,
     ) -> Decomposition:
         """Move m out of the way: clear what m needs, Pick, Place Somewhere."""
         if m == state.anchor:
             return Failure(f"move_somewhere: {m} is the anchor and never moves")
-        if len(busy_m) > self.ctx.max_chain:
+        if depth > self.ctx.max_chain:
             return Failure(f"move_somewhere {m}: obstacle chain longer than {self.ctx.max_chain}")
         inner_m = (*busy_m, m)
         inner_c = (*busy_c, *_ring(state.cell_of[m]))
-        clear = self._obstacles(state, m, inner_m, inner_c, target=None)
+        clear = self._obstacles(state, m, inner_m, inner_c, target=None, depth=depth + 1)
         if clear is not None:
-            return _then(clear, ("move_somewhere", m, busy_m, busy_c))
+            return _then(clear, ("move_somewhere", m, busy_m, busy_c, depth))
         goal = self.ctx.goals.get(m)
         nxt = (goal.cell, goal.rot) if goal is not None else (None, None)
         return [("pick_m", m, *nxt), ("place_somewhere", m, busy_m, busy_c)]
@@ -249,21 +255,24 @@ class Methods:
         busy_m: tuple[str, ...],
         busy_c: tuple[Cell, ...],
         target: tuple[Cell, int] | None,
+        depth: int,
     ) -> Options | Failure | None:
-        """The next module to move out of the way for moving m, as ranked Options; None if
-        m can be picked (and placed at `target`) right now."""
+        """The next module to move out of the way for moving m (by Move Somewhere tasks at
+        `depth`), as ranked Options; None if m can be picked (and placed at `target`) now."""
         if target is not None:
             occ = state.occupant.get(target[0])
             if occ is not None and occ != m:
-                return self._clear((occ,), busy_m, busy_c, state, f"{occ} occupies the goal cell")
+                return self._clear(
+                    (occ,), busy_m, busy_c, state, f"{occ} occupies the goal cell", depth
+                )
             facing = self._payloads_facing(state, target[0], m)
             if facing:
                 why = f"payloads of {list(facing)} face the goal cell"
-                return self._clear(facing, busy_m, busy_c, state, why)
+                return self._clear(facing, busy_m, busy_c, state, why, depth)
             facing = self._payload_blockers(state, m, *target)
             if facing:
                 return self._clear(
-                    facing, busy_m, busy_c, state, f"{list(facing)} face the payload of {m}"
+                    facing, busy_m, busy_c, state, f"{list(facing)} face the payload of {m}", depth
                 )
         deps = state.dependents(m)
         if deps and target is not None:
@@ -273,20 +282,31 @@ class Methods:
                     f"move {m}: its goal leans only on {sorted(leans)}, which hang from {m}"
                 )
         if deps:
+            # A dependent with none of its own first: clearing a chain from its free end
+            # keeps Move Somewhere one level deep, however long the chain.
+            # The rest of the chain moves too: the cleared module must not lean on it.
+            free_end = [d for d in deps if not state.has_dependents(d)]
+            if free_end:
+                rest = tuple(d for d in deps if d != free_end[0])
+                rings = tuple(c for d in rest for c in _ring(state.cell_of[d]))
+                return self._clear(
+                    (free_end[0],), (*busy_m, *rest), (*busy_c, *rings), state,
+                    f"{deps} hang from {m}", depth,
+                )  # fmt: skip
             lockmates = [b[0] for _, b in state.module_locks(m) if b[0] in deps]
             first = lockmates[:1] or deps[:1]
-            return self._clear(tuple(first), busy_m, busy_c, state, f"{deps} hang from {m}")
+            return self._clear(tuple(first), busy_m, busy_c, state, f"{deps} hang from {m}", depth)
         here = state.cell_of[m]
         around = [n for f in range(6) if (n := state.occupant.get(neighbour(here, f)))]
         if state.empty_neighbours(here) < 3 or not self._graspable(state, m, target):
             ranked = self._rank(state, around, target[0] if target else None)
-            return self._clear(ranked, busy_m, busy_c, state, f"{m} blocked")
+            return self._clear(ranked, busy_m, busy_c, state, f"{m} blocked", depth)
         if target is not None and state.empty_neighbours(target[0], ignore=m) < 3:
             ring = [
                 n for f in range(6) if (n := state.occupant.get(neighbour(target[0], f))) and n != m
             ]
             ranked = self._rank(state, ring, target[0])
-            return self._clear(ranked, busy_m, busy_c, state, "goal enclosed")
+            return self._clear(ranked, busy_m, busy_c, state, "goal enclosed", depth)
         return None
 
     def _payloads_facing(self, state: WorldState, cell: Cell, m: str) -> tuple[str, ...]:
@@ -353,12 +373,16 @@ class Methods:
         busy_c: tuple[Cell, ...],
         state: WorldState,
         why: str,
+        depth: int,
     ) -> Options | Failure:
         choices = [o for o in mods if o not in busy_m and o != state.anchor]
         if not choices:
             return Failure(f"cannot clear: {why}, and nothing movable is in the way")
         return Options(
-            tuple([("move_somewhere", o, busy_m, busy_c)] for o in choices[: self.ctx.max_options])
+            tuple(
+                [("move_somewhere", o, busy_m, busy_c, depth)]
+                for o in choices[: self.ctx.max_options]
+            )
         )
 
     # ---------------------------------------------------------------- Pick / Place
