@@ -30,6 +30,9 @@ TEST(applies_to_the_lwr_and_not_to_a_six_joint_arm) {
   CollisionScene scene(a6);
   scene.add_box({0, 0, 0.3}, {5, 5, 5}, 0);  // everything collides, yet no proof is claimed
   CHECK(!check.always_collides(scene, kBase, a6->forward(Eigen::VectorXd::Zero(6))));
+  ArmDescription offset = check::lwr4();
+  offset.segments[4].translation = {0.06, 0, 0.39};  // a forearm off the elbow-wrist line
+  CHECK(!ElbowSwivelCheck(std::make_shared<const ArmModel>(offset)).applies());
 }
 
 TEST(never_blocks_a_configuration_that_is_collision_free) {

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import time
 
 import pytest
 from exec_helpers import assert_valid_plan, ops, plan_doc
@@ -88,21 +87,32 @@ def test_planning_is_deterministic() -> None:
 
 
 @pytest.mark.parametrize("reverse", [False, True])
-def test_time_does_not_grow_with_the_satellite(reverse: bool) -> None:
-    def best(n: int) -> tuple[float, int]:
-        times = []
-        for _ in range(3):
-            sc = parse_scenario(stack_scenario(n, 6, reverse))
-            t0 = time.perf_counter()
-            out = plan_goals(sc.state, sc.goals, FakeKinematics())
-            times.append(time.perf_counter() - t0)
-            assert out.ok
-        return min(times), out.expansions
+def test_work_does_not_grow_with_the_satellite(reverse: bool) -> None:
+    """The same search on a stack 10 times longer: planning work depends on what moves,
+    not on the client's size (bench/paper_tables.py measures the time)."""
 
-    small, e_small = best(10)
-    large, e_large = best(1000)
-    assert abs(e_large - e_small) <= 2
-    assert large < 3 * small + 0.005
+    def shape(n: int) -> tuple[int, list[str]]:
+        sc = parse_scenario(stack_scenario(n, 6, reverse))
+        out = plan_goals(sc.state, sc.goals, FakeKinematics())
+        assert out.ok and out.steps is not None
+        return out.expansions, [s["op"] for s in out.steps]
+
+    # N = 10 is short enough for one servicer pose to serve both ends now and then, so the
+    # sizes compared are both long: the work must be the same, step for step.
+    assert shape(100) == shape(1000)
+
+
+def test_a_hanging_chain_longer_than_the_deepest_pass_is_cleared_from_its_free_end() -> None:
+    """Reversed k = 14 puts 13 modules on a chain hanging from the first goal module,
+    deeper than the deepest obstacle-chain pass (12): clearing from the free end needs
+    one level only, and the plan is still the shortest (2k - 1 picks)."""
+    n, k = 30, 14
+    doc = stack_scenario(n, k, True)
+    steps = assert_valid_plan(doc, plan_doc(doc))
+    picks = [s["module"] for s in ops(steps, "pick")]
+    assert len(picks) == 2 * k - 1
+    assert picks[: k - 1] == [f"M{n - 1 - i}" for i in range(k - 1)]  # the free end first
+    assert wasted_work(doc, steps) == []
 
 
 def test_anchor_goal_gives_no_plan_with_reason() -> None:
