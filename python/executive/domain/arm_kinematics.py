@@ -39,10 +39,6 @@ _MISSING = object()
 _NO_ROWS: NDArray[np.int32] = np.zeros((0, 5), dtype=np.int32)
 
 
-def _first(entry: tuple[Cell, tuple[str, ...], int]) -> Cell:
-    return entry[0]
-
-
 class ArmKinematics:
     """`Kinematics` over kin_core for one arm and one workspace model (deterministic)."""
 
@@ -60,15 +56,8 @@ class ArmKinematics:
         self.confirmer = kin_core.GraspConfirmer(self.arm, model, options)
         # Cell offsets whose module could touch the arm: centre within reach + a half diagonal.
         r = self.arm.reach / self.edge + math.sqrt(3) / 2 + 0.5
-        n = math.ceil(r)
+        self._near_n = math.ceil(r)
         self._near_r2 = r * r
-        self._near = [  # in cell order (i, then j, then k)
-            (i, j, k)
-            for i in range(-n, n + 1)
-            for j in range(-n, n + 1)
-            for k in range(-n, n + 1)
-            if i * i + j * j + k * k <= r * r
-        ]
         body = self.arm.description.servicer_body
         self._body = (*body.center, *(0.5 * np.asarray(body.size, dtype=float)).tolist())
         self._confirmed: dict[tuple[object, ...], tuple[float, ...] | None] = {}
@@ -181,24 +170,16 @@ class ArmKinematics:
         return got
 
     def _scan(self, state: WorldState, c: Cell, exclude: str | None) -> Neighbourhood:
-        occupant = state.occupant
         specs = state.specs
         rot_of = state.rot_of
-        out: list[tuple[Cell, tuple[str, ...], int]] = []
-        if len(occupant) < len(self._near):  # a small client: look at its modules
-            r2 = self._near_r2
-            cx, cy, cz = c
-            for cell, m in occupant.items():
-                dx, dy, dz = cell[0] - cx, cell[1] - cy, cell[2] - cz
-                if dx * dx + dy * dy + dz * dz <= r2 and m != exclude:
-                    out.append(((dx, dy, dz), specs[m].faces, rot_of[m]))
-            out.sort(key=_first)
-            return tuple(out)
+        n = self._near_n
+        r2 = self._near_r2
         cx, cy, cz = c
-        for d in self._near:  # a large one: look at the cells near the arm, in cell order
-            found = occupant.get((cx + d[0], cy + d[1], cz + d[2]))
-            if found is not None and found != exclude:
-                out.append((d, specs[found].faces, rot_of[found]))
+        out: list[tuple[Cell, tuple[str, ...], int]] = []
+        for cell, m in state.occupied_in_box((cx - n, cy - n, cz - n), (cx + n, cy + n, cz + n)):
+            dx, dy, dz = cell[0] - cx, cell[1] - cy, cell[2] - cz
+            if dx * dx + dy * dy + dz * dz <= r2 and m != exclude:
+                out.append(((dx, dy, dz), specs[m].faces, rot_of[m]))
         return tuple(out)
 
     def _centre(self, cell: Cell) -> list[float]:

@@ -53,6 +53,10 @@ class ModuleSpec:
         return self.faces[local] == INTERFACE
 
 
+BLOCK = 8
+"""Edge, in cells, of the coarse blocks WorldState groups occupied cells by."""
+
+
 class WorldState:
     """Grid, modules, locks, anchor, grasp and servicer pose, with an undo log.
 
@@ -83,13 +87,17 @@ class WorldState:
         self.cell_of: dict[str, Cell] = {}
         self.rot_of: dict[str, int] = {}
         self.occupant: dict[Cell, str] = {}
+        # The occupied cells again, grouped by coarse block of BLOCK^3 cells: what is near a
+        # cell is found by looking at a few blocks, not at the whole client.
+        self.blocks: dict[Cell, dict[Cell, str]] = {}
         self.home: dict[str, tuple[Cell, int]] = {m: placements[m] for m in self.specs}
         self.moved: dict[str, None] = {}
         for mid in self.specs:
             cell, rot = placements[mid]
             self.cell_of[mid] = cell
             self.rot_of[mid] = rot
-            self.occupant.setdefault(cell, mid)
+            if cell not in self.occupant:
+                self._occupy(cell, mid)
         self.partner: dict[Port, Port] = {}
         # Locks the arm reported jammed: they stay closed, and no plan may open them.
         self.jammed: set[frozenset[Port]] = set()
@@ -301,8 +309,8 @@ class WorldState:
         """
         old_cell, old_rot = self.cell_of[module], self.rot_of[module]
         if self.occupant.get(old_cell) == module:
-            del self.occupant[old_cell]
-        self.occupant[cell] = module
+            self._vacate(old_cell)
+        self._occupy(cell, module)
         self.cell_of[module] = cell
         self.rot_of[module] = rot
         first_move = module not in self.moved
@@ -313,12 +321,40 @@ class WorldState:
             self.occupancy_version += 1
             if first_move:
                 del self.moved[module]
-            del self.occupant[cell]
-            self.occupant[old_cell] = module
+            self._vacate(cell)
+            self._occupy(old_cell, module)
             self.cell_of[module] = old_cell
             self.rot_of[module] = old_rot
 
         self._log.append(undo)
+
+    def _occupy(self, cell: Cell, module: str) -> None:
+        self.occupant[cell] = module
+        block = (cell[0] // BLOCK, cell[1] // BLOCK, cell[2] // BLOCK)
+        self.blocks.setdefault(block, {})[cell] = module
+
+    def _vacate(self, cell: Cell) -> None:
+        del self.occupant[cell]
+        block = (cell[0] // BLOCK, cell[1] // BLOCK, cell[2] // BLOCK)
+        members = self.blocks[block]
+        del members[cell]
+        if not members:
+            del self.blocks[block]
+
+    def occupied_in_box(self, lo: Cell, hi: Cell) -> list[tuple[Cell, str]]:
+        """(cell, module) of every occupied cell with lo <= cell <= hi (per axis), in cell
+        order; the cost depends on the box and what is in it, not on the client's size."""
+        (lx, ly, lz), (hx, hy, hz) = lo, hi
+        out = []
+        for bx in range(lx // BLOCK, hx // BLOCK + 1):
+            for by in range(ly // BLOCK, hy // BLOCK + 1):
+                for bz in range(lz // BLOCK, hz // BLOCK + 1):
+                    for c, m in self.blocks.get((bx, by, bz), {}).items():
+                        x, y, z = c
+                        if lx <= x <= hx and ly <= y <= hy and lz <= z <= hz:
+                            out.append((c, m))
+        out.sort()
+        return out
 
     def set_pose(self, pose: ServicerPose) -> None:
         """Move the servicer (the position_servicer effect); logged."""

@@ -85,6 +85,26 @@ def test_undo_restores_everything() -> None:
     assert check_invariants(s) == []
 
 
+def test_occupied_in_box_agrees_with_occupancy_through_moves_and_undo() -> None:
+    s = parse_scenario(stack_scenario(40, 1)).state  # spans several blocks
+
+    def brute(lo: tuple[int, int, int], hi: tuple[int, int, int]) -> list[tuple[object, str]]:
+        def inside(c: tuple[int, int, int]) -> bool:
+            return all(a <= x <= b for a, x, b in zip(lo, c, hi, strict=True))
+
+        return sorted((c, m) for c, m in s.occupant.items() if inside(c))
+
+    boxes = [((-3, -1, -1), (5, 1, 1)), ((6, 0, 0), (17, 0, 0)), ((-40, -9, -9), (60, 9, 9))]
+    m = s.mark()
+    s.move_module("M39", (-9, 3, -2), 0)  # into another block, below zero
+    s.move_module("M20", (20, 0, 1), 0)  # within its block
+    assert [s.occupied_in_box(lo, hi) for lo, hi in boxes] == [brute(lo, hi) for lo, hi in boxes]
+    assert s.occupied_in_box((-9, 3, -2), (-9, 3, -2)) == [((-9, 3, -2), "M39")]
+    s.undo_to(m)
+    assert [s.occupied_in_box(lo, hi) for lo, hi in boxes] == [brute(lo, hi) for lo, hi in boxes]
+    assert sum(len(b) for b in s.blocks.values()) == len(s.occupant) == 40
+
+
 def test_unlock_refuses_to_leave_modules_floating() -> None:
     s = _stack()
     assert not s.remove_lock(("M1", "+x"), ("M2", "-x"))
