@@ -154,6 +154,7 @@ def run_cells(
         for c in cells:
             ms, out = run_once(arm, model, c)
             times[c].append(ms)
+            out.tree = None  # keep the heap small: the collector scans what the bench keeps
             if c not in first:
                 first[c] = out
             elif out.steps != first[c].steps:
