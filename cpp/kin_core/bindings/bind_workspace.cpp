@@ -145,6 +145,13 @@ void init_workspace(py::module_& m) {
            py::arg("targets"),
            "Poses that reach every (cell, face) target (pose grid AND), ranked by worst quality: "
            "(poses (N, 5) int32 rows cell x, y, z, offset, orientation; quality (N,) float32).")
+      .def("any_pose_reaches_all",
+           [](const WorkspaceModel& w, const std::vector<std::pair<Eigen::Vector3i, int>>& targets) {
+             std::vector<FaceTarget> t;
+             for (const auto& [c, f] : targets) t.push_back(target_from(c, f));
+             return w.any_pose_reaches_all(t);
+           },
+           py::arg("targets"), "Whether some pose reaches every (cell, face) target (poses_reaching_all is not empty).")
       .def("faces_reachable",
            [](const WorkspaceModel& w, const Eigen::Vector3i& pose_cell, int offset, int orientation) {
              py::list out;

@@ -147,6 +147,20 @@ std::vector<PoseCandidate> WorkspaceModel::poses_reaching_all(const std::vector<
   return out;
 }
 
+bool WorkspaceModel::any_pose_reaches_all(const std::vector<FaceTarget>& targets) const {
+  if (targets.empty()) throw InputError("targets: expected at least one");
+  face_direction(targets.front().face);  // validates
+  for (const InverseEntry& e : inverse_[static_cast<std::size_t>(targets.front().face)]) {
+    const Eigen::Vector3i base = targets.front().cell + e.base_minus_module;
+    bool all = true;
+    for (std::size_t i = 1; i < targets.size() && all; ++i) {
+      all = quality(e.kind, targets[i].cell - base, targets[i].face) >= 0;
+    }
+    if (all) return true;
+  }
+  return false;
+}
+
 std::vector<ReachableFace> WorkspaceModel::faces_reachable(const ServicerPose& pose) const {
   check_pose(pose);
   std::vector<ReachableFace> out;

@@ -134,6 +134,11 @@ TEST(pose_grid_intersection_is_set_intersection) {
   }
   CHECK(from_all == both);
   CHECK(m.poses_reaching_all({a}).size() == m.poses_reaching(a).size());
+  // The existence query agrees, for a pair some pose reaches and for one no pose can.
+  const FaceTarget far{Eigen::Vector3i(4 * m.radius(), 0, 0), 3};
+  CHECK(m.any_pose_reaches_all({a, b}));
+  CHECK(m.poses_reaching_all({a, far}).empty());
+  CHECK(!m.any_pose_reaches_all({a, far}));
 }
 
 TEST(seed_joints_reach_the_face_for_computed_and_turned_kinds) {

@@ -63,7 +63,7 @@ class ArmKinematics:
         self._confirmed: dict[tuple[object, ...], tuple[float, ...] | None] = {}
         self._fits: dict[tuple[object, ...], bool] = {}
         self._reach: dict[tuple[object, ...], bool] = {}
-        self._relative: dict[tuple[Target, ...], NDArray[np.int32]] = {}
+        self._relative: dict[tuple[Target, ...], _Answer] = {}
         self._near_state: WorldState | None = None
         self._near_memo: dict[tuple[int, Cell, str | None], Neighbourhood] = {}
         self._body_at: dict[ServicerPose, tuple[Cell, ...]] = {}
@@ -78,14 +78,11 @@ class ArmKinematics:
         """
         c0 = targets[0][0]
         rel = tuple(((c[0] - c0[0], c[1] - c0[1], c[2] - c0[2]), f) for c, f in targets)
-        rows = self._relative.get(rel)
-        if rows is None:
-            if len(rel) > 1 and not self._boxes_meet(rel):
-                rows = _NO_ROWS
-            else:
-                rows = self.model.poses_reaching_all(list(rel))[0]
-            self._relative[rel] = rows
-        return _LazyPoses(rows, c0)
+        answer = self._relative.get(rel)
+        if answer is None:
+            empty = len(rel) > 1 and not self._boxes_meet(rel)
+            answer = self._relative[rel] = _Answer(self.model, rel, empty)
+        return _LazyPoses(answer, c0)
 
     def _boxes_meet(self, targets: Sequence[Target]) -> bool:
         """Whether the bounding boxes of the base cells reaching each target overlap: if
@@ -249,18 +246,51 @@ def _scene_cells(near: Neighbourhood, grasped: Cell) -> NDArray[np.int32]:
     return np.array(rows, dtype=np.int32)
 
 
+class _Answer:
+    """One workspace query (targets relative to the first one's cell), asked of the model
+    only as far as needed: whether any pose reaches them all (cheap), or the ranked rows."""
+
+    def __init__(
+        self, model: kin_core.WorkspaceModel, rel: tuple[Target, ...], empty: bool
+    ) -> None:
+        self._model = model
+        self._rel = rel
+        self._rows: NDArray[np.int32] | None = _NO_ROWS if empty else None
+        self._any: bool | None = False if empty else None
+
+    def any(self) -> bool:
+        if self._any is None:
+            if self._rows is not None:
+                self._any = len(self._rows) > 0
+            else:
+                self._any = self._model.any_pose_reaches_all(list(self._rel))
+        return self._any
+
+    def rows(self) -> NDArray[np.int32]:
+        if self._rows is None:
+            self._rows = (
+                _NO_ROWS
+                if self._any is False
+                else self._model.poses_reaching_all(list(self._rel))[0]
+            )
+        return self._rows
+
+
 class _LazyPoses(Sequence[ServicerPose]):
     """The model's ranked candidates (rows relative to `origin`), turned into ServicerPose
     only when looked at: the heuristics read a few of the first, of sets that can hold
     thousands."""
 
-    def __init__(self, rows: NDArray[np.int32], origin: Cell) -> None:
-        self._rows = rows
+    def __init__(self, answer: _Answer, origin: Cell) -> None:
+        self._answer = answer
         self._origin = origin
         self._made: dict[int, ServicerPose] = {}
 
+    def __bool__(self) -> bool:
+        return self._answer.any()
+
     def __len__(self) -> int:
-        return len(self._rows)
+        return len(self._answer.rows())
 
     @overload
     def __getitem__(self, i: int) -> ServicerPose: ...
@@ -269,21 +299,22 @@ class _LazyPoses(Sequence[ServicerPose]):
     def __getitem__(self, i: slice) -> list[ServicerPose]: ...
 
     def __getitem__(self, i: int | slice) -> ServicerPose | list[ServicerPose]:
+        rows = self._answer.rows()
         if isinstance(i, slice):
-            return [self[j] for j in range(*i.indices(len(self._rows)))]
+            return [self[j] for j in range(*i.indices(len(rows)))]
         if i < 0:
-            i += len(self._rows)
+            i += len(rows)
         made = self._made.get(i)
         if made is None:
-            if not 0 <= i < len(self._rows):
+            if not 0 <= i < len(rows):
                 raise IndexError(i)
-            x, y, z, o, n = self._rows[i].tolist()
+            x, y, z, o, n = rows[i].tolist()
             c = self._origin
             made = self._made[i] = _pose((x + c[0], y + c[1], z + c[2]), o, n)
         return made
 
     def __iter__(self) -> Iterator[ServicerPose]:
-        for i in range(len(self._rows)):
+        for i in range(len(self._answer.rows())):
             yield self[i]
 
 

@@ -97,3 +97,24 @@ def test_arm_path_resolves_or_names_the_field(tmp_path: Path) -> None:
     doc["arm"] = "nowhere/arm.yaml"
     with pytest.raises(ValueError, match=r"s\.yaml: arm: no such file"):
         arm_path(parse_scenario(doc, str(inside)))
+
+
+def test_pose_sets_are_the_model_s_shifted_and_existence_agrees(kin: ArmKinematics) -> None:
+    """poses_reaching answers relative shapes once and shifts them; its truth value (asked
+    without listing) agrees with its length, and every pose it lists reaches every target."""
+    shapes = [
+        [((0, 0, 0), 0)],
+        [((0, 0, 0), 0), ((1, 0, 0), 0)],
+        [((0, 0, 0), 2), ((-2, 0, 0), 2)],
+        [((0, 0, 0), 1), ((-3, 1, 1), 1)],
+        [((0, 0, 0), 0), ((9, 0, 0), 0)],
+    ]
+    for shape in shapes:
+        for shift in [(0, 0, 0), (5, -3, 2)]:
+            targets = [((c[0] + shift[0], c[1] + shift[1], c[2] + shift[2]), f) for c, f in shape]
+            fresh = ArmKinematics(ARM, kin.model)
+            asked_first = bool(fresh.poses_reaching(targets))
+            poses = kin.poses_reaching(targets)
+            assert asked_first == bool(poses) == (len(poses) > 0)
+            for p in list(poses)[:50]:
+                assert all(kin.reaches(p, c, f) for c, f in targets)

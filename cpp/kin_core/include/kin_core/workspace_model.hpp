@@ -59,6 +59,8 @@ class WorkspaceModel {
   std::vector<PoseCandidate> poses_reaching(const FaceTarget& target) const;
   /// Poses that reach every target (an AND of pose grids), ranked by their worst quality.
   std::vector<PoseCandidate> poses_reaching_all(const std::vector<FaceTarget>& targets) const;
+  /// Whether poses_reaching_all(targets) is not empty, found without listing or ranking.
+  bool any_pose_reaches_all(const std::vector<FaceTarget>& targets) const;
   /// Forward model: every face reachable from `pose`, in cell then face order.
   std::vector<ReachableFace> faces_reachable(const ServicerPose& pose) const;
   /// Number of reachable (kind, d, face) entries over all 64 kinds.
