@@ -42,6 +42,10 @@ _NO_ROWS: NDArray[np.int32] = np.zeros((0, 5), dtype=np.int32)
 class ArmKinematics:
     """`Kinematics` over kin_core for one arm and one workspace model (deterministic)."""
 
+    memoises_model_queries = True
+    """poses_reaching and reaches keep their answers (per relative shape): the planner
+    needs no CachedKinematics around this."""
+
     def __init__(
         self, arm: kin_core.ArmFile, model: kin_core.WorkspaceModel, scene_restarts: int = 4
     ) -> None:

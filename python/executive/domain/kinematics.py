@@ -45,6 +45,13 @@ class Kinematics(Protocol):
         ...
 
 
+def memoised(kin: Kinematics) -> Kinematics:
+    """`kin` itself if it keeps its own scene-independent answers (it says so with a true
+    `memoises_model_queries` attribute, as ArmKinematics does), else a CachedKinematics
+    around it: one memo layer, not two."""
+    return kin if getattr(kin, "memoises_model_queries", False) else CachedKinematics(kin)
+
+
 class CachedKinematics:
     """Memoises the scene-independent queries (`poses_reaching`, `reaches`).
 

@@ -11,9 +11,9 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from executive.domain.heuristics import PlanContext
-from executive.domain.kinematics import CachedKinematics, Kinematics
+from executive.domain.kinematics import Kinematics, memoised
 from executive.domain.methods import build_domain
-from executive.htn.engine import Limits, Step, TreeNode, find_plan
+from executive.htn.engine import Limits, Step, TreeNode, collector_paused, find_plan
 from executive.scenario.goals import Goal, goal_problems
 from executive.scenario.loader import Scenario
 from executive.world.geometry import rpy_of
@@ -80,22 +80,26 @@ def plan_goals(
         i, fieldname, msg = problems[0]
         return PlanOutcome(None, 0.0, 0, f"goal[{i}] {fieldname}: {msg}")
     limits = limits or Limits()
-    cached = CachedKinematics(kin)
+    cached = memoised(kin)
     if not cached.servicer_fits(state, state.pose):
         return PlanOutcome(
             None, 0.0, 0, f"servicer start pose {state.pose.to_json()} hits a module"
         )
-    spent, elapsed = 0, 0.0
-    for depth in CHAIN_DEPTHS:
-        ctx = PlanContext(cached, {g.module: g for g in goals}, goals, max_options, depth)
-        budget = Limits(
-            max(1, limits.max_expansions - spent), max(0.001, limits.max_seconds - elapsed / 1e3)
-        )
-        result = find_plan(build_domain(ctx), state, [("process_goal",), ("restore", ())], budget)
-        spent += result.expansions
-        elapsed += result.time_ms
-        if result.plan is not None or "search stopped" in (result.failure or ""):
-            break
+    with collector_paused():
+        spent, elapsed = 0, 0.0
+        for depth in CHAIN_DEPTHS:
+            ctx = PlanContext(cached, {g.module: g for g in goals}, goals, max_options, depth)
+            budget = Limits(
+                max(1, limits.max_expansions - spent),
+                max(0.001, limits.max_seconds - elapsed / 1e3),
+            )
+            result = find_plan(
+                build_domain(ctx), state, [("process_goal",), ("restore", ())], budget
+            )
+            spent += result.expansions
+            elapsed += result.time_ms
+            if result.plan is not None or "search stopped" in (result.failure or ""):
+                break
     if result.plan is None:
         path = [f"{t[0]}({', '.join(map(repr, t[1:]))})" for t in result.failure_path]
         return PlanOutcome(None, elapsed, spent, result.failure, path, result.tree)

@@ -25,8 +25,10 @@ Why it is built this way:
 
 from __future__ import annotations
 
+import gc
 import time
 from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
@@ -88,9 +90,17 @@ class TreeNode:
     """A node of the decomposition tree: the task, the method that expanded it, children."""
 
     task: Task
-    method: str | None = None
+    choice: tuple[str, int | None] | None = None  # (method name, option index), unformatted
     children: list[TreeNode] = field(default_factory=list)
     parent: TreeNode | None = None
+
+    @property
+    def method(self) -> str | None:
+        """The method that expanded this node, `name` or `name#option`, or None."""
+        if self.choice is None:
+            return None
+        name, i = self.choice
+        return name if i is None else f"{name}#{i}"
 
     def path(self) -> list[Task]:
         """Tasks from the root down to this node."""
@@ -165,7 +175,7 @@ class _Choice:
     plan_len: int
     rest: _Agenda
     node: TreeNode
-    alternatives: Iterator[tuple[str, list[Task]]]
+    alternatives: Iterator[tuple[tuple[str, int | None], list[Task]]]
 
 
 class _Search:
@@ -182,7 +192,9 @@ class _Search:
         if self.best_failure is None or depth > self.best_failure[0]:
             self.best_failure = (depth, reason, node.path())
 
-    def alternatives(self, task: Task, node: TreeNode) -> Iterator[tuple[str, list[Task]]]:
+    def alternatives(
+        self, task: Task, node: TreeNode
+    ) -> Iterator[tuple[tuple[str, int | None], list[Task]]]:
         """Lazily evaluate each method in the state current when the iterator advances."""
         for m in self.domain.methods[task[0]]:
             self.expansions += 1
@@ -192,15 +204,33 @@ class _Search:
             elif isinstance(got, Options):
                 i = -1
                 for i, sub in enumerate(got.choices):
-                    yield f"{m.__name__}#{i}", sub
+                    yield (m.__name__, i), sub
                 if got.more is not None:
                     for sub in got.more():
                         i += 1
-                        yield f"{m.__name__}#{i}", sub
+                        yield (m.__name__, i), sub
                 if i < 0:
                     self.fail(node, f"{m.__name__}: no alternatives")
             else:
-                yield m.__name__, got
+                yield (m.__name__, None), got
+
+
+@contextmanager
+def collector_paused() -> Iterator[None]:
+    """Python's cyclic garbage collector paused for a search, and restored after.
+
+    A search makes hundreds of thousands of short-lived objects (agenda tuples, undo
+    closures), all freed by reference counting; each pass of the cyclic collector, every
+    few hundred allocations, walks every live object of the process instead (world
+    state, scenario, workspace queries). Pausing it takes about a tenth off a plan.
+    """
+    was_enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if was_enabled:
+            gc.enable()
 
 
 def find_plan(
@@ -239,7 +269,7 @@ def find_plan(
             mark = state.mark()
             got = domain.operators[task[0]](state, *task[1:])
             if isinstance(got, Success):
-                node.method, node.children = None, []
+                node.choice, node.children = None, []
                 s.plan.append((Step(task, got.data), node))
                 agenda = rest
                 continue
@@ -272,7 +302,7 @@ def _advance(stack: list[_Choice], s: _Search, state: Undoable) -> tuple[bool, _
             stack.pop()
             continue
         name, subtasks = nxt
-        c.node.method = name
+        c.node.choice = name
         c.node.children = [TreeNode(t, parent=c.node) for t in subtasks]
         agenda = c.rest
         for child in reversed(c.node.children):
