@@ -1,6 +1,6 @@
 """Typed stubs of the compiled module kin_core._core (kept by hand, beside the bindings)."""
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -99,7 +99,12 @@ class IkSolver:
 class GraspConfirmer:
     def __init__(self, arm: ArmModel, model: WorkspaceModel, options: IkOptions = ...) -> None: ...
     def confirm(
-        self, kind: int, d: ArrayLike, face: int, cells: ArrayLike, grasped_tag: int = ...
+        self,
+        kind: int,
+        d: ArrayLike,
+        face: int,
+        cells: Sequence[tuple[int, int, int, int]],
+        grasped_tag: int = ...,
     ) -> NDArray[np.float64] | None: ...
 
 class CollisionScene:

@@ -33,7 +33,7 @@ def test_confirms_free_targets_with_joints_that_reach_them(
     confirmer = kin_core.GraspConfirmer(LWR.model, model)
     base = np.asarray(kin_core.base_transform((0, 0, 0), kind // 8, kind % 8, model.edge))
     for cell, face in _reachable(model, kind)[:20]:
-        q = confirmer.confirm(kind, cell, face, np.array([[*cell, 1]]), 1)
+        q = confirmer.confirm(kind, cell, face, [(*cell, 1)], 1)
         assert q is not None
         reached = base @ LWR.model.forward(q)
         want = np.asarray(kin_core.face_target(cell, face, model.edge))
@@ -46,8 +46,8 @@ def test_a_module_in_front_of_the_face_blocks_it(model: kin_core.WorkspaceModel)
     cell, face = _reachable(model, 0)[0]
     v = FACE_VECTORS[face]
     front = (cell[0] + v[0], cell[1] + v[1], cell[2] + v[2])
-    free = np.array([[*cell, 1]])
-    blocked = np.array([[*cell, 1], [*front, 0]])
+    free = [(*cell, 1)]
+    blocked = [(*cell, 1), (*front, 0)]
     assert confirmer.confirm(0, cell, face, free, 1) is not None
     assert confirmer.confirm(0, cell, face, blocked, 1) is None
     # Untagged, the grasped module itself is an obstacle for the tool.
@@ -56,7 +56,7 @@ def test_a_module_in_front_of_the_face_blocks_it(model: kin_core.WorkspaceModel)
 
 def test_bad_input_is_a_clear_error(model: kin_core.WorkspaceModel) -> None:
     confirmer = kin_core.GraspConfirmer(LWR.model, model)
-    with pytest.raises(ValueError, match="cells"):
-        confirmer.confirm(0, (1, 0, 0), 0, np.zeros((2, 3), dtype=np.int32), 1)
+    with pytest.raises(TypeError, match="confirm"):  # rows of three, not (x, y, z, tag)
+        confirmer.confirm(0, (1, 0, 0), 0, [(1, 0, 0)], 1)  # type: ignore[list-item]
     with pytest.raises(ValueError, match="kind"):
-        confirmer.confirm(64, (1, 0, 0), 0, np.zeros((0, 4), dtype=np.int32), 1)
+        confirmer.confirm(64, (1, 0, 0), 0, [], 1)

@@ -1,3 +1,4 @@
+#include <array>
 #include <mutex>
 
 #include "bindings.hpp"
@@ -15,16 +16,10 @@ struct LockedGraspConfirmer {
   std::mutex mutex;
 };
 
-std::vector<SceneCell> cells_from_array(const py::array_t<int, py::array::c_style | py::array::forcecast>& a) {
-  if (a.ndim() != 2 || a.shape(1) != 4) {
-    throw InputError("cells: expected an int array of shape (N, 4) rows x, y, z, tag; got ndim " +
-                     std::to_string(a.ndim()));
-  }
-  std::vector<SceneCell> out(static_cast<std::size_t>(a.shape(0)));
-  auto r = a.unchecked<2>();
-  for (py::ssize_t i = 0; i < a.shape(0); ++i) {
-    out[static_cast<std::size_t>(i)] = {{r(i, 0), r(i, 1), r(i, 2)}, r(i, 3)};
-  }
+std::vector<SceneCell> cells_from_rows(const std::vector<std::array<int, 4>>& rows) {
+  std::vector<SceneCell> out;
+  out.reserve(rows.size());
+  for (const auto& r : rows) out.push_back({{r[0], r[1], r[2]}, r[3]});
   return out;
 }
 
@@ -39,9 +34,8 @@ void init_grasp_confirmer(py::module_& m) {
       .def(
           "confirm",
           [](LockedGraspConfirmer& s, int kind, const Eigen::Vector3i& d, int face,
-             const py::array_t<int, py::array::c_style | py::array::forcecast>& cells,
-             int grasped_tag) -> py::object {
-            const std::vector<SceneCell> scene = cells_from_array(cells);
+             const std::vector<std::array<int, 4>>& cells, int grasped_tag) -> py::object {
+            const std::vector<SceneCell> scene = cells_from_rows(cells);
             std::optional<Eigen::VectorXd> q;
             {
               py::gil_scoped_release release;
@@ -53,8 +47,8 @@ void init_grasp_confirmer(py::module_& m) {
           },
           py::arg("kind"), py::arg("d"), py::arg("face"), py::arg("cells"), py::arg("grasped_tag") = kNoTag,
           "Joints (dof,) grasping face 0..5 of the module at cell offset d (3,) from pose kind 0..63 "
-          "(base cell at the origin), clear of the module-sized boxes cells (N, 4) int rows x, y, z, "
-          "tag (relative to the base cell; the tool may touch those tagged grasped_tag); None if none.");
+          "(base cell at the origin), clear of the module-sized boxes cells: rows (x, y, z, tag) "
+          "(relative to the base cell; the tool may touch those tagged grasped_tag); None if none.");
 }
 
 }  // namespace kin_core::bindings

@@ -229,7 +229,7 @@ def _body_offsets(
     )
 
 
-def _scene_cells(near: Neighbourhood, grasped: Cell) -> NDArray[np.int32]:
+def _scene_cells(near: Neighbourhood, grasped: Cell) -> list[tuple[int, int, int, int]]:
     """The scene of `near` (cells relative to the base cell) as GraspConfirmer rows x, y, z,
     tag: each module is a box; the one at `grasped` (or, if none is there, the carried one
     placed there) may touch the tool; each payload face keeps the cell in front of it clear."""
@@ -247,7 +247,7 @@ def _scene_cells(near: Neighbourhood, grasped: Cell) -> NDArray[np.int32]:
                 rows.append((cell[0] + v[0], cell[1] + v[1], cell[2] + v[2], kin_core.NO_TAG))
     if not grasped_present:  # place: the carried module, at its target
         rows.append((*grasped, GRASPED_TAG))
-    return np.array(rows, dtype=np.int32)
+    return rows
 
 
 class _Answer:
