@@ -59,7 +59,12 @@ lint: $(STAMPS)/install
 demo: $(STAMPS)/install
 	@.venv/bin/oos demo
 
-bench: $(STAMPS)/install
+# The benchmarks also compare with a classical planner (pyperplan, bench/other_planners.py).
+$(STAMPS)/bench-deps: $(STAMPS)/venv
+	@$(PIP) install -q --disable-pip-version-check "pyperplan>=2.1"
+	@touch $@
+
+bench: $(STAMPS)/install $(STAMPS)/bench-deps
 	@for b in bench/*.py; do echo "== $$b"; $(PY) $$b || exit 1; done
 
 soak: $(STAMPS)/install

@@ -32,9 +32,8 @@ from typing import Any
 
 import kin_core
 from executive.domain.arm_kinematics import ArmKinematics
-from executive.domain.operators import Operators
 from executive.domain.planner import plan_goals
-from executive.domain.steps import apply_step, step_message
+from executive.domain.steps import replay_symbolic
 from executive.scenario.loader import parse_scenario
 from executive.scenario.writer import stack_scenario
 from executive.world.pose import ServicerPose
@@ -71,7 +70,7 @@ def _validator(kin: ArmKinematics) -> tuple[str, Validator]:
     try:
         from plan_validator import FACES, validate_plan  # type: ignore[import-not-found]
     except ImportError:
-        return "apply_step replay", _replay
+        return "apply_step replay", replay_symbolic
     finally:
         sys.path.pop(0)
     face_of = {v: i for i, v in enumerate(FACES.values())}
@@ -89,39 +88,6 @@ def _validator(kin: ArmKinematics) -> tuple[str, Validator]:
         return errors
 
     return "tests/executive/plan_validator.py", check
-
-
-def _replay(doc: dict[str, Any], steps: list[dict[str, Any]]) -> list[str]:
-    """Replays the plan with the operators (no kinematics) and checks the goals."""
-    sc = parse_scenario(doc)
-    ops = Operators(_Permissive())
-    for i, s in enumerate(steps):
-        got = apply_step(ops, sc.state, step_message(s))
-        if not got:
-            return [f"step {i} {s['op']}: {getattr(got, 'reason', got)}"]
-    st = sc.state
-    errors = [
-        f"goal not met: {g.module}"
-        for g in sc.goals
-        if (st.cell_of[g.module], st.rot_of[g.module]) != (g.cell, g.rot)
-    ]
-    return errors + ([f"arm still holds {st.taken()}"] if st.taken() is not None else [])
-
-
-class _Permissive:
-    """Kinematics that accept everything: the replay checks the symbolic rules only."""
-
-    def poses_reaching(self, targets: Any) -> list[ServicerPose]:
-        return []
-
-    def reaches(self, pose: Any, cell: Any, face: Any) -> bool:
-        return True
-
-    def confirm(self, state: Any, pose: Any, cell: Any, face: Any, held: Any) -> tuple[float, ...]:
-        return (0.0,) * 7
-
-    def servicer_fits(self, state: Any, pose: Any) -> bool:
-        return True
 
 
 Cell = tuple[int, int, bool]

@@ -1,6 +1,6 @@
 """The OOS planning domain (paper section 6): operators, methods, heuristics, planner API."""
 
-from executive.domain.kinematics import CachedKinematics, Kinematics, Target
+from executive.domain.kinematics import CachedKinematics, Kinematics, SymbolicKinematics, Target
 from executive.domain.planner import (
     PLAN_SCHEMA,
     PlanOutcome,
@@ -15,6 +15,7 @@ __all__ = [
     "CachedKinematics",
     "Kinematics",
     "PlanOutcome",
+    "SymbolicKinematics",
     "Target",
     "plan_document",
     "plan_goals",

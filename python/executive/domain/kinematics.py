@@ -90,3 +90,28 @@ class CachedKinematics:
     def servicer_fits(self, state: WorldState, pose: ServicerPose) -> bool:
         """Uncached `Kinematics.servicer_fits`."""
         return self.inner.servicer_fits(state, pose)
+
+
+class SymbolicKinematics:
+    """Kinematics that accept every pose and face: the symbolic rules of DESIGN.md section
+    3 alone. Planning with it never moves the servicer and runs no IK; replaying a plan with
+    it checks everything but reachability. For comparisons with planners that know no arm,
+    and for replays where the arm model is not at hand."""
+
+    def poses_reaching(self, targets: Sequence[Target]) -> Sequence[ServicerPose]:
+        """No pose is needed: every face is reachable from where the servicer is."""
+        return []
+
+    def reaches(self, pose: ServicerPose, cell: Cell, face: Face) -> bool:
+        """Always."""
+        return True
+
+    def confirm(
+        self, state: WorldState, pose: ServicerPose, cell: Cell, face: Face, held: str | None
+    ) -> tuple[float, ...] | None:
+        """Seven zero joints (the steps must carry some)."""
+        return (0.0,) * 7
+
+    def servicer_fits(self, state: WorldState, pose: ServicerPose) -> bool:
+        """Always."""
+        return True

@@ -7,13 +7,16 @@ therefore judge a step by the one set of operator rules (executive.domain.operat
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Any
 
 import msgspec
 
 import msgs
+from executive.domain.kinematics import SymbolicKinematics
 from executive.domain.operators import Operators
 from executive.htn.engine import Failure, Success
+from executive.scenario.loader import parse_scenario
 from executive.world.geometry import as_cell, rot_from_rpy
 from executive.world.snapshot import pose_from_message
 from executive.world.state import Port, WorldState
@@ -52,3 +55,22 @@ def apply_step(ops: Operators, state: WorldState, step: msgs.Step) -> Success | 
 
 def _port(ref: tuple[str, ...]) -> Port:
     return (ref[0], ref[1])
+
+
+def replay_symbolic(doc: dict[str, Any], steps: Sequence[dict[str, Any]]) -> list[str]:
+    """Replays plan steps (section 8 form) on the scenario `doc` with the operators and
+    SymbolicKinematics (every rule but reachability), then checks the goal placements and
+    an empty arm; the problems found, none for a valid plan."""
+    sc = parse_scenario(doc)
+    ops = Operators(SymbolicKinematics())
+    for i, s in enumerate(steps):
+        got = apply_step(ops, sc.state, step_message(s))
+        if not got:
+            return [f"step {i} {s['op']}: {getattr(got, 'reason', got)}"]
+    st = sc.state
+    errors = [
+        f"goal not met: {g.module}"
+        for g in sc.goals
+        if (st.cell_of[g.module], st.rot_of[g.module]) != (g.cell, g.rot)
+    ]
+    return errors + ([f"the arm still holds {st.taken()}"] if st.taken() is not None else [])

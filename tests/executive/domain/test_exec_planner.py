@@ -183,3 +183,18 @@ def test_replanning_with_a_module_in_the_gripper(goal_module: str) -> None:
     assert st.cell_of[goal_module] == (-1, 0, 0)
     if goal_module == "M8":  # M9 was not in the goal: it is put down first
         assert out.steps is not None and out.steps[0]["op"] in ("unlock", "position_servicer")
+
+
+def test_symbolic_replay_accepts_a_plan_and_names_the_first_broken_step() -> None:
+    from executive.domain import SymbolicKinematics
+    from executive.domain.steps import replay_symbolic
+
+    doc = stack_scenario(10, 3, True)
+    sc = parse_scenario(doc)
+    out = plan_goals(sc.state, sc.goals, SymbolicKinematics())
+    assert out.steps is not None
+    assert not any(s["op"] == "position_servicer" for s in out.steps)  # every face reachable
+    assert replay_symbolic(doc, out.steps) == []
+    broken = [s for s in out.steps if s["op"] != "unlock"]  # never open a lock
+    assert replay_symbolic(doc, broken)[0].startswith("step ")
+    assert replay_symbolic(doc, out.steps[:-3]) != []  # stops short of the goals
