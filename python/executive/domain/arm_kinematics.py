@@ -47,7 +47,7 @@ class ArmKinematics:
     needs no CachedKinematics around this."""
 
     def __init__(
-        self, arm: kin_core.ArmFile, model: kin_core.WorkspaceModel, scene_restarts: int = 4
+        self, arm: kin_core.ArmFile, model: kin_core.WorkspaceModel, scene_restarts: int = 3
     ) -> None:
         """`scene_restarts`: IK restarts when the model's own configuration collides in the
         scene; past them the face counts as blocked (deterministic, and bounded in time)."""

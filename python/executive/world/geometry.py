@@ -161,6 +161,16 @@ def world_face(rot: int, local: Face) -> Face:
     return _WORLD_FACE[rot][local]
 
 
+def world_faces(rot: int) -> tuple[Face, ...]:
+    """`world_face(rot, f)` for f = 0..5, as one tuple (for loops over all six faces)."""
+    return _WORLD_FACE[rot]
+
+
+def local_faces(rot: int) -> tuple[Face, ...]:
+    """`local_face_of(rot, w)` for w = 0..5, as one tuple."""
+    return _LOCAL_FACE[rot]
+
+
 def local_face_of(rot: int, world: Face) -> Face:
     """The local face of a module with rotation `rot` that points in direction `world`."""
     return _LOCAL_FACE[rot][world]

@@ -24,9 +24,11 @@ from executive.world.geometry import (
     Cell,
     Face,
     local_face_of,
+    local_faces,
     neighbour,
     ring,
     world_face,
+    world_faces,
 )
 from executive.world.pose import ServicerPose
 
@@ -164,7 +166,7 @@ class WorldState:
             o = get(c)
             if o is None or o == ignore:
                 continue
-            local = local_face_of(self.rot_of[o], f ^ 1)
+            local = local_faces(self.rot_of[o])[f ^ 1]
             kind = self.specs[o].faces[local]
             if kind != INTERFACE:
                 return f"payload {kind!r} of {o} (face {FACE_NAMES[local]}) faces it"
@@ -183,14 +185,13 @@ class WorldState:
         around = ring(cell)
         get = self.occupant.get
         out: list[tuple[Port, Port]] = []
-        for local in range(6):
+        for local, w in enumerate(world_faces(rot)):
             if faces[local] != INTERFACE:
                 continue
-            w = world_face(rot, local)
             o = get(around[w])
             if o is None or o == module:
                 continue
-            theirs = local_face_of(self.rot_of[o], w ^ 1)
+            theirs = local_faces(self.rot_of[o])[w ^ 1]
             if self.specs[o].faces[theirs] == INTERFACE:
                 out.append(((module, FACE_NAMES[local]), (o, FACE_NAMES[theirs])))
         return out
