@@ -50,7 +50,9 @@ class ArmKinematics:
         self, arm: kin_core.ArmFile, model: kin_core.WorkspaceModel, scene_restarts: int = 3
     ) -> None:
         """`scene_restarts`: IK restarts when the model's own configuration collides in the
-        scene; past them the face counts as blocked (deterministic, and bounded in time)."""
+        scene and the elbow swivel proof cannot show that every configuration does; past
+        them the face counts as blocked (deterministic, and bounded in time; docs/planner.md
+        has how many faces each setting finds)."""
         self.arm_file = arm
         self.arm = arm.model
         self.model = model
