@@ -10,6 +10,10 @@ namespace {
 
 constexpr double kExact = 1e-9;   // geometry that must hold exactly (metres)
 constexpr double kMargin = 1e-4;  // an overlap must be this deep to count (FCL's GJK tolerance)
+// How far the wrist of a configuration IK accepts may lie from the target's wrist: IK takes
+// 1e-5 m and 1e-4 rad, and the wrist is 0.2 m from the gripper frame; this is more than both.
+constexpr double kWristTolerance = 1e-4;
+constexpr double kMinSwivelRadius = 1e-3;  // nearer full stretch the circle moves too much
 constexpr int kElbowJoint = 3;    // of the seven: shoulder 0-2, elbow 3, wrist 4-6
 
 // The elbow point: the origin of the elbow joint, base frame.
@@ -27,6 +31,17 @@ double along(const Eigen::Vector3d& p, const Eigen::Vector3d& from, const Eigen:
 }
 
 bool same(double a, double b) { return std::abs(a - b) < kExact; }
+
+}  // namespace
+
+// A capsule between its link's two ends (0 <= t <= 1): only then does none of its points move
+// farther than the elbow does, which is what the slack in always_collides() assumes.
+bool ElbowSwivelCheck::inside(const LineCapsule& c) {
+  const auto in = [](double t) { return !std::isnan(t) && t >= -kExact && t <= 1 + kExact; };
+  return in(c.t0) && in(c.t1);
+}
+
+namespace {
 
 // True when a sphere of radius `r` somewhere on the segment a-b overlaps a box (other than
 // boxes tagged `skip`): every such sphere lies inside the capsule a-b of radius >= r, so this
@@ -105,9 +120,9 @@ void ElbowSwivelCheck::classify() {
       on_base_.push_back({caps[0][i].a, caps[0][i].b, caps[0][i].radius, is_tool});
     } else if (on_gripper) {
       on_gripper_.push_back({ga, gb, caps[0][i].radius, is_tool});
-    } else if (!is_tool && !std::isnan(up.t0) && !std::isnan(up.t1)) {
+    } else if (!is_tool && inside(up)) {
       upper_.push_back(up);
-    } else if (!is_tool && !std::isnan(fo.t0) && !std::isnan(fo.t1)) {
+    } else if (!is_tool && inside(fo)) {
       fore_.push_back(fo);
     } else {
       return;  // a link that moves some other way: no proof for this arm
@@ -136,14 +151,16 @@ bool ElbowSwivelCheck::always_collides(const CollisionScene& scene, const Eigen:
   if (d < kExact) return false;
   const double a = (d * d + upper_length_ * upper_length_ - fore_length_ * fore_length_) / (2 * d);
   const double rho2 = upper_length_ * upper_length_ - a * a;
-  if (rho2 < 0.0) return false;  // out of reach: not a collision question
+  if (rho2 < kMinSwivelRadius * kMinSwivelRadius) return false;  // (nearly) stretched: no proof
   const double rho = std::sqrt(rho2);
   const Eigen::Vector3d u = (w - s) / d;
   const Eigen::Vector3d centre = s + a * u;
   const Eigen::Vector3d v = u.unitOrthogonal();
   const Eigen::Vector3d v2 = u.cross(v);
-  // Every elbow position is within this of a sample, and so is every point of the two links.
-  const double slack = 2 * rho * std::sin(M_PI / (2 * samples_));
+  // Every elbow position is within this of a sample, and so is every point of the two links:
+  // the step between samples, plus how far the circle moves for a wrist IK would accept
+  // (its centre by about that much, its radius by a / rho times that).
+  const double slack = 2 * rho * std::sin(M_PI / (2 * samples_)) + kWristTolerance * (2 + std::abs(a) / rho);
   for (int j = 0; j < samples_; ++j) {
     const double phi = 2 * M_PI * j / samples_;
     const Eigen::Vector3d e = centre + rho * (std::cos(phi) * v + std::sin(phi) * v2);

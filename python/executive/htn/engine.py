@@ -220,9 +220,12 @@ def collector_paused() -> Iterator[None]:
     """Python's cyclic garbage collector paused for a search, and restored after.
 
     A search makes hundreds of thousands of short-lived objects (agenda tuples, undo
-    closures), all freed by reference counting; each pass of the cyclic collector, every
-    few hundred allocations, walks every live object of the process instead (world
-    state, scenario, workspace queries). Pausing it takes about a tenth off a plan.
+    closures) that reference counting frees at once; the passes the collector would make
+    every few hundred allocations find almost nothing and cost 3-5 % of a plan. What it
+    would find waits until the search ends: the decomposition subtrees dropped on
+    backtracking (a node and its children refer to each other), bounded by the search's
+    expansion limit. The switch is process-wide: two searches on two threads still plan
+    correctly, but the first to finish turns the collector back on for the other.
     """
     was_enabled = gc.isenabled()
     gc.disable()

@@ -12,7 +12,8 @@ The base position in metres is `edge * (cell + offset / 2)`.
 
 from __future__ import annotations
 
-from typing import Final, NamedTuple
+from collections.abc import Iterable
+from typing import Any, Final, NamedTuple
 
 from executive.world.geometry import Cell
 
@@ -44,8 +45,18 @@ class ServicerPose(_PoseFields):
 
     @classmethod
     def trusted(cls, cell: Cell, offset: Cell, orientation: int) -> ServicerPose:
-        """A pose from values already known valid (kin_core's rows): no checks."""
+        """A pose from values already known valid (kin_core's rows): no checks, no
+        conversion, so `cell` and `offset` must already be tuples of three ints."""
         return tuple.__new__(cls, (cell, offset, orientation))
+
+    @classmethod
+    def _make(cls, iterable: Iterable[Any]) -> ServicerPose:  # type: ignore[override]
+        """As the tuple's `_make`, but checked like the constructor."""
+        return cls(*iterable)
+
+    def _replace(self, **changes: Any) -> ServicerPose:
+        """As the tuple's `_replace`, but checked like the constructor."""
+        return type(self)(**{**self._asdict(), **changes})
 
     def to_json(self) -> dict[str, object]:
         """The file/wire form `{"cell": [..], "offset": [..], "orientation": n}`."""

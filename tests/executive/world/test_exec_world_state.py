@@ -131,3 +131,13 @@ def test_check_invariants_reports_each_kind() -> None:
     s.partner[("M0", "+y")] = ("M3", "-y")
     s.partner[("M3", "-y")] = ("M0", "+y")
     assert any("invariant 3" in m for m in check_invariants(s))
+
+
+def test_pose_tuple_helpers_check_like_the_constructor() -> None:
+    p = ServicerPose((1, 2, 3), (0, 1, 0), 2)
+    assert p._replace(orientation=3) == ServicerPose((1, 2, 3), (0, 1, 0), 3)
+    with pytest.raises(ValueError, match="orientation"):
+        p._replace(orientation=9)
+    with pytest.raises(ValueError, match="offset"):
+        ServicerPose._make([(0, 0, 0), (5, 5, 5), 0])
+    assert hash(ServicerPose([1, 2, 3], [0, 1, 0], 2)) == hash(p)  # lists become tuples

@@ -53,6 +53,7 @@ class ElbowSwivelCheck {
     bool is_tool;  // the last capsule: it may touch the grasped module
   };
   void classify();
+  static bool inside(const LineCapsule& c);
 
   std::shared_ptr<const ArmModel> arm_;
   int samples_;
