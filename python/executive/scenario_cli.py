@@ -1,8 +1,8 @@
 """What `oos plan` and `oos stack` do, as functions the lead's `cli.py` calls.
 
-Exit codes (`PlanExit`): 0 a plan was found (or a file written), 2 bad input (the scenario
-is invalid, or bad arguments), 3 no plan exists (the reason goes to stderr). The CLI may
-fold these into its own exit-code table; the numbers are DESIGN.md section 8's.
+Exit codes (`executive.exit_codes.ExitCode`, the one table of `oos`): 0 a plan was found
+(or a file written), 2 bad input (the scenario is invalid, or bad arguments), 3 no plan
+exists (the reason goes to stderr); the numbers are DESIGN.md section 8's.
 """
 
 from __future__ import annotations
@@ -10,26 +10,18 @@ from __future__ import annotations
 import json
 import sys
 from collections.abc import Callable
-from enum import IntEnum
 from pathlib import Path
 from typing import Any, TextIO
 
 from executive.domain.kinematics import Kinematics
 from executive.domain.planner import PlanOutcome, plan_document, plan_scenario
+from executive.exit_codes import ExitCode
 from executive.htn.engine import Limits
 from executive.scenario.loader import Scenario, ScenarioError, load_scenario
 from executive.scenario.writer import stack_scenario, write_scenario
 
 KinematicsFactory = Callable[[Scenario], Kinematics]
 """Builds the kinematics for a loaded scenario (its `arm` file and grid `edge`)."""
-
-
-class PlanExit(IntEnum):
-    """Exit codes of `oos plan` / `oos stack`."""
-
-    OK = 0
-    BAD_INPUT = 2
-    NO_PLAN = 3
 
 
 def format_step(i: int, s: dict[str, Any]) -> str:
@@ -78,7 +70,7 @@ def plan_command(
         scenario = load_scenario(path)
     except ScenarioError as e:
         print(f"oos plan: {e}", file=err)
-        return PlanExit.BAD_INPUT
+        return ExitCode.BAD_INPUT
     outcome = plan_scenario(scenario, kinematics(scenario), limits)
     tree_to = err if json_out else out
     if not outcome.ok:
@@ -87,7 +79,7 @@ def plan_command(
             print("failed under:", file=err)
             for depth, task in enumerate(outcome.failure_path):
                 print(f"  {'  ' * depth}{task}", file=err)
-        return PlanExit.NO_PLAN
+        return ExitCode.NO_PLAN
     if json_out:
         out.write(json.dumps(plan_document(scenario.name, outcome), indent=1) + "\n")
     else:
@@ -96,7 +88,7 @@ def plan_command(
         print("decomposition:", file=tree_to)
         for line in outcome.tree.lines()[1:]:
             print(line[2:], file=tree_to)
-    return PlanExit.OK
+    return ExitCode.OK
 
 
 def stack_command(
@@ -111,10 +103,10 @@ def stack_command(
         doc = stack_scenario(blocks, move, reverse)
     except ValueError as e:
         print(f"oos stack: {e}", file=err)
-        return PlanExit.BAD_INPUT
+        return ExitCode.BAD_INPUT
     target = Path(out)
     if target.is_dir() or str(out).endswith("/"):
         target = target / f"{doc['name']}.yaml"
     written = write_scenario(doc, target)
     print(written, file=sys.stdout)
-    return PlanExit.OK
+    return ExitCode.OK

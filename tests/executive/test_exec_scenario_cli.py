@@ -8,8 +8,9 @@ from pathlib import Path
 
 from fake_kinematics import FakeKinematics
 
+from executive.exit_codes import ExitCode
 from executive.scenario import stack_scenario, write_scenario
-from executive.scenario_cli import PlanExit, plan_command, stack_command
+from executive.scenario_cli import plan_command, stack_command
 
 
 def _run(path: Path, json_out: bool = False, explain: bool = False) -> tuple[int, str, str]:
@@ -21,7 +22,7 @@ def _run(path: Path, json_out: bool = False, explain: bool = False) -> tuple[int
 def test_plan_listing_and_json(tmp_path: Path) -> None:
     p = write_scenario(stack_scenario(10, 1), tmp_path / "s.yaml")
     code, out, _ = _run(p)
-    assert code == PlanExit.OK
+    assert code == ExitCode.OK
     assert out.startswith("plan for stack-10-move-1: 7 steps")
     assert "   2. pick               worker M9 by face" in out
     code, out, err = _run(p, json_out=True, explain=True)
@@ -34,7 +35,7 @@ def test_bad_input_exits_2(tmp_path: Path) -> None:
     p = tmp_path / "bad.yaml"
     p.write_text("name: x\nmodules: []\n", encoding="utf-8")
     code, _, err = _run(p)
-    assert code == PlanExit.BAD_INPUT and str(p) in err
+    assert code == ExitCode.BAD_INPUT and str(p) in err
 
 
 def test_no_plan_exits_3_with_reason(tmp_path: Path) -> None:
@@ -42,13 +43,13 @@ def test_no_plan_exits_3_with_reason(tmp_path: Path) -> None:
     doc["goal"] = [{"module": "M5", "cell": [2, 5, 0], "orientation": [0, 0, 0]}]
     p = write_scenario(doc, tmp_path / "np.yaml")
     code, out, err = _run(p, explain=True)
-    assert code == PlanExit.NO_PLAN and out == ""
+    assert code == ExitCode.NO_PLAN and out == ""
     assert "no plan for" in err and "lock to" in err and "failed under:" in err
 
 
 def test_stack_command_writes_a_loadable_file(tmp_path: Path) -> None:
-    assert stack_command(12, 3, True, tmp_path) == PlanExit.OK
+    assert stack_command(12, 3, True, tmp_path) == ExitCode.OK
     p = tmp_path / "stack-12-move-3-reversed.yaml"
     assert p.exists()
-    assert _run(p)[0] == PlanExit.OK
-    assert stack_command(3, 5, False, tmp_path, err=io.StringIO()) == PlanExit.BAD_INPUT
+    assert _run(p)[0] == ExitCode.OK
+    assert stack_command(3, 5, False, tmp_path, err=io.StringIO()) == ExitCode.BAD_INPUT

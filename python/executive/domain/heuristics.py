@@ -8,32 +8,34 @@ from __future__ import annotations
 
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
-from itertools import islice
 
 from executive.domain.kinematics import Kinematics, Target
+from executive.domain.operators import place_problem
 from executive.scenario.goals import Goal
-from executive.world.geometry import Cell, neighbour, ring, world_face
+from executive.world.geometry import Cell, ring, world_face
 from executive.world.pose import ServicerPose
-from executive.world.state import INTERFACE, WorldState
+from executive.world.state import WorldState
 
 
 @dataclass
 class PlanContext:
     """What the heuristics know beyond the state: the goals and search breadth.
 
-    `goals` maps module -> Goal; `order` is the file order. `max_options` bounds how many
-    ranked candidates a heuristic hands to backtracking; `max_chain` how deep Move
-    Somewhere may recurse (modules cleared to clear a module ...).
+    `order` is the goals in file order; `goals` (module -> Goal) and `goal_cells` (cell ->
+    module) are derived from it. `max_options` bounds how many ranked candidates a
+    heuristic hands to backtracking; `max_chain` how deep Move Somewhere may recurse
+    (modules cleared to clear a module ...).
     """
 
     kin: Kinematics
-    goals: dict[str, Goal]
     order: tuple[Goal, ...]
     max_options: int = 4
     max_chain: int = 12
-    goal_cells: dict[Cell, str] = field(default_factory=dict)
+    goals: dict[str, Goal] = field(init=False)
+    goal_cells: dict[Cell, str] = field(init=False)
 
     def __post_init__(self) -> None:
+        self.goals = {g.module: g for g in self.order}
         self.goal_cells = {g.cell: g.module for g in self.order}
 
     def satisfied(self, state: WorldState, module: str) -> bool:
@@ -42,30 +44,19 @@ class PlanContext:
         return g is None or (state.cell_of[module] == g.cell and state.rot_of[module] == g.rot)
 
 
-def get_servicer_position(
-    state: WorldState,
-    kin: Kinematics,
-    targets: Sequence[Target],
-    held: str | None,
-    limit: int,
-) -> list[ServicerPose]:
-    """Poses from which the coming actions' targets are reachable, best first.
+def servicer_positions(
+    state: WorldState, kin: Kinematics, targets: Sequence[Target], held: str | None
+) -> Iterator[ServicerPose]:
+    """Get Servicer Position: poses from which the coming actions' targets are reachable,
+    best first, as a lazy stream.
 
     Intersects `poses_reaching([t1])`, `([t1, t2])`, ... and keeps the last non-empty set
     (the pose that serves the most consecutive actions); within it the workspace model's
     rating order stands. Poses where the servicer body does not fit or the first target
     fails IK + collision are dropped; if the longest set has none left, shorter prefixes
-    are tried.
-    """
-    return list(islice(servicer_positions(state, kin, targets, held), limit))
-
-
-def servicer_positions(
-    state: WorldState, kin: Kinematics, targets: Sequence[Target], held: str | None
-) -> Iterator[ServicerPose]:
-    """`get_servicer_position` as a lazy stream: each pose is confirmed (IK + collision)
-    only when it is asked for, so candidates that backtracking never reaches cost nothing.
-    The state must be the same whenever the stream advances (the engine restores it)."""
+    are tried. Each pose is confirmed only when it is asked for, so candidates that
+    backtracking never reaches cost nothing. The state must be the same whenever the
+    stream advances (the engine restores it)."""
     sets: list[Sequence[ServicerPose]] = []
     for n in range(1, len(targets) + 1):
         got = kin.poses_reaching(targets[:n])
@@ -109,33 +100,6 @@ def _cells_near(state: WorldState, start: Cell, depth: int) -> list[Cell]:
                     empty.add(n)
         frontier = nxt
     return sorted(empty)
-
-
-def place_problem(state: WorldState, module: str, cell: Cell, rot: int) -> str | None:
-    """Why `module` (held, grasped face known) cannot be placed at `cell`, `rot`; or None.
-
-    The symbolic half of the place precondition, used to rank cells before asking
-    kinematics.
-    """
-    if state.occupant.get(cell, module) != module:
-        return "occupied"
-    if state.empty_neighbours(cell, ignore=module) < 3:
-        return "fewer than three empty neighbours"
-    grasped = state.grasped_face()
-    if (
-        grasped is not None
-        and state.occupant.get(neighbour(cell, world_face(rot, grasped)), module) != module
-    ):
-        return "gripper cell occupied"
-    if state.payload_facing(cell, ignore=module):
-        return "in front of a payload"
-    for local, kind in enumerate(state.specs[module].faces):
-        if (
-            kind != INTERFACE
-            and state.occupant.get(neighbour(cell, world_face(rot, local)), module) != module
-        ):
-            return "own payload would face a module"
-    return None
 
 
 def get_place_position(
@@ -209,9 +173,7 @@ def _rate_cells(
         if not 1 <= len(neighbours) <= 3 or place_problem(state, module, c, rot):
             continue
         supports = [
-            b[0]
-            for _, b in state.touching_interfaces(module, c, rot)
-            if b[0] not in busy_modules and b[0] != module
+            b[0] for _, b in state.touching_interfaces(module, c, rot) if b[0] not in busy_modules
         ]
         if not supports:
             continue

@@ -28,11 +28,10 @@ from itertools import islice
 from executive.domain.heuristics import (
     PlanContext,
     get_place_position,
-    place_problem,
     servicer_positions,
 )
 from executive.domain.kinematics import Target
-from executive.domain.operators import ARM, Operators
+from executive.domain.operators import ARM, Operators, place_problem
 from executive.htn.engine import Domain, Failure, Options, Task
 from executive.scenario.goals import Goal
 from executive.world.geometry import FACE_NAMES, Cell, neighbour, opposite, ring, world_face
@@ -94,7 +93,7 @@ class Methods:
 
         def group(g: Goal) -> tuple[bool, ...]:
             m, cell, rot = g.module, g.cell, g.rot
-            supports = {b[0] for _, b in state.touching_interfaces(m, cell, rot) if b[0] != m}
+            supports = {b[0] for _, b in state.touching_interfaces(m, cell, rot)}
             around = ring(cell)
             return (
                 not supports
@@ -171,14 +170,14 @@ class Methods:
     def _release(self, state: WorldState, m: str) -> list[Task]:
         """Lock the held module where it stands and open the gripper."""
         grasped = state.grasped_face()
-        pairs = [p for p in state.touching_interfaces(m) if p[1][0] != m]
+        pairs = state.touching_interfaces(m)
         return [
             *[("lock_m", a, b) for a, b in pairs],
             ("unlock_m", WORKER_TOOL, (m, FACE_NAMES[grasped or 0])),
         ]
 
     def _attachable(self, state: WorldState, m: str, cell: Cell, rot: int) -> bool:
-        return any(b[0] != m for _, b in state.touching_interfaces(m, cell, rot))
+        return bool(state.touching_interfaces(m, cell, rot))
 
     def m_restore(self, state: WorldState, skipped: tuple[str, ...]) -> Decomposition:
         """Put displaced non-goal modules back home when that needs no further clearing;
@@ -202,14 +201,13 @@ class Methods:
             return []
         if m == state.anchor:
             return Failure(f"move: {m} is the anchor and never moves")
-        blocked = state.payload_facing(cell, ignore=m)
-        owners = self._payloads_facing(state, cell, m)
-        if blocked and (not owners or state.anchor in owners):
+        if state.anchor in self._payloads_facing(state, cell, m):  # the anchor never moves
+            blocked = state.payload_facing(cell, ignore=m)
             return Failure(f"move {m}: goal cell {list(cell)} must stay empty: {blocked}")
         if not self._attachable(state, m, cell, rot):
             return Failure(f"move {m}: no interface to lock to next to {list(cell)} yet")
         busy_m = (m,)
-        busy_c = (cell, *_ring(cell), *_ring(state.cell_of[m]))
+        busy_c = (cell, *ring(cell), *ring(state.cell_of[m]))
         if state.taken() == m:
             return [*self._unlock_all(state, m), ("place_m", m, cell, rot)]
         clear = self._obstacles(state, m, busy_m, busy_c, target=(cell, rot), depth=1)
@@ -231,7 +229,7 @@ class Methods:
         if depth > self.ctx.max_chain:
             return Failure(f"move_somewhere {m}: obstacle chain longer than {self.ctx.max_chain}")
         inner_m = (*busy_m, m)
-        inner_c = (*busy_c, *_ring(state.cell_of[m]))
+        inner_c = (*busy_c, *ring(state.cell_of[m]))
         clear = self._obstacles(state, m, inner_m, inner_c, target=None, depth=depth + 1)
         if clear is not None:
             return _then(clear, ("move_somewhere", m, busy_m, busy_c, depth))
@@ -276,7 +274,7 @@ class Methods:
                 )
         deps = state.dependents(m)
         if deps and target is not None:
-            leans = {b[0] for _, b in state.touching_interfaces(m, *target) if b[0] != m}
+            leans = {b[0] for _, b in state.touching_interfaces(m, *target)}
             if leans and leans <= set(deps):
                 return Failure(
                     f"move {m}: its goal leans only on {sorted(leans)}, which hang from {m}"
@@ -288,7 +286,7 @@ class Methods:
             free_end = [d for d in deps if not state.has_dependents(d)]
             if free_end:
                 rest = tuple(d for d in deps if d != free_end[0])
-                rings = tuple(c for d in rest for c in _ring(state.cell_of[d]))
+                rings = tuple(c for d in rest for c in ring(state.cell_of[d]))
                 return self._clear(
                     (free_end[0],), (*busy_m, *rest), (*busy_c, *rings), state,
                     f"{deps} hang from {m}", depth,
@@ -297,23 +295,21 @@ class Methods:
             first = lockmates[:1] or deps[:1]
             return self._clear(tuple(first), busy_m, busy_c, state, f"{deps} hang from {m}", depth)
         here = state.cell_of[m]
-        around = [n for f in range(6) if (n := state.occupant.get(neighbour(here, f)))]
+        around = [n for c in ring(here) if (n := state.occupant.get(c))]
         if state.empty_neighbours(here) < 3 or not self._graspable(state, m, target):
             ranked = self._rank(state, around, target[0] if target else None)
             return self._clear(ranked, busy_m, busy_c, state, f"{m} blocked", depth)
         if target is not None and state.empty_neighbours(target[0], ignore=m) < 3:
-            ring = [
-                n for f in range(6) if (n := state.occupant.get(neighbour(target[0], f))) and n != m
-            ]
-            ranked = self._rank(state, ring, target[0])
+            walls = [n for c in ring(target[0]) if (n := state.occupant.get(c)) and n != m]
+            ranked = self._rank(state, walls, target[0])
             return self._clear(ranked, busy_m, busy_c, state, "goal enclosed", depth)
         return None
 
     def _payloads_facing(self, state: WorldState, cell: Cell, m: str) -> tuple[str, ...]:
         """Modules (other than m) whose payload faces `cell`: they must move first."""
         out = []
-        for f in range(6):
-            o = state.occupant.get(neighbour(cell, f))
+        for f, c in enumerate(ring(cell)):
+            o = state.occupant.get(c)
             if o is not None and o != m:
                 local = state.face_toward(o, opposite(f))
                 if not state.specs[o].is_interface(local):
@@ -354,7 +350,7 @@ class Methods:
         anyway), then those the target cell does not need as support, then fewest
         dependents, then id."""
         movable = [n for n in around if n != state.anchor]
-        near = set(_ring(target)) if target is not None else set()
+        near = set(ring(target)) if target is not None else set()
         key = {
             n: (
                 self.ctx.satisfied(state, n),
@@ -428,7 +424,6 @@ class Methods:
             return Failure(f"place {m}: the arm does not hold it")
         target: Target = (cell, world_face(rot, grasped))
         pairs = state.touching_interfaces(m, cell, rot)
-        pairs = [p for p in pairs if p[1][0] != m]
         if not pairs:
             return Failure(f"place {m}: nothing to lock to at {list(cell)}, it would float")
         if temp_busy is not None:
@@ -497,9 +492,6 @@ class Methods:
         return Options(
             ([("position_servicer", first)],), lambda: ([("position_servicer", p)] for p in rest)
         )
-
-
-_ring = ring
 
 
 def _then(first: Options | Failure, task: Task) -> Decomposition:

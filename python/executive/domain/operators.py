@@ -77,26 +77,12 @@ class Operators:
         locks = state.module_locks(module)
         if locks:
             return Failure(f"{what}: {module} is still locked to {locks[0][1][0]}")
-        other = state.occupant.get(cell)
-        if other is not None and other != module:
-            return Failure(f"{what}: cell is occupied by {other}")
-        free = state.empty_neighbours(cell, ignore=module)
-        if free < 3:
-            return Failure(f"{what}: only {free} empty neighbour cells, need 3")
+        why = place_problem(state, module, cell, rot)
+        if why is not None:
+            return Failure(f"{what}: {why}")
         grasped = state.grasped_face()
         assert grasped is not None
         w = world_face(rot, grasped)
-        grip = neighbour(cell, w)
-        if state.occupant.get(grip, module) != module:
-            return Failure(f"{what}: {state.occupant[grip]} is where the gripper would be")
-        blocked = state.payload_facing(cell, ignore=module)
-        if blocked:
-            return Failure(f"{what}: cell must stay empty: {blocked}")
-        for local, kind in enumerate(state.specs[module].faces):
-            if kind != INTERFACE:
-                front = neighbour(cell, world_face(rot, local))
-                if state.occupant.get(front, module) != module:
-                    return Failure(f"{what}: payload {kind!r} would face {state.occupant[front]}")
         joints = self._reach(state, cell, w, module)
         if isinstance(joints, Failure):
             return Failure(f"{what}: {joints.reason}")
@@ -142,3 +128,30 @@ class Operators:
         if joints is None:
             return Failure(f"no collision-free IK for face {FACE_NAMES[face]} at {list(cell)}")
         return joints
+
+
+def place_problem(state: WorldState, module: str, cell: Cell, rot: int) -> str | None:
+    """Why the held `module` cannot be placed at `cell` with rotation `rot` by the symbolic
+    rules (target empty with three empty neighbours, gripper cell empty, no payload facing
+    it, its own payloads facing empty cells), or None: the part of `place`'s precondition
+    that needs no kinematics, which the heuristics also use to rate cells."""
+    other = state.occupant.get(cell)
+    if other is not None and other != module:
+        return f"cell is occupied by {other}"
+    free = state.empty_neighbours(cell, ignore=module)
+    if free < 3:
+        return f"only {free} empty neighbour cells, need 3"
+    grasped = state.grasped_face()
+    if grasped is not None:
+        grip = neighbour(cell, world_face(rot, grasped))
+        if state.occupant.get(grip, module) != module:
+            return f"{state.occupant[grip]} is where the gripper would be"
+    blocked = state.payload_facing(cell, ignore=module)
+    if blocked:
+        return f"cell must stay empty: {blocked}"
+    for local, kind in enumerate(state.specs[module].faces):
+        if kind != INTERFACE:
+            front = neighbour(cell, world_face(rot, local))
+            if state.occupant.get(front, module) != module:
+                return f"payload {kind!r} would face {state.occupant[front]}"
+    return None

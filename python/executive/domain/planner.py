@@ -13,7 +13,7 @@ from typing import Any
 from executive.domain.heuristics import PlanContext
 from executive.domain.kinematics import Kinematics, memoised
 from executive.domain.methods import build_domain
-from executive.htn.engine import Limits, Step, TreeNode, collector_paused, find_plan
+from executive.htn.engine import Limits, Step, TreeNode, collector_paused, find_plan, task_text
 from executive.scenario.goals import Goal, goal_problems
 from executive.scenario.loader import Scenario
 from executive.world.geometry import rpy_of
@@ -88,7 +88,7 @@ def plan_goals(
     with collector_paused():
         spent, elapsed = 0, 0.0
         for depth in CHAIN_DEPTHS:
-            ctx = PlanContext(cached, {g.module: g for g in goals}, goals, max_options, depth)
+            ctx = PlanContext(cached, goals, max_options, depth)
             budget = Limits(
                 max(1, limits.max_expansions - spent),
                 max(0.001, limits.max_seconds - elapsed / 1e3),
@@ -98,10 +98,10 @@ def plan_goals(
             )
             spent += result.expansions
             elapsed += result.time_ms
-            if result.plan is not None or "search stopped" in (result.failure or ""):
+            if result.plan is not None or result.stopped:
                 break
     if result.plan is None:
-        path = [f"{t[0]}({', '.join(map(repr, t[1:]))})" for t in result.failure_path]
+        path = [task_text(t) for t in result.failure_path]
         return PlanOutcome(None, elapsed, spent, result.failure, path, result.tree)
     steps = [step_json(s) for s in result.plan]
     return PlanOutcome(steps, elapsed, spent, None, [], result.tree)

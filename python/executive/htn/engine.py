@@ -114,7 +114,7 @@ class TreeNode:
     def lines(self, indent: int = 0) -> list[str]:
         """The tree as indented text, for `--explain`."""
         via = f"   [{self.method}]" if self.method else ""
-        out = [f"{'  ' * indent}{_fmt(self.task)}{via}"]
+        out = [f"{'  ' * indent}{task_text(self.task)}{via}"]
         for c in self.children:
             out += c.lines(indent + 1)
         return out
@@ -138,9 +138,12 @@ class PlanResult:
     tree: TreeNode
     failure: str | None = None
     failure_path: list[Task] = field(default_factory=list)
+    stopped: bool = False
+    """The search hit its expansion or time limit (rather than running out of options)."""
 
 
-def _fmt(task: Task) -> str:
+def task_text(task: Task) -> str:
+    """A task as `name(arg, ...)`, as --explain and failure paths show it."""
     return f"{task[0]}({', '.join(map(repr, task[1:]))})" if task else "root"
 
 
@@ -179,10 +182,9 @@ class _Choice:
 
 
 class _Search:
-    def __init__(self, domain: Domain, state: Undoable, limits: Limits) -> None:
+    def __init__(self, domain: Domain, state: Undoable) -> None:
         self.domain = domain
         self.state = state
-        self.limits = limits
         self.expansions = 0
         self.best_failure: tuple[int, str, list[Task]] | None = None
         self.plan: list[tuple[Step, TreeNode]] = []
@@ -248,7 +250,7 @@ def find_plan(
     t0 = time.perf_counter()
     deadline = t0 + limits.max_seconds
     root = TreeNode(())
-    s = _Search(domain, state, limits)
+    s = _Search(domain, state)
     start = state.mark()
     agenda: _Agenda = None
     root.children = [TreeNode(t, parent=root) for t in tasks]
@@ -291,7 +293,9 @@ def find_plan(
     state.undo_to(start)
     depth_reason = s.best_failure or (0, "no method applies", [])
     reason = stopped + f"; last failure: {depth_reason[1]}" if stopped else depth_reason[1]
-    return PlanResult(None, s.expansions, elapsed, root, reason, depth_reason[2])
+    return PlanResult(
+        None, s.expansions, elapsed, root, reason, depth_reason[2], stopped=stopped is not None
+    )
 
 
 def _advance(stack: list[_Choice], s: _Search, state: Undoable) -> tuple[bool, _Agenda]:

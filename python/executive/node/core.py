@@ -230,11 +230,18 @@ class ExecutiveCore:
         self._changed()
         return out
 
+    def overdue(self, now: float) -> bool:
+        """The command in flight is past its deadline while executing: a tick acts now."""
+        pending = self.progress.pending
+        return (
+            pending is not None and now > pending["deadline"] and self.progress.state == S.EXECUTING
+        )
+
     def on_tick(self, now: float) -> list[Output]:
         """Periodic: deadlines, and a status heartbeat."""
         out: list[Output] = []
         pending = self.progress.pending
-        if pending is not None and now > pending["deadline"] and self.progress.state == S.EXECUTING:
+        if pending is not None and self.overdue(now):
             self._event(
                 out,
                 now,

@@ -179,9 +179,7 @@ class ExecutiveNode:
 
     def _tick(self, now: float) -> list[Output]:
         """A tick input once a second, and as soon as the command in flight is overdue."""
-        pending = self.core.progress.pending
-        overdue = pending is not None and now > pending["deadline"]
-        if not overdue and now - self._last_tick < STATUS_EVERY_S:
+        if not self.core.overdue(now) and now - self._last_tick < STATUS_EVERY_S:
             return []
         self._last_tick = now
         return self._feed(Input("tick", now, b"{}"))

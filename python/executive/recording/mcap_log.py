@@ -85,7 +85,7 @@ class McapLog:
         self._lock = threading.Lock()
         self.count = 0
 
-    def write(self, topic: str, data: bytes, log_ns: int, publish_ns: int | None = None) -> None:
+    def write(self, topic: str, data: bytes, log_ns: int) -> None:
         """Adds one JSON message on `topic` (a channel is created the first time); world
         telemetry and events are also mirrored as Foxglove scene and log messages."""
         with self._lock:

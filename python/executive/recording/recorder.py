@@ -4,7 +4,7 @@ namespace to MCAP (one channel per key expression), liveliness changes included.
 It holds the `ground` liveliness token by default, so the executive delivers the telemetry
 it buffered during a blackout to it as to any ground station. Samples are taken from a
 channel in the main loop (no work in Zenoh callbacks) and written with the time they came
-(log time) and, when the sender stamped them, Zenoh's timestamp (publish time).
+(log time; foxglove's writer keeps no separate publish time).
 """
 
 from __future__ import annotations
@@ -52,10 +52,7 @@ def record(
                 got = False
                 while (s := data.try_recv()) is not None:
                     got = True
-                    now = time.time_ns()
-                    stamp = s.timestamp
-                    publish = int(stamp.get_time().timestamp() * 1e9) if stamp is not None else now
-                    log.write(str(s.key_expr), s.payload.to_bytes(), now, publish)
+                    log.write(str(s.key_expr), s.payload.to_bytes(), time.time_ns())
                 while (a := alive.try_recv()) is not None:
                     got = True
                     up = a.kind == zenoh.SampleKind.PUT

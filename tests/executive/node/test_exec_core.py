@@ -200,6 +200,20 @@ def test_link_loss_waits_then_reconciles_and_completes(
     assert differences(core.model, world_snapshot(arm.truth)) == []
 
 
+def test_a_missed_deadline_acts_once_then_is_no_longer_overdue(
+    arm_kinematics: ArmKinematics, scenarios: Path
+) -> None:
+    path = scenarios / "stack-10-move-3.yaml"
+    core, _ = setup(path, arm_kinematics)
+    core.on_telecommand(goal_of(path), 1000.0)
+    deadline = core.progress.pending["deadline"]  # type: ignore[index]
+    assert not core.overdue(deadline - 0.1)
+    assert core.overdue(deadline + 0.1)
+    core.on_tick(deadline + 0.1)  # no feedback in time: wait for the link, keep the plan
+    assert core.progress.state == S.WAITING_LINK and core.progress.pending is not None
+    assert not core.overdue(deadline + 5.0)  # the node must not tick on every loop pass now
+
+
 def test_decisions_are_deterministic(arm_kinematics: ArmKinematics, scenarios: Path) -> None:
     def run() -> list[bytes]:
         core, arm = setup(scenarios / "stack-10-move-3.yaml", arm_kinematics, fail={3})
