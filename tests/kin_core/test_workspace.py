@@ -101,6 +101,10 @@ def test_queries_forward_inverse_and_vectorised(
     assert ((2, 0, 0), 3) in [(c, f) for c, f, _ in faces]
     rows = np.array([[*cell, offset, orientation, f, *c] for c, f, _ in faces[:50]])
     assert model.reaches_batch(rows).all()
+    bad = rows[:1].copy()
+    bad[0, 4] = 8  # an orientation out of range must not read another offset's table
+    with pytest.raises(ValueError, match="orientation"):
+        model.reaches_batch(bad)
     both, quality = model.poses_reaching_all([((2, 0, 0), 3), ((3, 0, 0), 3)])
     assert both.shape == (len(quality), 5) and len(quality) > 0
     assert {((x, y, z), o, n) for x, y, z, o, n in both.tolist()} <= {p for p, _ in poses}

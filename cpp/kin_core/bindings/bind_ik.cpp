@@ -3,7 +3,7 @@
 #include "bindings.hpp"
 #include "kin_core/batch_ik.hpp"
 #include "kin_core/collision_scene.hpp"
-#include "kin_core/elbow_swivel_check.hpp"
+#include "kin_core/grasp_confirmer.hpp"
 
 namespace kin_core::bindings {
 namespace {
@@ -67,9 +67,7 @@ void init_ik(py::module_& m) {
             const Eigen::Isometry3d b = checked_pose(base, "base");
             py::gil_scoped_release release;
             std::lock_guard<std::mutex> lock(s.mutex);
-            return s.solver.solve(
-                t, seed, [&](const Eigen::VectorXd& q) { return scene.is_collision_free(b, q, grasped_tag); },
-                [&] { return !s.swivel.always_collides(scene, b, t, grasped_tag); });
+            return solve_in_scene(s.solver, s.swivel, scene, b, t, seed, grasped_tag);
           },
           py::arg("target"), py::arg("seed"), py::arg("scene"), py::arg("base"), py::arg("grasped_tag") = kNoTag,
           "As solve(target (4, 4) in the base frame, seed), but a solution counts only when the arm "

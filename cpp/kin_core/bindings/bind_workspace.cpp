@@ -102,9 +102,9 @@ void init_workspace(py::module_& m) {
              auto o = out.mutable_unchecked<1>();
              {
                py::gil_scoped_release release;
-               for (Eigen::Index i = 0; i < rows.rows(); ++i) {
-                 const Eigen::Vector3i d(rows(i, 6) - rows(i, 0), rows(i, 7) - rows(i, 1), rows(i, 8) - rows(i, 2));
-                 o(i) = w.quality(rows(i, 3) * kOrientations + rows(i, 4), d, rows(i, 5)) >= 0;
+               for (Eigen::Index i = 0; i < rows.rows(); ++i) {  // reaches() checks each pose
+                 const ServicerPose pose{{rows(i, 0), rows(i, 1), rows(i, 2)}, rows(i, 3), rows(i, 4)};
+                 o(i) = w.reaches(pose, FaceTarget{{rows(i, 6), rows(i, 7), rows(i, 8)}, rows(i, 5)});
                }
              }
              return out;

@@ -17,6 +17,14 @@ Eigen::Isometry3d with_roll_of(const Eigen::Isometry3d& target, const Eigen::Iso
 
 }  // namespace
 
+IkResult solve_in_scene(IkSolverPosLmaJl& solver, const ElbowSwivelCheck& swivel, const CollisionScene& scene,
+                        const Eigen::Isometry3d& base, const Eigen::Isometry3d& target,
+                        const Eigen::VectorXd& seed, int grasped_tag) {
+  return solver.solve(
+      target, seed, [&](const Eigen::VectorXd& q) { return scene.is_collision_free(base, q, grasped_tag); },
+      [&] { return !swivel.always_collides(scene, base, target, grasped_tag); });
+}
+
 GraspConfirmer::GraspConfirmer(std::shared_ptr<const ArmModel> arm, std::shared_ptr<const WorkspaceModel> model,
                                IkOptions options)
     : arm_(std::move(arm)), model_(std::move(model)), solver_(arm_, options), swivel_(arm_) {
@@ -41,9 +49,7 @@ std::optional<Eigen::VectorXd> GraspConfirmer::confirm(int kind, const Eigen::Ve
   } else {
     target = with_roll_of(target, arm_->forward(seed));
   }
-  const IkResult r = solver_.solve(
-      target, seed, [&](const Eigen::VectorXd& q) { return scene.is_collision_free(base, q, grasped_tag); },
-      [&] { return !swivel_.always_collides(scene, base, target, grasped_tag); });
+  const IkResult r = solve_in_scene(solver_, swivel_, scene, base, target, seed, grasped_tag);
   if (!r.success) return std::nullopt;
   return r.q;
 }

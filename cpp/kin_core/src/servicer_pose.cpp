@@ -14,13 +14,6 @@ Eigen::Vector3i face_direction(int face) {
   return d;
 }
 
-int face_index(const Eigen::Vector3i& direction) {
-  for (int f = 0; f < kFaces; ++f) {
-    if (face_direction(f) == direction) return f;
-  }
-  throw InputError("face direction: expected a signed unit axis");
-}
-
 Eigen::Vector3i offset_vector(int offset) {
   return Eigen::Vector3i(offset & 1, (offset >> 1) & 1, (offset >> 2) & 1);
 }

@@ -4,7 +4,6 @@
 #include <tuple>
 
 #include "kin_core/errors.hpp"
-#include "kin_core/pose_grid.hpp"
 
 namespace kin_core {
 namespace {

@@ -26,6 +26,13 @@ struct SceneCell {
   int tag = kNoTag;
 };
 
+/// IK for `target` (base frame) whose solution must be collision-free in `scene` with the
+/// arm mounted at `base` (the tool may touch boxes tagged `grasped_tag`): the attempt from
+/// `seed`, then, unless `swivel` proves every configuration collides, the solver's restarts.
+IkResult solve_in_scene(IkSolverPosLmaJl& solver, const ElbowSwivelCheck& swivel, const CollisionScene& scene,
+                        const Eigen::Isometry3d& base, const Eigen::Isometry3d& target,
+                        const Eigen::VectorXd& seed, int grasped_tag);
+
 /// One per thread (it owns an IK solver, which is not thread-safe).
 class GraspConfirmer {
  public:

@@ -30,8 +30,6 @@ constexpr int kComputedClasses = kOffsets * kOrientations / 2;  // 32
 
 /// World direction of face index f (0..5 = +x, -x, +y, -y, +z, -z).
 Eigen::Vector3i face_direction(int face);
-/// Index of the face whose direction is `direction` (a signed unit axis); throws otherwise.
-int face_index(const Eigen::Vector3i& direction);
 /// The half-cell offset vector (0/1 entries) of offset index o.
 Eigen::Vector3i offset_vector(int offset);
 
