@@ -23,8 +23,8 @@ import zenoh
 
 import msgs
 from executive.commands.processes import endpoint, free_port, running_nodes, wait_for
+from executive.scenario.goals import placement_message
 from executive.scenario.loader import load_scenario
-from executive.world.geometry import rpy_of
 from executive.world.snapshot import pose_message
 from msgs import keys
 from msgs.session import session_config
@@ -82,12 +82,8 @@ def round_trips(n: int, logs: Path) -> list[float]:
 
 def replan_latency(logs: Path, repeats: int) -> list[float]:
     """Milliseconds from a failed feedback to the executive's next dispatch."""
-    from executive.domain.planner import plan_goals  # noqa: F401  (import cost outside timing)
-
     sc = load_scenario(SCENARIO)
-    placements = tuple(
-        msgs.Placement(module=g.module, cell=g.cell, orientation=rpy_of(g.rot)) for g in sc.goals
-    )
+    placements = tuple(placement_message(g) for g in sc.goals)
     out: list[float] = []
     for r in range(repeats):
         exec_port, sim_port = free_port(), free_port()

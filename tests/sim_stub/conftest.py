@@ -9,7 +9,6 @@ pytest temporary `OOS_CACHE_DIR` that every stub process shares.
 from __future__ import annotations
 
 import os
-import socket
 import subprocess
 import sys
 import time
@@ -24,6 +23,8 @@ import zenoh
 import kin_core
 import kin_core.workspace
 import msgs
+from executive.commands import processes
+from executive.commands.processes import free_port
 from executive.domain.arm_kinematics import ArmKinematics
 from executive.domain.planner import plan_goals
 from executive.domain.steps import step_message
@@ -37,22 +38,10 @@ NS = "oos/simtest"
 LEASE_MS = 500
 
 
-def free_port() -> int:
-    """A TCP port on 127.0.0.1 that nothing listens on right now."""
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        port: int = s.getsockname()[1]
-        return port
-
-
 def wait_for(cond: Callable[[], bool], timeout: float, what: str) -> None:
     """Poll `cond` every 20 ms until it holds; fail the test after `timeout` s."""
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        if cond():
-            return
-        time.sleep(0.02)
-    raise AssertionError(f"timed out after {timeout} s waiting for {what}")
+    if not processes.wait_for(cond, timeout, 0.02):
+        raise AssertionError(f"timed out after {timeout} s waiting for {what}")
 
 
 @pytest.fixture(scope="session")
@@ -141,7 +130,7 @@ def start_sim(sim_env: dict[str, str], tmp_path: Path) -> Iterator[Callable[...,
     started: list[tuple[subprocess.Popen[bytes], zenoh.Session]] = []
 
     def start(*flags: str, speed: str = "0", stub_listens: bool = False) -> Sim:
-        endpoint = f"tcp/127.0.0.1:{free_port()}"
+        endpoint = processes.endpoint(free_port())
         mine, theirs = ("connect", "--listen") if stub_listens else ("listen", "--connect")
         session = zenoh.open(session_config(**{mine: [endpoint]}, lease_ms=LEASE_MS))
         report = tmp_path / f"report-{len(started)}.json"

@@ -60,19 +60,17 @@ def _plan_preview(
 ) -> tuple[msgs.Goal, list[dict[str, object]], str]:
     """Plans in-process once (building the workspace model if needed) to pick the fault."""
     from executive.domain.arm_kinematics import kinematics_for
-    from executive.domain.planner import plan_goals
+    from executive.domain.planner import plan_scenario
+    from executive.scenario.goals import placement_message
     from executive.scenario.loader import load_scenario
-    from executive.world.geometry import rpy_of
 
     sc = load_scenario(scenario)
     with console.status("workspace model: loading (built on first use, a few seconds)"):
         kin = kinematics_for(sc)
-    outcome = plan_goals(load_scenario(scenario).state, sc.goals, kin)
+    outcome = plan_scenario(sc, kin)  # advances sc.state; only its goals are used below
     if outcome.steps is None:
         raise ValueError(f"{scenario}: no plan exists: {outcome.failure}")
-    placements = tuple(
-        msgs.Placement(module=g.module, cell=g.cell, orientation=rpy_of(g.rot)) for g in sc.goals
-    )
+    placements = tuple(placement_message(g) for g in sc.goals)
     return msgs.Goal(id="exchange-1", sender="demo", placements=placements), outcome.steps, sc.name
 
 
@@ -109,7 +107,8 @@ def run(args: argparse.Namespace) -> int:
                 endpoint(exec_port),
                 "--state-db",
                 str(out / "exec.sqlite"),
-                *(["--record", str(args.record)] if args.record else []),
+                "--record",
+                str(args.record),
                 *common,
             ],
         )

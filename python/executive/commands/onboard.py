@@ -5,15 +5,9 @@ from __future__ import annotations
 import argparse
 import logging
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 from executive.exit_codes import ExitCode
 from msgs.session import add_session_arguments, config_from_args, namespace_from_args
-
-if TYPE_CHECKING:
-    pass
-
-ROOT = Path(__file__).resolve().parents[3]
 
 
 def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:

@@ -33,8 +33,7 @@ from executive.domain.planner import plan_goals
 from executive.domain.steps import apply_step, step_dict, step_message
 from executive.htn.engine import Limits, Success
 from executive.node.faults import FaultAwareKinematics, KnownFaults
-from executive.scenario.goals import Goal, goal_problems
-from executive.world.geometry import as_cell, rot_from_rpy
+from executive.scenario.goals import goal_from_placement, goal_problems
 from executive.world.snapshot import differences, state_from_snapshot, world_snapshot
 from executive.world.state import WorldState
 
@@ -286,10 +285,7 @@ class ExecutiveCore:
                 code=msgs.ReplyCode.BUSY,
                 message=f"goal {self.progress.goal_id} is running",
             )
-        goals = tuple(
-            Goal(p.module, as_cell(p.cell), rot_from_rpy(list(p.orientation)))
-            for p in tc.placements
-        )
+        goals = tuple(goal_from_placement(p) for p in tc.placements)
         problems = goal_problems(self.model, goals)
         if problems:
             i, fieldname, why = problems[0]
@@ -341,10 +337,8 @@ class ExecutiveCore:
 
     def _replan(self, out: list[Output], now: float, why: str) -> None:
         p = self.progress
-        goals = tuple(
-            Goal(g["module"], as_cell(g["cell"]), rot_from_rpy(list(g["orientation"])))
-            for g in p.goals
-        )
+        placements = msgspec.convert(p.goals, list[msgs.Placement])
+        goals = tuple(goal_from_placement(g) for g in placements)
         scratch = state_from_snapshot(self.model, world_snapshot(self.model))
         outcome = plan_goals(scratch, goals, self.kin, self.plan_limits)
         if p.plan:

@@ -14,11 +14,11 @@ from executive.world.state import Port, WorldState
 
 
 class KnownFaults:
-    """The faults reported so far, in the order they came."""
+    """The faults reported so far, in the order they came (jammed locks live in the
+    world model itself, `WorldState.jammed`, where the operators read them)."""
 
     def __init__(self) -> None:
         self.ungraspable: set[Port] = set()
-        self.jammed: set[frozenset[Port]] = set()
         self._order: list[msgs.Fault] = []
 
     def record(self, fault: msgs.Fault | None, model: WorldState) -> None:
@@ -29,9 +29,7 @@ class KnownFaults:
         if isinstance(fault, msgs.UngraspableFace):
             self.ungraspable.add((fault.face[0], fault.face[1]))
         else:
-            pair = frozenset({(fault.a[0], fault.a[1]), (fault.b[0], fault.b[1])})
-            self.jammed.add(pair)
-            model.jammed.add(pair)
+            model.jammed.add(frozenset({(fault.a[0], fault.a[1]), (fault.b[0], fault.b[1])}))
 
     def messages(self) -> tuple[msgs.Fault, ...]:
         """The faults as the wire carries them."""

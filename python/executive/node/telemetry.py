@@ -25,7 +25,6 @@ class TelemetryBuffer:
         self._recent: deque[tuple[float, str, bytes]] = deque(maxlen=keep)
         self._waiting: list[tuple[str, bytes]] = []
         self.ground_up = False
-        self.buffered_total = 0
 
     def publish(self, key: str, payload: bytes) -> None:
         """Sends now when the ground is there, else keeps it for later."""
@@ -35,7 +34,6 @@ class TelemetryBuffer:
             self._send(key, payload)
         else:
             self._waiting.append((key, payload))
-            self.buffered_total += 1
 
     def ground_lost(self) -> None:
         """The ground's token went away: what went out within a lease before may be lost too."""
@@ -50,7 +48,3 @@ class TelemetryBuffer:
         for key, payload in waiting:
             self._send(key, payload)
         return len(waiting)
-
-    @property
-    def waiting(self) -> int:
-        return len(self._waiting)

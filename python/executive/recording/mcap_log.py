@@ -153,3 +153,14 @@ def read_log(path: Path) -> Iterator[Record]:
             raise TruncatedLog(path, count, f"{type(e).__name__}: {e}") from e
         if summary is None:
             raise TruncatedLog(path, count, "no summary section")
+
+
+def read_all(path: Path) -> tuple[list[Record], str | None]:
+    """Every readable record, and why the file ended early (None for a whole file)."""
+    out: list[Record] = []
+    try:
+        for r in read_log(path):
+            out.append(r)
+    except TruncatedLog as e:
+        return out, str(e)
+    return out, None

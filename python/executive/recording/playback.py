@@ -16,7 +16,7 @@ from pathlib import Path
 
 import zenoh
 
-from executive.recording.mcap_log import Record, TruncatedLog, read_log
+from executive.recording.mcap_log import Record, read_all
 
 
 class Keyboard:
@@ -68,13 +68,7 @@ def play(
     loop: bool = False,
 ) -> tuple[int, str | None]:
     """Publishes the selected records; returns how many, and a note if the file was cut short."""
-    records: list[Record] = []
-    note = None
-    try:
-        for r in read_log(path):
-            records.append(r)
-    except TruncatedLog as e:
-        note = str(e)
+    records, note = read_all(path)
     chosen = select(records, start, end, topics)
     publishers: dict[str, zenoh.Publisher] = {}
     keyboard = Keyboard()

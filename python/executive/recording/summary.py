@@ -12,26 +12,16 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 
-from executive.recording.mcap_log import Record, TruncatedLog, read_log
+from executive.recording.mcap_log import read_all
 
 STATE_COLOURS = {"idle": "lightgrey", "planning": "khaki", "executing": "tab:green",
                  "waiting_link": "tab:orange", "holding_safe": "tab:red", "paused": "tab:blue",
                  "done": "darkgreen", "aborted": "black"}  # fmt: skip
 
 
-def _records(path: Path) -> tuple[list[Record], str | None]:
-    out: list[Record] = []
-    try:
-        for r in read_log(path):
-            out.append(r)
-    except TruncatedLog as e:
-        return out, str(e)
-    return out, None
-
-
 def summarise(path: Path, png: Path) -> list[str]:
     """The timeline as lines of text; also writes `png`."""
-    records, truncated = _records(path)
+    records, truncated = read_all(path)
     if not records:
         return [f"{path}: no messages" + (f" ({truncated})" if truncated else "")]
     t0 = records[0].log_time / 1e9

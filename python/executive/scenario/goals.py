@@ -8,7 +8,16 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from executive.world.geometry import FACE_NAMES, Cell, neighbour, rpy_of, world_face
+import msgs
+from executive.world.geometry import (
+    FACE_NAMES,
+    Cell,
+    as_cell,
+    neighbour,
+    rot_from_rpy,
+    rpy_of,
+    world_face,
+)
 from executive.world.state import INTERFACE, WorldState
 
 
@@ -23,6 +32,16 @@ class Goal:
     def describe(self) -> str:
         """Human form used in plans and explanations."""
         return f"{self.module} at {list(self.cell)} orientation {list(rpy_of(self.rot))}"
+
+
+def goal_from_placement(p: msgs.Placement) -> Goal:
+    """A placement of a ground goal (the wire form) as the planner's Goal."""
+    return Goal(p.module, as_cell(p.cell), rot_from_rpy(list(p.orientation)))
+
+
+def placement_message(g: Goal) -> msgs.Placement:
+    """A Goal as the wire's placement (orientation in degrees)."""
+    return msgs.Placement(module=g.module, cell=g.cell, orientation=rpy_of(g.rot))
 
 
 def goal_problems(state: WorldState, goals: tuple[Goal, ...]) -> list[tuple[int, str, str]]:

@@ -99,11 +99,9 @@ def drive(core: ExecutiveCore, arm: Arm, outputs: list[Output], limit: int = 500
 
 def goal_of(path: Path) -> msgs.Goal:
     sc = load_scenario(path)
-    from executive.world.geometry import rpy_of
+    from executive.scenario.goals import placement_message
 
-    placements = tuple(
-        msgs.Placement(module=g.module, cell=g.cell, orientation=rpy_of(g.rot)) for g in sc.goals
-    )
+    placements = tuple(placement_message(g) for g in sc.goals)
     return msgs.Goal(id="g1", placements=placements)
 
 

@@ -23,8 +23,8 @@ import msgs
 from executive.commands.ground import send
 from executive.commands.processes import Nodes, endpoint, free_port, running_nodes, wait_for
 from executive.commands.watch import GroundWatcher
+from executive.scenario.goals import placement_message
 from executive.scenario.loader import load_scenario
-from executive.world.geometry import rpy_of
 from msgs import keys
 from msgs.session import session_config
 
@@ -95,9 +95,7 @@ def station_at() -> Iterator[object]:
 
 def goal(path: Path, goal_id: str = "g1") -> msgs.Goal:
     sc = load_scenario(path)
-    placements = tuple(
-        msgs.Placement(module=g.module, cell=g.cell, orientation=rpy_of(g.rot)) for g in sc.goals
-    )
+    placements = tuple(placement_message(g) for g in sc.goals)
     return msgs.Goal(id=goal_id, placements=placements)
 
 
