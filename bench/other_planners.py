@@ -111,13 +111,14 @@ import subprocess
 import sys
 import tempfile
 import time
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from paper_tables import KinFactory, time_plan, timed_rounds
+
 from executive.domain.kinematics import SymbolicKinematics
-from executive.domain.planner import PlanOutcome, plan_goals
 from executive.domain.steps import replay_symbolic
 from executive.scenario.loader import Scenario, parse_scenario
 from executive.scenario.writer import stack_scenario
@@ -577,7 +578,6 @@ def _merge_lines(stdout: str) -> dict[str, Any]:
 # ------------------------------------------------------------------------------ oos planner
 
 Problem = tuple[int, int, bool]
-KinFactory = Callable[[], Any]
 
 
 def problem_name(p: Problem) -> str:
@@ -605,20 +605,10 @@ def real_kinematics(db: Path | None) -> tuple[KinFactory | None, str]:
 def time_ours(
     problems: Sequence[Problem], kin: KinFactory, repeats: int
 ) -> dict[Problem, dict[str, Any]]:
-    """Median wall time of `plan_goals` per problem over `repeats` round-robin rounds (a
-    fresh scenario state and kinematics object per run; parsing not timed), the plan's
-    length and its oos replay. The repeats must give the same plan."""
-    _plan(stack_scenario(10, 3, True), kin)  # warm-up: imports, first C++ calls
-    times: dict[Problem, list[float]] = {p: [] for p in problems}
-    first: dict[Problem, PlanOutcome] = {}
-    for _ in range(repeats):
-        for p in problems:
-            ms, out = _plan(stack_scenario(*p), kin)
-            times[p].append(ms)
-            if p not in first:
-                first[p] = out
-            elif out.steps != first[p].steps:
-                raise SystemExit(f"{problem_name(p)}: the repeats gave different plans")
+    """Median wall time of `plan_goals` per problem over `repeats` round-robin rounds, as
+    bench/paper_tables.py times it; the plan's length and its oos replay."""
+    time_plan(stack_scenario(10, 3, True), kin)  # warm-up: imports, first C++ calls
+    times, first = timed_rounds(problems, kin, repeats)
     rows = {}
     for p in problems:
         out = first[p]
@@ -632,14 +622,6 @@ def time_ours(
             "replay": replay_oos(stack_scenario(*p), steps) if out.ok else out.failure,
         }
     return rows
-
-
-def _plan(doc: dict[str, Any], kin: KinFactory) -> tuple[float, PlanOutcome]:
-    sc = parse_scenario(doc, f"<{doc['name']}>")
-    k = kin()
-    t0 = time.perf_counter()
-    out = plan_goals(sc.state, sc.goals, k)
-    return (time.perf_counter() - t0) * 1e3, out
 
 
 # ------------------------------------------------------------------------------ the report

@@ -26,17 +26,17 @@ import platform
 import statistics
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
 import kin_core
 from executive.domain.arm_kinematics import ArmKinematics
-from executive.domain.planner import plan_goals
+from executive.domain.kinematics import Kinematics
+from executive.domain.planner import PlanOutcome, plan_goals
 from executive.domain.steps import replay_symbolic
 from executive.scenario.loader import parse_scenario
 from executive.scenario.writer import stack_scenario
-from executive.world.pose import ServicerPose
 from kin_core import workspace
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -68,23 +68,16 @@ def _validator(kin: ArmKinematics) -> tuple[str, Validator]:
     """The independent validator over the workspace model, else a replay with apply_step."""
     sys.path.insert(0, str(ROOT / "tests" / "executive"))
     try:
-        from plan_validator import FACES, validate_plan  # type: ignore[import-not-found]
+        from exec_helpers import validator_kinematics  # type: ignore[import-not-found]
+        from plan_validator import validate_plan  # type: ignore[import-not-found]
     except ImportError:
         return "apply_step replay", replay_symbolic
     finally:
         sys.path.pop(0)
-    face_of = {v: i for i, v in enumerate(FACES.values())}
-
-    def pose(p: dict[str, Any]) -> ServicerPose:
-        return ServicerPose(tuple(p["cell"]), tuple(p.get("offset", [0, 0, 0])), p["orientation"])
+    callables = validator_kinematics(kin, kin.body_cells)
 
     def check(doc: dict[str, Any], steps: list[dict[str, Any]]) -> list[str]:
-        errors: list[str] = validate_plan(
-            doc,
-            steps,
-            reaches=lambda p, cell, d: kin.reaches(pose(p), cell, face_of[d]),
-            body_cells=lambda p: kin._body_cells(pose(p)),
-        )
+        errors: list[str] = validate_plan(doc, steps, **callables)
         return errors
 
     return "tests/executive/plan_validator.py", check
@@ -93,15 +86,38 @@ def _validator(kin: ArmKinematics) -> tuple[str, Validator]:
 Cell = tuple[int, int, bool]
 
 
-def run_once(arm: kin_core.ArmFile, model: kin_core.WorkspaceModel, cell: Cell) -> Any:
-    """One timed plan (fresh scenario state and fresh ArmKinematics); (ms, outcome)."""
-    blocks, move, reverse = cell
-    doc = stack_scenario(blocks, move, reverse)
+KinFactory = Callable[[], Kinematics]
+"""A fresh kinematics object per run, so no kinematic cache carries over."""
+
+
+def time_plan(doc: dict[str, Any], kin: KinFactory) -> tuple[float, PlanOutcome]:
+    """One timed plan of a scenario document (fresh state, fresh kinematics; parsing not
+    timed); (ms, outcome)."""
     sc = parse_scenario(doc, f"<{doc['name']}>")
-    kin = ArmKinematics(arm, model)
+    k = kin()
     t0 = time.perf_counter()
-    out = plan_goals(sc.state, sc.goals, kin)
+    out = plan_goals(sc.state, sc.goals, k)
     return (time.perf_counter() - t0) * 1e3, out
+
+
+def timed_rounds(
+    cells: Sequence[Cell], kin: KinFactory, repeats: int
+) -> tuple[dict[Cell, list[float]], dict[Cell, PlanOutcome]]:
+    """`repeats` rounds over all stack `cells` (round-robin, so a burst of load elsewhere on
+    the machine touches one run of many cells rather than every run of one): the times of
+    each cell and its first outcome. The repeats of a cell must give the same plan."""
+    times: dict[Cell, list[float]] = {c: [] for c in cells}
+    first: dict[Cell, PlanOutcome] = {}
+    for _ in range(repeats):
+        for c in cells:
+            ms, out = time_plan(stack_scenario(*c), kin)
+            times[c].append(ms)
+            out.tree = None  # keep the heap small: the collector scans what the bench keeps
+            if c not in first:
+                first[c] = out
+            elif out.steps != first[c].steps:
+                raise SystemExit(f"{c}: the repeats gave different plans")
+    return times, first
 
 
 def run_cells(
@@ -111,20 +127,9 @@ def run_cells(
     repeats: int,
     validate: Validator,
 ) -> dict[Cell, dict[str, Any]]:
-    """`repeats` rounds over all `cells` (round-robin, so a burst of load elsewhere on the
-    machine touches one run of many cells rather than every run of one); per cell the
-    median and the plan's shape. The repeats of a cell must give the same plan."""
-    times: dict[Cell, list[float]] = {c: [] for c in cells}
-    first: dict[Cell, Any] = {}
-    for _ in range(repeats):
-        for c in cells:
-            ms, out = run_once(arm, model, c)
-            times[c].append(ms)
-            out.tree = None  # keep the heap small: the collector scans what the bench keeps
-            if c not in first:
-                first[c] = out
-            elif out.steps != first[c].steps:
-                raise SystemExit(f"{c}: the repeats gave different plans")
+    """Per cell of `timed_rounds` (fresh ArmKinematics per run) the median and the plan's
+    shape, the plan checked by `validate`."""
+    times, first = timed_rounds(cells, lambda: ArmKinematics(arm, model), repeats)
     rows: dict[Cell, dict[str, Any]] = {}
     for c in cells:
         blocks, move, reverse = c
@@ -175,7 +180,7 @@ def main() -> None:
     load_s = time.perf_counter() - t0
     how, validate = _validator(ArmKinematics(arm, model))
     # Warm up (imports, first C++ calls) on a scenario that is not measured first.
-    plan_goals(*_state_goals(stack_scenario(10, 3, True)), ArmKinematics(arm, model))
+    time_plan(stack_scenario(10, 3, True), lambda: ArmKinematics(arm, model))
 
     paper_cells = [(n, k, rev) for rev in (False, True) for n in BLOCKS for k in MOVES]
     extra_cells = [(n, 9, rev) for rev in (False, True) for n in LARGE]
@@ -220,11 +225,6 @@ def main() -> None:
     if args.json:
         print(json.dumps({"repeats": args.repeats, "cpu_count": os.cpu_count(),
                           "results": results}))  # fmt: skip
-
-
-def _state_goals(doc: dict[str, Any]) -> tuple[Any, Any]:
-    sc = parse_scenario(doc)
-    return sc.state, sc.goals
 
 
 if __name__ == "__main__":

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from typing import Any
 
 from fake_kinematics import FakeKinematics, body_cells
@@ -10,20 +11,21 @@ from plan_validator import FACES, validate_plan
 from executive.domain import PlanOutcome, plan_scenario
 from executive.htn import Limits
 from executive.scenario import parse_scenario
+from executive.world.geometry import Cell
 from executive.world.pose import ServicerPose
 
 _FACE_OF = {v: i for i, v in enumerate(FACES.values())}
 
 
-def _pose(p: dict[str, Any]) -> ServicerPose:
-    return ServicerPose(tuple(p["cell"]), tuple(p.get("offset", [0, 0, 0])), p["orientation"])
-
-
-def validator_kinematics(kin: FakeKinematics) -> dict[str, Any]:
-    """The `reaches` / `body_cells` callables `validate_plan` wants, over the fake."""
+def validator_kinematics(
+    kin: Any, body: Callable[[ServicerPose], Sequence[Cell]] = body_cells
+) -> dict[str, Any]:
+    """The `reaches` / `body_cells` callables `validate_plan` wants, over a kinematics
+    object (the fake's body cells by default; bench/paper_tables.py passes the real ones)."""
+    pose = ServicerPose.from_json
     return {
-        "reaches": lambda pose, cell, d: kin.reaches(_pose(pose), cell, _FACE_OF[d]),
-        "body_cells": lambda pose: body_cells(_pose(pose)),
+        "reaches": lambda p, cell, d: kin.reaches(pose(p), cell, _FACE_OF[d]),
+        "body_cells": lambda p: body(pose(p)),
     }
 
 

@@ -147,7 +147,7 @@ class ArmKinematics:
         """The servicer body at `pose` overlaps no module."""
         cells = self._body_at.get(pose)
         if cells is None:
-            cells = self._body_at[pose] = tuple(self._body_cells(pose))
+            cells = self._body_at[pose] = tuple(self.body_cells(pose))
         occupant = state.occupant
         occupied = tuple((c, occupant[c]) for c in cells if c in occupant)
         if not occupied:
@@ -188,8 +188,9 @@ class ArmKinematics:
     def _centre(self, cell: Cell) -> list[float]:
         return [self.edge * cell[0], self.edge * cell[1], self.edge * cell[2]]
 
-    def _body_cells(self, pose: ServicerPose) -> list[Cell]:
-        """Cells whose cube the servicer body's bounding box touches, in cell order."""
+    def body_cells(self, pose: ServicerPose) -> list[Cell]:
+        """Cells whose cube the servicer body's bounding box touches, in cell order (what
+        `servicer_fits` checks; plan validators ask it too)."""
         c = pose.cell
         offsets = _body_offsets(self._body, self.edge, pose.offset, pose.orientation)
         return [(c[0] + i, c[1] + j, c[2] + k) for i, j, k in offsets]

@@ -58,6 +58,11 @@ class ServicerPose(_PoseFields):
         """As the tuple's `_replace`, but checked like the constructor."""
         return type(self)(**{**self._asdict(), **changes})
 
+    @classmethod
+    def from_json(cls, p: dict[str, Any]) -> ServicerPose:
+        """The inverse of `to_json` (offset optional, default 0 0 0); ValueError if invalid."""
+        return cls(tuple(p["cell"]), tuple(p.get("offset", (0, 0, 0))), p["orientation"])
+
     def to_json(self) -> dict[str, object]:
         """The file/wire form `{"cell": [..], "offset": [..], "orientation": n}`."""
         return {
