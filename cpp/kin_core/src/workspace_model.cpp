@@ -62,8 +62,7 @@ WorkspaceModel::WorkspaceModel(double edge, int radius, std::vector<float> class
                 face = kMirrorFace[f];
                 if ((d.array().abs() > radius).any()) continue;
               }
-              const long s = ((static_cast<long>(d.z() + radius) * side_ + (d.y() + radius)) * side_ +
-                              (d.x() + radius)) * kFaces + face;
+              const long s = cell_face_index(d, face, radius);
               const auto at = static_cast<std::size_t>(index(o * kOrientations + n, {dx, dy, dz}, f));
               table_[at] = src[s];
               joint_row_[at] = class_row[static_cast<std::size_t>(cls * per_kind + s)];
@@ -91,9 +90,7 @@ WorkspaceModel::WorkspaceModel(double edge, int radius, std::vector<float> class
 
 long WorkspaceModel::index(int kind, const Eigen::Vector3i& d, int face) const {
   const long per_kind = static_cast<long>(side_) * side_ * side_ * kFaces;
-  return kind * per_kind +
-         ((static_cast<long>(d.z() + radius_) * side_ + (d.y() + radius_)) * side_ + (d.x() + radius_)) * kFaces +
-         face;
+  return kind * per_kind + cell_face_index(d, face, radius_);
 }
 
 float WorkspaceModel::quality(int kind, const Eigen::Vector3i& d, int face) const {

@@ -196,6 +196,7 @@ WorkspaceModel WorkspaceModelBuilder::build(const std::function<void(long, long)
     const int box = scene.add_box(Eigen::Vector3d::Zero(), Eigen::Vector3d::Constant(edge), 0);
     for (long i = b; i < e; ++i) {
       const Entry& en = entries[static_cast<std::size_t>(i)];
+      const long s = cell_face_index(en.d, en.face, r);
       float q_out = -1.0f;
       if (solved[static_cast<std::size_t>(en.problem)]) {
         Eigen::VectorXd q = solution[static_cast<std::size_t>(en.problem)];
@@ -211,14 +212,10 @@ WorkspaceModel WorkspaceModelBuilder::build(const std::function<void(long, long)
           ik_calls++;
         }
         if (q_out >= 0) {
-          const long s = ((static_cast<long>(en.d.z() + r) * side + (en.d.y() + r)) * side + (en.d.x() + r)) * kFaces +
-                         en.face;
           const std::size_t at = static_cast<std::size_t>(en.cls * per_class + s) * static_cast<std::size_t>(dof);
           for (int j = 0; j < dof; ++j) dense_joints[at + static_cast<std::size_t>(j)] = static_cast<float>(q(j));
         }
       }
-      const long s = ((static_cast<long>(en.d.z() + r) * side + (en.d.y() + r)) * side + (en.d.x() + r)) * kFaces +
-                     en.face;
       classes[static_cast<std::size_t>(en.cls * per_class + s)] = q_out;
       done++;
     }

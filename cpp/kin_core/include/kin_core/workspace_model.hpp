@@ -9,6 +9,14 @@
 
 namespace kin_core {
 
+/// Where (cell offset d, face) sits in one pose kind's table of a model of `radius`: d in
+/// [-radius, radius]^3, x fastest, then y, then z, six faces per cell. The one layout the
+/// model, its builder and its storage share.
+inline long cell_face_index(const Eigen::Vector3i& d, int face, int radius) {
+  const long side = 2L * radius + 1;
+  return ((static_cast<long>(d.z() + radius) * side + (d.y() + radius)) * side + (d.x() + radius)) * kFaces + face;
+}
+
 /// A servicer pose with the quality of the grasp it allows (joint-limit margin, 0..1).
 struct PoseCandidate {
   ServicerPose pose;
