@@ -23,6 +23,7 @@ from dataclasses import dataclass
 from enum import Enum
 
 import msgs
+from executive.domain.steps import op_name
 from msgs import ArmFeedback, FeedbackStatus, ReplyCode
 from sim_stub.faults import FaultPlan
 from sim_stub.truth import GroundTruth, Outcome, step_name
@@ -203,13 +204,6 @@ def _ack(
     cmd: msgs.ArmCommand, code: ReplyCode, message: str, fb: ArmFeedback | None = None
 ) -> msgs.Ack:
     return msgs.Ack(id=cmd.id, code=code, message=message, feedback=fb)
-
-
-def op_name(step: msgs.Step) -> str:
-    """The `op` tag of a wire step (`pick`, `unlock`, ...)."""
-    tag = step.__struct_config__.tag
-    assert isinstance(tag, str)
-    return tag
 
 
 def _mix(a: tuple[float, ...], b: tuple[float, ...], frac: float) -> tuple[float, ...]:

@@ -12,7 +12,7 @@ import yaml
 import zenoh
 
 import msgs
-from executive.domain.steps import step_dict
+from executive.domain.steps import op_name
 from executive.exit_codes import ExitCode
 from msgs import keys
 from msgs.session import add_session_arguments, config_from_args, namespace_from_args
@@ -162,7 +162,7 @@ def describe_status(st: msgs.Status) -> str:
     links = " ".join(f"{k}:{v}" for k, v in sorted(st.links.items()))
     step = ""
     if st.current_step is not None:
-        step = f" next {step_dict(st.current_step)['op']}"
+        step = f" next {op_name(st.current_step)}"
     return (
         f"[{st.state}] goal {st.goal_id or '-'} step {st.step_index}/{st.step_total}{step} "
         f"replans {st.replans} links {links}" + (f" ({st.detail})" if st.detail else "")

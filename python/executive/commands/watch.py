@@ -17,7 +17,7 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
 import msgs
-from executive.domain.steps import step_dict
+from executive.domain.steps import op_name
 from executive.exit_codes import ExitCode
 from msgs import keys
 
@@ -132,7 +132,7 @@ def follow(
             if st is not None:
                 op = ""
                 if st.current_step is not None and st.state == msgs.ExecState.EXECUTING:
-                    op = step_dict(st.current_step)["op"]
+                    op = op_name(st.current_step)
                 bar.update(
                     task,
                     completed=st.step_index,

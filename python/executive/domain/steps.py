@@ -28,6 +28,13 @@ def step_message(step: dict[str, Any]) -> msgs.Step:
     return converted
 
 
+def op_name(step: msgs.Step) -> str:
+    """The `op` tag of a wire step (`pick`, `unlock`, ...), read without converting it."""
+    tag = step.__struct_config__.tag
+    assert isinstance(tag, str)
+    return tag
+
+
 def step_dict(step: msgs.Step) -> dict[str, Any]:
     """A wire step as the JSON form of DESIGN section 8."""
     out: dict[str, Any] = msgspec.to_builtins(step)

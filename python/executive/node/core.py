@@ -30,7 +30,7 @@ import msgs
 from executive.domain.kinematics import Kinematics
 from executive.domain.operators import Operators
 from executive.domain.planner import plan_goals
-from executive.domain.steps import apply_step, step_dict, step_message
+from executive.domain.steps import apply_step, op_name, step_message
 from executive.htn.engine import Limits, Success
 from executive.node.faults import FaultAwareKinematics, KnownFaults
 from executive.scenario.goals import goal_from_placement, goal_problems
@@ -160,7 +160,7 @@ class ExecutiveCore:
         if fb.status == msgs.FeedbackStatus.SUCCEEDED:
             result = apply_step(self.ops, self.model, step)
             self.progress.index += 1
-            self._event(out, now, msgs.EventKind.STEP_SUCCEEDED, f"{fb.id} {step_dict(step)['op']}")
+            self._event(out, now, msgs.EventKind.STEP_SUCCEEDED, f"{fb.id} {op_name(step)}")
             if not isinstance(result, Success):  # the arm did it; our model disagrees: read it
                 self._read_arm_state(out, now)
             else:

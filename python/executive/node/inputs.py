@@ -10,6 +10,8 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass
 
+import msgspec
+
 import msgs
 from executive.node.core import ExecutiveCore, Output
 
@@ -55,14 +57,20 @@ def feed(core: ExecutiveCore, item: Input) -> tuple[list[Output], msgs.Ack | Non
         if item.kind == "feedback":
             return core.on_feedback(msgs.decode(data, msgs.ArmFeedback), now), None
         if item.kind == "ack":
-            wrapped = json.loads(data)
-            ack = msgs.decode(json.dumps(wrapped["ack"]).encode(), msgs.Ack)
-            return core.on_ack(str(wrapped["command"]), ack, now), None
+            wrapped = msgspec.json.decode(data, type=_AckInput)
+            return core.on_ack(wrapped.command, msgs.decode(wrapped.ack, msgs.Ack), now), None
         if item.kind == "state":
             return core.on_arm_state(msgs.decode(data, msgs.StateReply), now), None
     except msgs.DecodeError:
         return [], None
     raise ValueError(f"unknown input kind {item.kind!r}")
+
+
+class _AckInput(msgspec.Struct):
+    """An `ack` input: the command it answers and the arm's Ack, kept raw for msgs.decode."""
+
+    command: str
+    ack: msgspec.Raw
 
 
 def ack_input(now: float, command_id: str, ack_payload: bytes) -> Input:
