@@ -27,7 +27,7 @@ IkResult solve_in_scene(IkSolverPosLmaJl& solver, const ElbowSwivelCheck& swivel
 
 GraspConfirmer::GraspConfirmer(std::shared_ptr<const ArmModel> arm, std::shared_ptr<const WorkspaceModel> model,
                                IkOptions options)
-    : arm_(std::move(arm)), model_(std::move(model)), solver_(arm_, options), swivel_(arm_) {
+    : arm_(std::move(arm)), model_(std::move(model)), solver_(arm_, options), swivel_(arm_), scene_(arm_) {
   for (int kind = 0; kind < kPoseKinds; ++kind) {
     bases_[static_cast<std::size_t>(kind)] =
         base_transform(ServicerPose{{0, 0, 0}, kind / kOrientations, kind % kOrientations}, model_->edge());
@@ -39,9 +39,10 @@ std::optional<Eigen::VectorXd> GraspConfirmer::confirm(int kind, const Eigen::Ve
   if (kind < 0 || kind >= kPoseKinds) throw InputError("kind: expected 0..63, got " + std::to_string(kind));
   const double edge = model_->edge();
   const Eigen::Isometry3d& base = bases_[static_cast<std::size_t>(kind)];
-  CollisionScene scene(arm_);
+  for (const int id : box_ids_) scene_.remove_box(id);
+  box_ids_.clear();
   const Eigen::Vector3d size = Eigen::Vector3d::Constant(edge);
-  for (const SceneCell& c : cells) scene.add_box(edge * c.cell.cast<double>(), size, c.tag);
+  for (const SceneCell& c : cells) box_ids_.push_back(scene_.add_box(edge * c.cell.cast<double>(), size, c.tag));
   Eigen::Isometry3d target = base.inverse() * face_target(d, face, edge);
   Eigen::VectorXd seed = model_->seed_joints(kind, d, face);
   if (seed.size() == 0) {
@@ -49,7 +50,7 @@ std::optional<Eigen::VectorXd> GraspConfirmer::confirm(int kind, const Eigen::Ve
   } else {
     target = with_roll_of(target, arm_->forward(seed));
   }
-  const IkResult r = solve_in_scene(solver_, swivel_, scene, base, target, seed, grasped_tag);
+  const IkResult r = solve_in_scene(solver_, swivel_, scene_, base, target, seed, grasped_tag);
   if (!r.success) return std::nullopt;
   return r.q;
 }

@@ -55,6 +55,8 @@ class GraspConfirmer {
   std::shared_ptr<const WorkspaceModel> model_;
   IkSolverPosLmaJl solver_;
   ElbowSwivelCheck swivel_;
+  CollisionScene scene_;       // refilled on every call: its tree and link shapes are kept
+  std::vector<int> box_ids_;   // the boxes of the last call
   std::array<Eigen::Isometry3d, kPoseKinds> bases_;  // base frame of each kind at cell 0
 };
 
