@@ -34,7 +34,8 @@ from kin_core.workspace import offset_index, offset_vector
 Target = tuple[Cell, Face]
 GRASPED_TAG = 1
 OTHER_TAG = 0
-Neighbourhood = tuple[tuple[Cell, tuple[str, ...], int], ...]
+Neighbourhood = tuple[tuple[Cell, tuple[Cell, ...]], ...]
+"""Modules near an arm base: (cell relative to the base, the directions its payloads face)."""
 _MISSING = object()
 _NO_ROWS: NDArray[np.int32] = np.zeros((0, 5), dtype=np.int32)
 
@@ -71,7 +72,8 @@ class ArmKinematics:
         self._reach: dict[tuple[object, ...], bool] = {}
         self._relative: dict[tuple[Target, ...], _Answer] = {}
         self._near_state: WorldState | None = None
-        self._near_memo: dict[tuple[int, Cell, str | None], Neighbourhood] = {}
+        self._near_memo: dict[tuple[int, Cell, str | None], tuple[Neighbourhood, int]] = {}
+        self._near_ids: dict[Neighbourhood, int] = {}
         self._body_at: dict[ServicerPose, tuple[Cell, ...]] = {}
 
     # -- the workspace model -------------------------------------------------------------
@@ -132,8 +134,8 @@ class ArmKinematics:
         """
         c = pose.cell
         d = (cell[0] - c[0], cell[1] - c[1], cell[2] - c[2])
-        near = self._neighbourhood(state, c, exclude=held)
-        key = (pose.offset, pose.orientation, d, face, held is not None, near)
+        near, near_id = self._neighbourhood(state, c, exclude=held)
+        key = (pose.offset, pose.orientation, d, face, held is not None, near_id)
         got = self._confirmed.get(key, _MISSING)
         if got is not _MISSING:
             return got  # type: ignore[return-value]
@@ -160,16 +162,24 @@ class ArmKinematics:
             self._fits[key] = not scene.body_collides(_base(pose, self.edge))
         return self._fits[key]
 
-    def _neighbourhood(self, state: WorldState, c: Cell, exclude: str | None) -> Neighbourhood:
-        """The modules that the arm based at cell `c` could touch, as (cell - c, face kinds,
-        rotation), in cell order; kept per occupancy version of the state."""
+    def _neighbourhood(
+        self, state: WorldState, c: Cell, exclude: str | None
+    ) -> tuple[Neighbourhood, int]:
+        """The modules that the arm based at cell `c` could touch, as (cell - c, payload
+        directions), in cell order, and a number naming that neighbourhood (equal
+        neighbourhoods, wherever they are, get the same number: a short memo key); kept
+        per occupancy version of the state."""
         if state is not self._near_state:
             self._near_state = state
             self._near_memo.clear()
         key = (state.occupancy_version, c, exclude)
         got = self._near_memo.get(key)
         if got is None:
-            got = self._near_memo[key] = self._scan(state, c, exclude)
+            near = self._scan(state, c, exclude)
+            got = self._near_memo[key] = (
+                near,
+                self._near_ids.setdefault(near, len(self._near_ids)),
+            )
         return got
 
     def _scan(self, state: WorldState, c: Cell, exclude: str | None) -> Neighbourhood:
@@ -178,11 +188,11 @@ class ArmKinematics:
         n = self._near_n
         r2 = self._near_r2
         cx, cy, cz = c
-        out: list[tuple[Cell, tuple[str, ...], int]] = []
+        out: list[tuple[Cell, tuple[Cell, ...]]] = []
         for cell, m in state.occupied_in_box((cx - n, cy - n, cz - n), (cx + n, cy + n, cz + n)):
             dx, dy, dz = cell[0] - cx, cell[1] - cy, cell[2] - cz
             if dx * dx + dy * dy + dz * dz <= r2 and m != exclude:
-                out.append(((dx, dy, dz), specs[m].faces, rot_of[m]))
+                out.append(((dx, dy, dz), _payload_directions(specs[m].faces, rot_of[m])))
         return tuple(out)
 
     def _centre(self, cell: Cell) -> list[float]:
@@ -232,22 +242,33 @@ def _body_offsets(
     )
 
 
+@lru_cache(maxsize=4096)
+def _payload_directions(faces: tuple[str, ...], rot: int) -> tuple[Cell, ...]:
+    """World directions (unit cell offsets) that the payload faces of a module with face
+    kinds `faces` and rotation `rot` point in, in local-face order: all the scene needs of a
+    module's faces."""
+    return tuple(
+        FACE_VECTORS[world_face(rot, local)]
+        for local, kind in enumerate(faces)
+        if kind != INTERFACE
+    )
+
+
 def _scene_cells(near: Neighbourhood, grasped: Cell) -> list[tuple[int, int, int, int]]:
     """The scene of `near` (cells relative to the base cell) as GraspConfirmer rows x, y, z,
     tag: each module is a box; the one at `grasped` (or, if none is there, the carried one
     placed there) may touch the tool; each payload face keeps the cell in front of it clear."""
     rows: list[tuple[int, int, int, int]] = []
     grasped_present = False
-    for cell, faces, rot in near:
+    keep_out = kin_core.NO_TAG
+    for cell, payloads in near:
         if cell == grasped:
             grasped_present = True
             rows.append((*cell, GRASPED_TAG))
         else:
             rows.append((*cell, OTHER_TAG))
-        for local, kind in enumerate(faces):
-            if kind != INTERFACE:
-                v = FACE_VECTORS[world_face(rot, local)]
-                rows.append((cell[0] + v[0], cell[1] + v[1], cell[2] + v[2], kin_core.NO_TAG))
+        for v in payloads:
+            rows.append((cell[0] + v[0], cell[1] + v[1], cell[2] + v[2], keep_out))
     if not grasped_present:  # place: the carried module, at its target
         rows.append((*grasped, GRASPED_TAG))
     return rows

@@ -80,15 +80,17 @@ def servicer_positions(
 _DEPTHS = (5, 10, 20)
 
 
-def _cells_near(state: WorldState, start: Cell, depth: int) -> list[Cell]:
-    """Empty cells next to modules within `depth` face-steps of `start` through occupied
-    cells, sorted: local candidates whose number does not grow with the client."""
+def _cells_near(state: WorldState, start: Cell) -> Iterator[list[Cell]]:
+    """Empty cells next to modules reachable from `start` through occupied cells, one list
+    per face-step of that search (the cells next to the modules it reaches at that step,
+    sorted; a cell may come again in a later list): local candidates first, farther ones
+    only if asked for."""
     seen = {start}
     frontier = [start]
-    empty: set[Cell] = set()
     occupant = state.occupant
-    for _ in range(depth):
+    while frontier:
         nxt = []
+        empty: set[Cell] = set()
         for c in frontier:
             for n in ring(c):
                 if n in seen:
@@ -98,8 +100,8 @@ def _cells_near(state: WorldState, start: Cell, depth: int) -> list[Cell]:
                     nxt.append(n)
                 else:
                     empty.add(n)
+        yield sorted(empty)
         frontier = nxt
-    return sorted(empty)
 
 
 def get_place_position(
@@ -117,32 +119,50 @@ def get_place_position(
     of its own) first, then reachable from the current pose, then a pose exists that
     reaches both it and the module's goal (so the transfer to the goal is possible), then
     not next to a busy module, then closeness, then cell order. Cells are searched near
-    the module first and farther out only if nothing is found. The module's own goal is
-    handled by the caller (Place Somewhere tries it first).
+    the module first (within 5 face-steps through the client, then 10, 20) and through the
+    whole client only if nothing is found, so the cost grows with the client only then.
+    The module's own goal is handled by the caller (Place Somewhere tries it first).
     """
     avoid = set(busy_cells)
     scored: list[tuple[tuple[int, int, int, int, int, Cell], Cell]] = []
-    # Near the module first; the whole client (a search through every module) last, so a
-    # free cell is found wherever one is, at a cost that grows with the client only then.
-    whole = len(state.occupant)
-    for depth in (*(d for d in _DEPTHS if d < whole), whole):
-        _rate_cells(state, ctx, module, busy_modules, avoid, depth, scored)
-        if scored:
+    for step, cells in enumerate(_cells_near(state, state.cell_of[module]), start=1):
+        _rate_cells(state, ctx, module, busy_modules, avoid, cells, scored)
+        if step in _DEPTHS and scored:
             break
-    # The onward term (a pose reaching both this cell and the goal) costs a workspace
-    # query per cell, so it is computed only for the best few by the other terms.
     scored.sort()
+    return _ranked_onward(state, ctx, module, scored[: 3 * ctx.max_options])
+
+
+def _ranked_onward(
+    state: WorldState,
+    ctx: PlanContext,
+    module: str,
+    scored: list[tuple[tuple[int, int, int, int, int, Cell], Cell]],
+) -> list[Cell]:
+    """The best `max_options` of `scored` (sorted, onward term still 0) once the onward
+    term is filled in. It costs a workspace query per cell, so it is worked out in rank
+    order and only until the best are known: within a run of equal (support, reach) terms
+    the cells with onward 0 keep their order and come first."""
     goal = ctx.goals.get(module)
-    if goal is not None:
-        grasped = state.grasped_face() or 0
-        gdir = world_face(state.rot_of[module], grasped)
-        to_goal = (goal.cell, world_face(goal.rot, grasped))
-        rescored = []
-        for key, c in scored[: 3 * ctx.max_options]:
-            onward = 0 if ctx.kin.poses_reaching(((c, gdir), to_goal)) else 1
-            rescored.append(((key[0], key[1], onward, *key[3:]), c))
-        scored = sorted(rescored)
-    return [c for _, c in scored[: ctx.max_options]]
+    if goal is None:
+        return [c for _, c in scored[: ctx.max_options]]
+    grasped = state.grasped_face() or 0
+    gdir = world_face(state.rot_of[module], grasped)
+    to_goal = (goal.cell, world_face(goal.rot, grasped))
+    k = ctx.max_options
+    out: list[Cell] = []
+    i = 0
+    while i < len(scored) and len(out) < k:
+        run = scored[i][0][:2]
+        onward: list[Cell] = []  # cells from which a pose also reaches the goal
+        others: list[Cell] = []
+        while i < len(scored) and scored[i][0][:2] == run and len(out) + len(onward) < k:
+            c = scored[i][1]
+            (onward if ctx.kin.poses_reaching(((c, gdir), to_goal)) else others).append(c)
+            i += 1
+        # Either the run is used up, or enough onward cells are known for the rest.
+        out += onward + others
+    return out[: ctx.max_options]
 
 
 def _rate_cells(
@@ -151,7 +171,7 @@ def _rate_cells(
     module: str,
     busy_modules: tuple[str, ...],
     avoid: set[Cell],
-    depth: int,
+    cells: list[Cell],
     scored: list[tuple[tuple[int, int, int, int, int, Cell], Cell]],
 ) -> None:
     kin = ctx.kin
@@ -160,11 +180,10 @@ def _rate_cells(
     grasped = state.grasped_face() or 0
     gdir = world_face(rot, grasped)
     get = state.occupant.get
-    for c in _cells_near(state, home, depth):
+    for c in cells:
         if c in avoid:
             continue
-        # A cell rated once is not rated again by a deeper pass (which runs only when
-        # this one found nothing): its rating does not depend on the depth.
+        # A cell is rated once, however many modules it is next to.
         avoid.add(c)
         owner = ctx.goal_cells.get(c)
         if owner is not None and owner != module:

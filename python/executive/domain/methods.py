@@ -443,9 +443,11 @@ class Methods:
         self, state: WorldState, m: str, busy_m: tuple[str, ...], busy_c: tuple[Cell, ...]
     ) -> Decomposition:
         """Place Somewhere: m's own goal if it can go there now, else the cells of Get
-        Place Position, locked to one module that stays."""
-        choices: list[list[Task]] = []
+        Place Position, locked to one module that stays. Only the first choice is worked
+        out now; the others (Get Place Position itself, if the goal will do) only if
+        backtracking asks for them."""
         goal = self.ctx.goals.get(m)
+        first: list[Task] | None = None
         if (
             goal is not None
             and goal.cell not in busy_c
@@ -454,14 +456,20 @@ class Methods:
         ):
             got = self._place(state, m, goal.cell, goal.rot, None)
             if isinstance(got, list):
-                choices.append(got)
-        for cell in get_place_position(state, self.ctx, m, busy_m, busy_c):
-            got = self._place(state, m, cell, state.rot_of[m], busy_m)
-            if isinstance(got, list):
-                choices.append(got)
-        if not choices:
-            return Failure(f"place_somewhere {m}: no free cell to put it")
-        return Options(tuple(choices))
+                first = got
+
+        def temporary() -> Iterator[list[Task]]:
+            for cell in get_place_position(state, self.ctx, m, busy_m, busy_c):
+                got = self._place(state, m, cell, state.rot_of[m], busy_m)
+                if isinstance(got, list):
+                    yield got
+
+        rest = temporary()
+        if first is None:
+            first = next(rest, None)
+            if first is None:
+                return Failure(f"place_somewhere {m}: no free cell to put it")
+        return Options((first,), lambda: rest)
 
     def m_lock(self, state: WorldState, a: tuple[str, str], b: tuple[str, str]) -> Decomposition:
         """Lock: nothing to do if already locked."""

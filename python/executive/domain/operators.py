@@ -71,48 +71,57 @@ class Operators:
     ) -> Success | Failure:
         """place(arm, cell, orientation) of the held `module`: no module locks left, target
         empty with three empty neighbours, gripper cell empty, payload rules, reachable."""
-        what = f"place({arm}, {module}, {list(cell)}, {list(rpy_of(rot))})"
+
+        def what() -> str:  # formatted only for a refusal: most places succeed
+            return f"place({arm}, {module}, {list(cell)}, {list(rpy_of(rot))})"
+
         if arm != ARM or state.taken() != module:
-            return Failure(f"{what}: the arm does not hold {module}")
+            return Failure(f"{what()}: the arm does not hold {module}")
         locks = state.module_locks(module)
         if locks:
-            return Failure(f"{what}: {module} is still locked to {locks[0][1][0]}")
+            return Failure(f"{what()}: {module} is still locked to {locks[0][1][0]}")
         why = place_problem(state, module, cell, rot)
         if why is not None:
-            return Failure(f"{what}: {why}")
+            return Failure(f"{what()}: {why}")
         grasped = state.grasped_face()
         assert grasped is not None
         w = world_face(rot, grasped)
         joints = self._reach(state, cell, w, module)
         if isinstance(joints, Failure):
-            return Failure(f"{what}: {joints.reason}")
+            return Failure(f"{what()}: {joints.reason}")
         state.move_module(module, cell, rot)
         if not self.kin.servicer_fits(state, state.pose):
-            return Failure(f"{what}: the module would overlap the servicer body")
+            return Failure(f"{what()}: the module would overlap the servicer body")
         return Success((("joints", joints),))
 
     def lock(self, state: WorldState, a: Port, b: Port) -> Success | Failure:
         """lock(a, b): touching interfaces, neither locked yet. The gripper closes in pick."""
-        what = f"lock({list(a)}, {list(b)})"
+
+        def what() -> str:
+            return f"lock({list(a)}, {list(b)})"
+
         if WORKER_TOOL in (a, b):
-            return Failure(f"{what}: the gripper locks only by pick")
+            return Failure(f"{what()}: the gripper locks only by pick")
         for p in (a, b):
             if p in state.partner:
-                return Failure(f"{what}: {list(p)} is already locked to {list(state.partner[p])}")
+                return Failure(f"{what()}: {list(p)} is already locked to {list(state.partner[p])}")
         if (a, b) not in state.touching_interfaces(a[0]):
-            return Failure(f"{what}: the faces are not touching interfaces")
+            return Failure(f"{what()}: the faces are not touching interfaces")
         state.add_lock(a, b)
         return Success()
 
     def unlock(self, state: WorldState, a: Port, b: Port) -> Success | Failure:
         """unlock(a, b): the lock exists and opening it leaves nothing floating."""
-        what = f"unlock({list(a)}, {list(b)})"
+
+        def what() -> str:
+            return f"unlock({list(a)}, {list(b)})"
+
         if not state.locked(a, b):
-            return Failure(f"{what}: not locked")
+            return Failure(f"{what()}: not locked")
         if frozenset((a, b)) in state.jammed:
-            return Failure(f"{what}: the lock is jammed (reported by the arm)")
+            return Failure(f"{what()}: the lock is jammed (reported by the arm)")
         if not state.remove_lock(a, b):
-            return Failure(f"{what}: modules would float (nothing else holds them)")
+            return Failure(f"{what()}: modules would float (nothing else holds them)")
         return Success()
 
     def _reach(
