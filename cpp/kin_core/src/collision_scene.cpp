@@ -93,6 +93,23 @@ void CollisionScene::move_box(int id, const Eigen::Vector3d& center) {
   manager_->update(b.object.get());
 }
 
+void CollisionScene::move_boxes(const std::vector<BoxMove>& moves) {
+  for (const BoxMove& m : moves) {
+    if (!m.center.allFinite()) throw InputError("box center: every entry must be finite");
+    box(m.id);  // checks every id before anything moves
+  }
+  std::vector<fcl::CollisionObjectd*> moved;
+  moved.reserve(moves.size());
+  for (const BoxMove& m : moves) {
+    Box& b = box(m.id);
+    b.object->setTranslation(m.center);
+    b.object->computeAABB();
+    b.tag = m.tag;
+    moved.push_back(b.object.get());
+  }
+  manager_->update(moved);
+}
+
 void CollisionScene::remove_box(int id) {
   Box& b = box(id);
   manager_->unregisterObject(b.object.get());

@@ -34,15 +34,33 @@ GraspConfirmer::GraspConfirmer(std::shared_ptr<const ArmModel> arm, std::shared_
   }
 }
 
+void GraspConfirmer::fill_scene(const std::vector<SceneCell>& cells) {
+  // Every box is a module-sized cube, so the boxes of the last call are moved and retagged
+  // rather than made anew (which cost a microsecond per box in allocations).
+  const double edge = model_->edge();
+  while (box_ids_.size() > cells.size()) {
+    scene_.remove_box(box_ids_.back());
+    box_ids_.pop_back();
+  }
+  std::vector<CollisionScene::BoxMove> moves;
+  moves.reserve(box_ids_.size());
+  for (std::size_t i = 0; i < cells.size(); ++i) {
+    const Eigen::Vector3d center = edge * cells[i].cell.cast<double>();
+    if (i < box_ids_.size()) {
+      moves.push_back({box_ids_[i], center, cells[i].tag});
+    } else {
+      box_ids_.push_back(scene_.add_box(center, Eigen::Vector3d::Constant(edge), cells[i].tag));
+    }
+  }
+  scene_.move_boxes(moves);
+}
+
 std::optional<Eigen::VectorXd> GraspConfirmer::confirm(int kind, const Eigen::Vector3i& d, int face,
                                                        const std::vector<SceneCell>& cells, int grasped_tag) {
   if (kind < 0 || kind >= kPoseKinds) throw InputError("kind: expected 0..63, got " + std::to_string(kind));
   const double edge = model_->edge();
   const Eigen::Isometry3d& base = bases_[static_cast<std::size_t>(kind)];
-  for (const int id : box_ids_) scene_.remove_box(id);
-  box_ids_.clear();
-  const Eigen::Vector3d size = Eigen::Vector3d::Constant(edge);
-  for (const SceneCell& c : cells) box_ids_.push_back(scene_.add_box(edge * c.cell.cast<double>(), size, c.tag));
+  fill_scene(cells);
   Eigen::Isometry3d target = base.inverse() * face_target(d, face, edge);
   Eigen::VectorXd seed = model_->seed_joints(kind, d, face);
   if (seed.size() == 0) {

@@ -49,6 +49,23 @@ TEST(moving_a_box_and_the_base_pose_are_honoured) {
   CHECK(s.is_collision_free(shifted, kUp));
 }
 
+TEST(moving_boxes_together_moves_and_retags_them_all_or_none) {
+  CollisionScene s(arm());
+  const int a = s.add_box({1.0, 0, 0.5}, {0.2, 0.2, 0.2}, 1);
+  const int b = s.add_box({-1.0, 0, 0.5}, {0.4, 0.4, 0.4}, 2);
+  CHECK(s.is_collision_free(kBase, kUp));
+  // One bad entry: nothing moves.
+  CHECK_THROWS(s.move_boxes({{a, {0.0, 0, 0.5}, 1}, {42, {0, 0, 0}, 1}}));
+  CHECK(s.is_collision_free(kBase, kUp));
+  // b onto the tool, with a new tag: only the tool may touch it, and only by that tag.
+  s.move_boxes({{a, {1.0, 0, 1.5}, 1}, {b, {0, 0, 1.2985 + 0.2}, 7}});
+  CHECK(!s.is_collision_free(kBase, kUp));
+  CHECK(s.is_collision_free(kBase, kUp, 7));
+  CHECK(!s.is_collision_free(kBase, kUp, 2));
+  s.move_boxes({{a, {0.0, 0, 0.5}, 1}});  // a onto the upper arm
+  CHECK(!s.is_collision_free(kBase, kUp, 7));
+}
+
 TEST(servicer_body_overlap) {
   CollisionScene s(arm());
   s.add_box({0, 0, -0.3}, {0.4, 0.4, 0.2}, 2);

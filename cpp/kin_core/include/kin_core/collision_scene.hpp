@@ -32,6 +32,14 @@ class CollisionScene {
   int add_box(const Eigen::Vector3d& center, const Eigen::Vector3d& size, int tag);
   /// Moves the box `id` so that its centre is `center`.
   void move_box(int id, const Eigen::Vector3d& center);
+  /// Moves and retags several boxes at once: one rebalance of FCL's tree for all of them
+  /// (moving them one by one rebalances it after each).
+  struct BoxMove {
+    int id;
+    Eigen::Vector3d center;
+    int tag;
+  };
+  void move_boxes(const std::vector<BoxMove>& moves);
   /// Removes the box `id`.
   void remove_box(int id);
   /// Number of boxes in the scene.

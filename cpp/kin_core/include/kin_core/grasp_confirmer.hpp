@@ -51,11 +51,13 @@ class GraspConfirmer {
   const WorkspaceModel& model() const { return *model_; }
 
  private:
+  void fill_scene(const std::vector<SceneCell>& cells);
+
   std::shared_ptr<const ArmModel> arm_;
   std::shared_ptr<const WorkspaceModel> model_;
   IkSolverPosLmaJl solver_;
   ElbowSwivelCheck swivel_;
-  CollisionScene scene_;       // refilled on every call: its tree and link shapes are kept
+  CollisionScene scene_;       // refilled on every call: its tree, boxes and link shapes are kept
   std::vector<int> box_ids_;   // the boxes of the last call
   std::array<Eigen::Isometry3d, kPoseKinds> bases_;  // base frame of each kind at cell 0
 };
