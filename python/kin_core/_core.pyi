@@ -96,6 +96,13 @@ class IkSolver:
         self, targets: ArrayLike, seeds: ArrayLike, threads: int = 0
     ) -> tuple[NDArray[np.float64], NDArray[np.bool_]]: ...
 
+class CellOccupancy:
+    def __init__(self) -> None: ...
+    def occupy(self, cell: ArrayLike, id: int, payloads: int = ...) -> None: ...
+    def vacate(self, cell: ArrayLike) -> None: ...
+    def at(self, cell: ArrayLike) -> tuple[int, int] | None: ...
+    def __len__(self) -> int: ...
+
 class GraspConfirmer:
     def __init__(self, arm: ArmModel, model: WorkspaceModel, options: IkOptions = ...) -> None: ...
     def confirm(
@@ -106,6 +113,22 @@ class GraspConfirmer:
         cells: Sequence[tuple[int, int, int, int]],
         grasped_tag: int = ...,
     ) -> NDArray[np.float64] | None: ...
+    def confirm_near(
+        self,
+        occupancy: CellOccupancy,
+        kind: int,
+        base_cell: ArrayLike,
+        target_cell: ArrayLike,
+        face: int,
+        exclude: int = ...,
+    ) -> NDArray[np.float64] | None: ...
+    def scene_near(
+        self,
+        occupancy: CellOccupancy,
+        base_cell: ArrayLike,
+        target_cell: ArrayLike,
+        exclude: int = ...,
+    ) -> list[tuple[int, int, int, int]]: ...
 
 class CollisionScene:
     def __init__(self, arm: ArmModel) -> None: ...

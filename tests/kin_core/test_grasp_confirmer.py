@@ -60,3 +60,93 @@ def test_bad_input_is_a_clear_error(model: kin_core.WorkspaceModel) -> None:
         confirmer.confirm(0, (1, 0, 0), 0, [(1, 0, 0)], 1)  # type: ignore[list-item]
     with pytest.raises(ValueError, match="kind"):
         confirmer.confirm(64, (1, 0, 0), 0, [], 1)
+
+
+def _scene_by_hand(
+    occupied: dict[tuple[int, int, int], tuple[int, int]],
+    base: tuple[int, int, int],
+    target: tuple[int, int, int],
+    exclude: int,
+    radius: float,
+) -> list[tuple[int, int, int, int]]:
+    """What GraspConfirmer.scene_near should give, written out plainly."""
+    rows: list[tuple[int, int, int, int]] = []
+    taken = False
+    for cell in sorted(occupied):
+        module, payloads = occupied[cell]
+        d = tuple(c - b for c, b in zip(cell, base, strict=True))
+        if module == exclude or sum(x * x for x in d) > radius * radius:
+            continue
+        grasped = cell == target
+        taken = taken or grasped
+        rows.append((d[0], d[1], d[2], 1 if grasped else 0))
+        for w, v in enumerate(FACE_VECTORS):
+            if payloads >> w & 1:
+                rows.append((d[0] + v[0], d[1] + v[1], d[2] + v[2], kin_core.NO_TAG))
+    if not taken:
+        rows.append((*(t - b for t, b in zip(target, base, strict=True)), 1))  # type: ignore[arg-type]
+    return rows
+
+
+def test_scene_near_is_the_modules_within_reach_of_the_base(model: kin_core.WorkspaceModel) -> None:
+    confirmer = kin_core.GraspConfirmer(LWR.model, model)
+    radius = LWR.model.reach / model.edge + np.sqrt(3) / 2 + 0.5
+    rng = np.random.default_rng(3)
+    for _ in range(50):
+        occupancy = kin_core.CellOccupancy()
+        occupied: dict[tuple[int, int, int], tuple[int, int]] = {}
+        for i in range(60):
+            cell = tuple(int(v) for v in rng.integers(-8, 9, size=3))
+            payloads = int(rng.integers(0, 64)) if rng.random() < 0.3 else 0
+            occupancy.occupy(cell, i, payloads)
+            occupied[cell] = (i, payloads)  # type: ignore[index]
+        base = tuple(int(v) for v in rng.integers(-4, 5, size=3))
+        cells = sorted(occupied)
+        target = cells[int(rng.integers(len(cells)))] if rng.random() < 0.5 else (20, 0, 0)
+        exclude = int(rng.integers(-1, 60))
+        want = _scene_by_hand(occupied, base, target, exclude, radius)  # type: ignore[arg-type]
+        assert confirmer.scene_near(occupancy, base, target, exclude) == [list(r) for r in want]
+
+
+def test_confirm_near_is_confirm_in_that_scene_and_keeps_its_answers(
+    model: kin_core.WorkspaceModel,
+) -> None:
+    near = kin_core.GraspConfirmer(LWR.model, model)
+    plain = kin_core.GraspConfirmer(LWR.model, model)
+    occupancy = kin_core.CellOccupancy()
+    for i in range(10):  # a stack along x, the module at x = 4 with a payload facing +y
+        occupancy.occupy((i, 0, 0), i, 0b000100 if i == 4 else 0)
+    base = (5, -2, -2)
+    answers = []
+    for cell, face in [((9, 0, 0), 0), ((4, 0, 0), 4), ((6, 0, 0), 3), ((5, 1, 0), 4)]:
+        for kind in (0, 7, 56):
+            got = near.confirm_near(occupancy, kind, base, cell, face)
+            d = tuple(c - b for c, b in zip(cell, base, strict=True))
+            want = plain.confirm(kind, d, face, near.scene_near(occupancy, base, cell), 1)
+            assert (got is None) == (want is None)
+            if got is not None and want is not None:
+                np.testing.assert_array_equal(got, want)
+            answers.append(got)
+    assert any(a is not None for a in answers) and any(a is None for a in answers)
+    # Shifted by whole cells, the same problems: the same answers.
+    shifted = kin_core.CellOccupancy()
+    for i in range(10):
+        shifted.occupy((i + 3, 1, -2), i, 0b000100 if i == 4 else 0)
+    again = []
+    for cell, face in [((9, 0, 0), 0), ((4, 0, 0), 4), ((6, 0, 0), 3), ((5, 1, 0), 4)]:
+        for kind in (0, 7, 56):
+            moved = (cell[0] + 3, cell[1] + 1, cell[2] - 2)
+            again.append(near.confirm_near(shifted, kind, (8, -1, -4), moved, face))
+    for a, b in zip(answers, again, strict=True):
+        assert (a is None) == (b is None)
+        if a is not None and b is not None:
+            np.testing.assert_array_equal(a, b)
+
+
+def test_cell_occupancy_bad_input_is_a_clear_error() -> None:
+    occupancy = kin_core.CellOccupancy()
+    with pytest.raises(kin_core.InputError, match="payloads"):
+        occupancy.occupy((0, 0, 0), 1, 64)
+    with pytest.raises(kin_core.InputError, match="module id"):
+        occupancy.occupy((0, 0, 0), -2)
+    assert len(occupancy) == 0 and occupancy.at((0, 0, 0)) is None

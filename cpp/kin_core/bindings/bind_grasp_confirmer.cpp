@@ -23,9 +23,27 @@ std::vector<SceneCell> cells_from_rows(const std::vector<std::array<int, 4>>& ro
   return out;
 }
 
+py::object joints_or_none(const std::optional<Eigen::VectorXd>& q) { return q ? py::cast(*q) : py::none(); }
+
 }  // namespace
 
 void init_grasp_confirmer(py::module_& m) {
+  py::class_<CellOccupancy>(m, "CellOccupancy",
+                            "Which cells hold a module (its number) and which world directions its "
+                            "payloads face (bits, +x -x +y -y +z -z): the scene source of confirm_near.")
+      .def(py::init<>())
+      .def("occupy", &CellOccupancy::occupy, py::arg("cell"), py::arg("id"), py::arg("payloads") = 0u,
+           "Puts module id (0 or more) in cell (3,), payload direction bits 0..63.")
+      .def("vacate", &CellOccupancy::vacate, py::arg("cell"), "Empties cell (3,).")
+      .def(
+          "at",
+          [](const CellOccupancy& o, const Eigen::Vector3i& cell) -> py::object {
+            const CellOccupancy::Module* m = o.at(cell);
+            if (m == nullptr) return py::none();
+            return py::make_tuple(m->id, static_cast<unsigned>(m->payloads));
+          },
+          py::arg("cell"), "(id, payload bits) of the module in cell (3,), or None.")
+      .def("__len__", &CellOccupancy::size);
   py::class_<LockedGraspConfirmer>(m, "GraspConfirmer",
                                    "Confirms a workspace-model answer in a scene: IK from the model's own "
                                    "configuration, collision-checked (GraspConfirmer).")
@@ -42,13 +60,40 @@ void init_grasp_confirmer(py::module_& m) {
               std::lock_guard<std::mutex> lock(s.mutex);
               q = s.confirmer.confirm(kind, d, face, scene, grasped_tag);
             }
-            if (!q) return py::none();
-            return py::cast(*q);
+            return joints_or_none(q);
           },
           py::arg("kind"), py::arg("d"), py::arg("face"), py::arg("cells"), py::arg("grasped_tag") = kNoTag,
           "Joints (dof,) grasping face 0..5 of the module at cell offset d (3,) from pose kind 0..63 "
           "(base cell at the origin), clear of the module-sized boxes cells: rows (x, y, z, tag) "
-          "(relative to the base cell; the tool may touch those tagged grasped_tag); None if none.");
+          "(relative to the base cell; the tool may touch those tagged grasped_tag); None if none.")
+      .def(
+          "confirm_near",
+          [](LockedGraspConfirmer& s, const CellOccupancy& occupancy, int kind, const Eigen::Vector3i& base_cell,
+             const Eigen::Vector3i& target_cell, int face, int exclude) -> py::object {
+            std::optional<Eigen::VectorXd> q;
+            {
+              py::gil_scoped_release release;
+              std::lock_guard<std::mutex> lock(s.mutex);
+              q = s.confirmer.confirm_near(occupancy, kind, base_cell, target_cell, face, exclude);
+            }
+            return joints_or_none(q);
+          },
+          py::arg("occupancy"), py::arg("kind"), py::arg("base_cell"), py::arg("target_cell"), py::arg("face"),
+          py::arg("exclude") = -1,
+          "confirm for face 0..5 of the module at target_cell (3,) from pose kind 0..63 at base_cell (3,), "
+          "in the scene of occupancy near the base (module exclude left out); kept per problem.")
+      .def(
+          "scene_near",
+          [](const LockedGraspConfirmer& s, const CellOccupancy& occupancy, const Eigen::Vector3i& base_cell,
+             const Eigen::Vector3i& target_cell, int exclude) {
+            std::vector<std::array<int, 4>> rows;
+            for (const SceneCell& c : s.confirmer.scene_near(occupancy, base_cell, target_cell, exclude)) {
+              rows.push_back({c.cell.x(), c.cell.y(), c.cell.z(), c.tag});
+            }
+            return rows;
+          },
+          py::arg("occupancy"), py::arg("base_cell"), py::arg("target_cell"), py::arg("exclude") = -1,
+          "The boxes confirm_near checks: rows (x, y, z, tag) relative to base_cell, in cell order.");
 }
 
 }  // namespace kin_core::bindings

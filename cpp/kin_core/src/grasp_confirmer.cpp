@@ -27,7 +27,14 @@ IkResult solve_in_scene(IkSolverPosLmaJl& solver, const ElbowSwivelCheck& swivel
 
 GraspConfirmer::GraspConfirmer(std::shared_ptr<const ArmModel> arm, std::shared_ptr<const WorkspaceModel> model,
                                IkOptions options)
-    : arm_(std::move(arm)), model_(std::move(model)), solver_(arm_, options), swivel_(arm_), scene_(arm_) {
+    : arm_(std::move(arm)),
+      model_(std::move(model)),
+      solver_(arm_, options),
+      swivel_(arm_),
+      scene_(arm_),
+      // A module can touch the arm only if its centre is within reach of the base, plus
+      // half a cube's diagonal; the base lies anywhere in its cell (half a cell more).
+      near_cells_(arm_->reach() / model_->edge() + std::sqrt(3.0) / 2 + 0.5) {
   for (int kind = 0; kind < kPoseKinds; ++kind) {
     bases_[static_cast<std::size_t>(kind)] =
         base_transform(ServicerPose{{0, 0, 0}, kind / kOrientations, kind % kOrientations}, model_->edge());
@@ -71,6 +78,44 @@ std::optional<Eigen::VectorXd> GraspConfirmer::confirm(int kind, const Eigen::Ve
   const IkResult r = solve_in_scene(solver_, swivel_, scene_, base, target, seed, grasped_tag);
   if (!r.success) return std::nullopt;
   return r.q;
+}
+
+std::vector<SceneCell> GraspConfirmer::scene_near(const CellOccupancy& occupancy, const Eigen::Vector3i& base_cell,
+                                                  const Eigen::Vector3i& target_cell, int exclude) const {
+  const int n = static_cast<int>(std::ceil(near_cells_));
+  const double r2 = near_cells_ * near_cells_;
+  const Eigen::Vector3i target = target_cell - base_cell;
+  std::vector<SceneCell> out;
+  bool target_taken = false;
+  for (const auto& [cell, module] : occupancy.in_box(base_cell.array() - n, base_cell.array() + n)) {
+    const Eigen::Vector3i d = Eigen::Vector3i(cell[0], cell[1], cell[2]) - base_cell;
+    if (module.id == exclude || d.squaredNorm() > r2) continue;
+    const bool grasped = d == target;
+    target_taken = target_taken || grasped;
+    out.push_back({d, grasped ? kGraspedTag : kModuleTag});
+    for (int w = 0; w < kFaceDirections; ++w) {
+      if (module.payloads & (1u << w)) out.push_back({d + face_direction(w), kNoTag});
+    }
+  }
+  if (!target_taken) out.push_back({target, kGraspedTag});  // the carried module, placed
+  return out;
+}
+
+std::optional<Eigen::VectorXd> GraspConfirmer::confirm_near(const CellOccupancy& occupancy, int kind,
+                                                            const Eigen::Vector3i& base_cell,
+                                                            const Eigen::Vector3i& target_cell, int face,
+                                                            int exclude) {
+  const std::vector<SceneCell> cells = scene_near(occupancy, base_cell, target_cell, exclude);
+  const Eigen::Vector3i d = target_cell - base_cell;
+  std::vector<int> problem{kind, d.x(), d.y(), d.z(), face};
+  problem.reserve(problem.size() + 4 * cells.size());
+  for (const SceneCell& c : cells) problem.insert(problem.end(), {c.cell.x(), c.cell.y(), c.cell.z(), c.tag});
+  const auto known = answers_.find(problem);
+  if (known != answers_.end()) return known->second;
+  if (answers_.size() >= kAnswersKept) answers_.clear();
+  std::optional<Eigen::VectorXd> q = confirm(kind, d, face, cells, kGraspedTag);
+  answers_.emplace(std::move(problem), q);
+  return q;
 }
 
 }  // namespace kin_core

@@ -1,4 +1,5 @@
-foreach(name arm_model ik_solver_pos_lma_jl batch_ik collision_scene elbow_swivel_check workspace_model)
+foreach(name arm_model ik_solver_pos_lma_jl batch_ik cell_occupancy collision_scene elbow_swivel_check
+    workspace_model)
   add_executable(test_${name} test_${name}.cpp)
   target_link_libraries(test_${name} PRIVATE kin_core)
   add_test(NAME ${name} COMMAND test_${name})

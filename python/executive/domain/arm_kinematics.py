@@ -1,10 +1,11 @@
 """The real `Kinematics`: the workspace model, then IK + FCL collision in the current scene.
 
 This is the paper's section 4 in code: the workspace model (kin_core.WorkspaceModel) proposes,
-the kinematics (kin_core.IkSolver with a kin_core.CollisionScene) confirms. A confirmation
-builds a small scene of the modules near the arm base (within reach), so its cost depends on
-the neighbourhood, never on the size of the satellite; answers are memoised on that
-neighbourhood, which makes backtracking cheap.
+the kinematics (kin_core.GraspConfirmer: IK with a collision scene) confirms. A confirmation
+reads the modules near the arm base (within reach) from a kin_core.CellOccupancy that the
+world state keeps in step with every move and undo, so its cost depends on the
+neighbourhood, never on the size of the satellite; answers are kept per problem (pose
+class, target relative to the base, the scene), which makes backtracking cheap.
 
 Scene: every module near the base is a box; the module being grasped (at pick) or carried
 (at place, at its target cell) is tagged so that only the tool may touch it; each payload face
@@ -14,7 +15,6 @@ are not modelled (they move with it; checking that is motion planning, paper sec
 
 from __future__ import annotations
 
-import math
 from collections.abc import Iterator, Sequence
 from functools import lru_cache
 from pathlib import Path
@@ -25,18 +25,14 @@ from numpy.typing import NDArray
 
 import kin_core
 from executive.scenario.loader import Scenario
-from executive.world.geometry import FACE_VECTORS, Cell, Face, world_face
+from executive.world.geometry import Cell, Face, world_face
 from executive.world.pose import ServicerPose
 from executive.world.state import INTERFACE, WorldState
 from kin_core import workspace
 from kin_core.workspace import offset_index, offset_vector
 
 Target = tuple[Cell, Face]
-GRASPED_TAG = 1
 OTHER_TAG = 0
-Neighbourhood = tuple[tuple[Cell, tuple[Cell, ...]], ...]
-"""Modules near an arm base: (cell relative to the base, the directions its payloads face)."""
-_MISSING = object()
 _NO_ROWS: NDArray[np.int32] = np.zeros((0, 5), dtype=np.int32)
 
 
@@ -61,19 +57,12 @@ class ArmKinematics:
         options = kin_core.IkOptions()
         options.max_restarts = scene_restarts
         self.confirmer = kin_core.GraspConfirmer(self.arm, model, options)
-        # Cell offsets whose module could touch the arm: centre within reach + a half diagonal.
-        r = self.arm.reach / self.edge + math.sqrt(3) / 2 + 0.5
-        self._near_n = math.ceil(r)
-        self._near_r2 = r * r
         body = self.arm.description.servicer_body
         self._body = (*body.center, *(0.5 * np.asarray(body.size, dtype=float)).tolist())
-        self._confirmed: dict[tuple[object, ...], tuple[float, ...] | None] = {}
         self._fits: dict[tuple[object, ...], bool] = {}
         self._reach: dict[tuple[object, ...], bool] = {}
         self._relative: dict[tuple[Target, ...], _Answer] = {}
-        self._near_state: WorldState | None = None
-        self._near_memo: dict[tuple[int, Cell, str | None], tuple[Neighbourhood, int]] = {}
-        self._near_ids: dict[Neighbourhood, int] = {}
+        self._mirror: _Mirror | None = None
         self._body_at: dict[ServicerPose, tuple[Cell, ...]] = {}
 
     # -- the workspace model -------------------------------------------------------------
@@ -127,23 +116,26 @@ class ArmKinematics:
     ) -> tuple[float, ...] | None:
         """IK + collision for grasping `face` of the module at `cell` from `pose`; the joints.
 
-        The problem is posed in a frame at the pose's cell (integer offsets, so two
-        problems that differ by a whole-cell shift are bit-identical), and memoised on what
-        it depends on: the pose class, the target relative to the base cell, and the
-        modules near the base (relative cell, face kinds, rotation).
+        The scene is the modules near the pose's base cell, the held module left out where
+        it was (GraspConfirmer.scene_near); the answer is kept per problem, posed relative to
+        the base cell, so two problems that differ by a whole-cell shift are one.
         """
-        c = pose.cell
-        d = (cell[0] - c[0], cell[1] - c[1], cell[2] - c[2])
-        near, near_id = self._neighbourhood(state, c, exclude=held)
-        key = (pose.offset, pose.orientation, d, face, held is not None, near_id)
-        got = self._confirmed.get(key, _MISSING)
-        if got is not _MISSING:
-            return got  # type: ignore[return-value]
+        mirror = self._mirror_of(state)
         kind = 8 * offset_index(pose.offset) + pose.orientation
-        found = self.confirmer.confirm(kind, d, face, _scene_cells(near, d), GRASPED_TAG)
-        joints = None if found is None else tuple(found.tolist())
-        self._confirmed[key] = joints
-        return joints
+        exclude = -1 if held is None else mirror.ids[held]
+        found = self.confirmer.confirm_near(mirror.occupancy, kind, pose.cell, cell, face, exclude)
+        return None if found is None else tuple(found.tolist())
+
+    def _mirror_of(self, state: WorldState) -> _Mirror:
+        """The occupancy of `state`, kept in step with it from the first question about it
+        on (the previous state asked about is let go)."""
+        mirror = self._mirror
+        if mirror is None or mirror.state is not state:
+            if mirror is not None:
+                mirror.state.unwatch(mirror)
+            mirror = self._mirror = _Mirror(state)
+            state.watch(mirror)
+        return mirror
 
     def servicer_fits(self, state: WorldState, pose: ServicerPose) -> bool:
         """The servicer body at `pose` overlaps no module."""
@@ -161,39 +153,6 @@ class ArmKinematics:
                 scene.add_box(self._centre(c), [self.edge] * 3, OTHER_TAG)
             self._fits[key] = not scene.body_collides(_base(pose, self.edge))
         return self._fits[key]
-
-    def _neighbourhood(
-        self, state: WorldState, c: Cell, exclude: str | None
-    ) -> tuple[Neighbourhood, int]:
-        """The modules that the arm based at cell `c` could touch, as (cell - c, payload
-        directions), in cell order, and a number naming that neighbourhood (equal
-        neighbourhoods, wherever they are, get the same number: a short memo key); kept
-        per occupancy version of the state."""
-        if state is not self._near_state:
-            self._near_state = state
-            self._near_memo.clear()
-        key = (state.occupancy_version, c, exclude)
-        got = self._near_memo.get(key)
-        if got is None:
-            near = self._scan(state, c, exclude)
-            got = self._near_memo[key] = (
-                near,
-                self._near_ids.setdefault(near, len(self._near_ids)),
-            )
-        return got
-
-    def _scan(self, state: WorldState, c: Cell, exclude: str | None) -> Neighbourhood:
-        specs = state.specs
-        rot_of = state.rot_of
-        n = self._near_n
-        r2 = self._near_r2
-        cx, cy, cz = c
-        out: list[tuple[Cell, tuple[Cell, ...]]] = []
-        for cell, m in state.occupied_in_box((cx - n, cy - n, cz - n), (cx + n, cy + n, cz + n)):
-            dx, dy, dz = cell[0] - cx, cell[1] - cy, cell[2] - cz
-            if dx * dx + dy * dy + dz * dz <= r2 and m != exclude:
-                out.append(((dx, dy, dz), _payload_directions(specs[m].faces, rot_of[m])))
-        return tuple(out)
 
     def _centre(self, cell: Cell) -> list[float]:
         return [self.edge * cell[0], self.edge * cell[1], self.edge * cell[2]]
@@ -242,36 +201,28 @@ def _body_offsets(
     )
 
 
+class _Mirror:
+    """A kin_core.CellOccupancy kept in step with one WorldState (its OccupancyWatcher):
+    modules by number (their order in `state.specs`), payloads as direction bits."""
+
+    def __init__(self, state: WorldState) -> None:
+        self.state = state
+        self.occupancy = kin_core.CellOccupancy()
+        self.ids = {m: i for i, m in enumerate(state.specs)}
+
+    def occupy(self, cell: Cell, module: str, rot: int) -> None:
+        bits = _payload_bits(self.state.specs[module].faces, rot)
+        self.occupancy.occupy(cell, self.ids[module], bits)
+
+    def vacate(self, cell: Cell) -> None:
+        self.occupancy.vacate(cell)
+
+
 @lru_cache(maxsize=4096)
-def _payload_directions(faces: tuple[str, ...], rot: int) -> tuple[Cell, ...]:
-    """World directions (unit cell offsets) that the payload faces of a module with face
-    kinds `faces` and rotation `rot` point in, in local-face order: all the scene needs of a
-    module's faces."""
-    return tuple(
-        FACE_VECTORS[world_face(rot, local)]
-        for local, kind in enumerate(faces)
-        if kind != INTERFACE
-    )
-
-
-def _scene_cells(near: Neighbourhood, grasped: Cell) -> list[tuple[int, int, int, int]]:
-    """The scene of `near` (cells relative to the base cell) as GraspConfirmer rows x, y, z,
-    tag: each module is a box; the one at `grasped` (or, if none is there, the carried one
-    placed there) may touch the tool; each payload face keeps the cell in front of it clear."""
-    rows: list[tuple[int, int, int, int]] = []
-    grasped_present = False
-    keep_out = kin_core.NO_TAG
-    for cell, payloads in near:
-        if cell == grasped:
-            grasped_present = True
-            rows.append((*cell, GRASPED_TAG))
-        else:
-            rows.append((*cell, OTHER_TAG))
-        for v in payloads:
-            rows.append((cell[0] + v[0], cell[1] + v[1], cell[2] + v[2], keep_out))
-    if not grasped_present:  # place: the carried module, at its target
-        rows.append((*grasped, GRASPED_TAG))
-    return rows
+def _payload_bits(faces: tuple[str, ...], rot: int) -> int:
+    """Bit w set for each world direction w that a payload face of a module with face kinds
+    `faces` and rotation `rot` points in: all the scene needs of a module's faces."""
+    return sum(1 << world_face(rot, local) for local, kind in enumerate(faces) if kind != INTERFACE)
 
 
 class _Answer:

@@ -179,7 +179,6 @@ def _rate_cells(
     rot = state.rot_of[module]
     grasped = state.grasped_face() or 0
     gdir = world_face(rot, grasped)
-    get = state.occupant.get
     for c in cells:
         if c in avoid:
             continue
@@ -188,11 +187,14 @@ def _rate_cells(
         owner = ctx.goal_cells.get(c)
         if owner is not None and owner != module:
             continue
-        neighbours = [o for n in ring(c) if (o := get(n)) is not None and o != module]
-        if not 1 <= len(neighbours) <= 3 or place_problem(state, module, c, rot):
+        around = state.around(c)
+        neighbours = [o for o in around if o is not None and o != module]
+        if not 1 <= len(neighbours) <= 3 or place_problem(state, module, c, rot, around):
             continue
         supports = [
-            b[0] for _, b in state.touching_interfaces(module, c, rot) if b[0] not in busy_modules
+            b[0]
+            for _, b in state.touching_interfaces(module, c, rot, around)
+            if b[0] not in busy_modules
         ]
         if not supports:
             continue

@@ -139,28 +139,33 @@ class Operators:
         return joints
 
 
-def place_problem(state: WorldState, module: str, cell: Cell, rot: int) -> str | None:
+def place_problem(
+    state: WorldState, module: str, cell: Cell, rot: int, around: list[str | None] | None = None
+) -> str | None:
     """Why the held `module` cannot be placed at `cell` with rotation `rot` by the symbolic
     rules (target empty with three empty neighbours, gripper cell empty, no payload facing
     it, its own payloads facing empty cells), or None: the part of `place`'s precondition
-    that needs no kinematics, which the heuristics also use to rate cells."""
+    that needs no kinematics, which the heuristics also use to rate cells (`around`:
+    `state.around(cell)`, if the caller has it)."""
     other = state.occupant.get(cell)
     if other is not None and other != module:
         return f"cell is occupied by {other}"
-    free = state.empty_neighbours(cell, ignore=module)
+    if around is None:
+        around = state.around(cell)
+    free = sum(1 for o in around if o is None or o == module)
     if free < 3:
         return f"only {free} empty neighbour cells, need 3"
     grasped = state.grasped_face()
     if grasped is not None:
-        grip = neighbour(cell, world_face(rot, grasped))
-        if state.occupant.get(grip, module) != module:
-            return f"{state.occupant[grip]} is where the gripper would be"
-    blocked = state.payload_facing(cell, ignore=module)
+        grip = around[world_face(rot, grasped)]
+        if grip is not None and grip != module:
+            return f"{grip} is where the gripper would be"
+    blocked = state.payload_facing(cell, ignore=module, around=around)
     if blocked:
         return f"cell must stay empty: {blocked}"
     for local, kind in enumerate(state.specs[module].faces):
         if kind != INTERFACE:
-            front = neighbour(cell, world_face(rot, local))
-            if state.occupant.get(front, module) != module:
-                return f"payload {kind!r} would face {state.occupant[front]}"
+            front = around[world_face(rot, local)]
+            if front is not None and front != module:
+                return f"payload {kind!r} would face {front}"
     return None

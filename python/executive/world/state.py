@@ -9,6 +9,8 @@ Why it looks like this:
   graph rooted at the servicer. Removing a lock that is not a tree edge is free; removing a
   tree edge searches only the part hanging below it for another lock to hang from. So an
   unlock costs what hangs from the lock, not the size of the satellite.
+- Watchers (`watch`) are told of every change of where modules stand, undos included: the
+  kinematics keeps its own copy of the occupancy (in C++) in step that way.
 
 Ports are `(module id, local face name)`; the worker gripper is `WORKER_TOOL`. Lock-graph
 nodes are module ids plus `SERVICER`; the anchor is joined to `SERVICER` by `ANCHOR_EDGE`.
@@ -18,6 +20,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass
+from typing import Protocol
 
 from executive.world.geometry import (
     FACE_NAMES,
@@ -55,8 +58,12 @@ class ModuleSpec:
         return self.faces[local] == INTERFACE
 
 
-BLOCK = 8
-"""Edge, in cells, of the coarse blocks WorldState groups occupied cells by."""
+class OccupancyWatcher(Protocol):
+    """Told of every change of where modules stand, undos included (`WorldState.watch`):
+    what keeps a copy of the occupancy elsewhere (the kinematics' scene source) in step."""
+
+    def occupy(self, cell: Cell, module: str, rot: int) -> None: ...
+    def vacate(self, cell: Cell) -> None: ...
 
 
 class WorldState:
@@ -81,17 +88,12 @@ class WorldState:
         self.payload_modules: tuple[str, ...] = tuple(
             m for m, s in self.specs.items() if any(f != INTERFACE for f in s.faces)
         )
-        # Bumped by every change of a module's cell or rotation (and its undo), never reused:
-        # a cache of answers that depend on where modules are may key on it.
-        self.occupancy_version = 0
+        self._watchers: list[OccupancyWatcher] = []
         self.anchor = anchor
         self.pose = pose
         self.cell_of: dict[str, Cell] = {}
         self.rot_of: dict[str, int] = {}
         self.occupant: dict[Cell, str] = {}
-        # The occupied cells again, grouped by coarse block of BLOCK^3 cells: what is near a
-        # cell is found by looking at a few blocks, not at the whole client.
-        self.blocks: dict[Cell, dict[Cell, str]] = {}
         self.home: dict[str, tuple[Cell, int]] = {m: placements[m] for m in self.specs}
         self.moved: dict[str, None] = {}
         for mid in self.specs:
@@ -149,6 +151,12 @@ class WorldState:
             return None
         return neighbour(self.cell_of[m], self.world_dir(m, self.grasped_face() or 0))
 
+    def around(self, cell: Cell) -> list[str | None]:
+        """The module in each of the six neighbour cells of `cell` (None where empty), in
+        face order: what the checks below read, for a caller that asks several of them."""
+        get = self.occupant.get
+        return [get(c) for c in ring(cell)]
+
     def empty_neighbours(self, cell: Cell, ignore: str | None = None) -> int:
         """How many of the six neighbour cells hold no module (`ignore` counts as absent)."""
         get = self.occupant.get
@@ -159,11 +167,12 @@ class WorldState:
                 n += 1
         return n
 
-    def payload_facing(self, cell: Cell, ignore: str | None = None) -> str | None:
-        """Why `cell` must stay empty because a neighbour's payload faces it, or None."""
-        get = self.occupant.get
-        for f, c in enumerate(ring(cell)):
-            o = get(c)
+    def payload_facing(
+        self, cell: Cell, ignore: str | None = None, around: list[str | None] | None = None
+    ) -> str | None:
+        """Why `cell` must stay empty because a neighbour's payload faces it, or None
+        (`around`: `self.around(cell)`, if the caller has it)."""
+        for f, o in enumerate(self.around(cell) if around is None else around):
             if o is None or o == ignore:
                 continue
             local = local_faces(self.rot_of[o])[f ^ 1]
@@ -173,22 +182,27 @@ class WorldState:
         return None
 
     def touching_interfaces(
-        self, module: str, cell: Cell | None = None, rot: int | None = None
+        self,
+        module: str,
+        cell: Cell | None = None,
+        rot: int | None = None,
+        around: list[str | None] | None = None,
     ) -> list[tuple[Port, Port]]:
         """Pairs (own port, neighbour port) of touching interface faces, in local-face order.
 
-        With `cell`/`rot` given, for `module` as if it stood there (used to plan a place).
+        With `cell`/`rot` given, for `module` as if it stood there (used to plan a place);
+        `around`: `self.around(cell)`, if the caller has it.
         """
         cell = self.cell_of[module] if cell is None else cell
         rot = self.rot_of[module] if rot is None else rot
         faces = self.specs[module].faces
-        around = ring(cell)
-        get = self.occupant.get
+        if around is None:
+            around = self.around(cell)
         out: list[tuple[Port, Port]] = []
         for local, w in enumerate(world_faces(rot)):
             if faces[local] != INTERFACE:
                 continue
-            o = get(around[w])
+            o = around[w]
             if o is None or o == module:
                 continue
             theirs = local_faces(self.rot_of[o])[w ^ 1]
@@ -311,51 +325,42 @@ class WorldState:
         old_cell, old_rot = self.cell_of[module], self.rot_of[module]
         if self.occupant.get(old_cell) == module:
             self._vacate(old_cell)
-        self._occupy(cell, module)
         self.cell_of[module] = cell
         self.rot_of[module] = rot
+        self._occupy(cell, module)
         first_move = module not in self.moved
         self.moved[module] = None
-        self.occupancy_version += 1
 
         def undo() -> None:
-            self.occupancy_version += 1
             if first_move:
                 del self.moved[module]
             self._vacate(cell)
-            self._occupy(old_cell, module)
             self.cell_of[module] = old_cell
             self.rot_of[module] = old_rot
+            self._occupy(old_cell, module)
 
         self._log.append(undo)
 
+    def watch(self, watcher: OccupancyWatcher) -> None:
+        """Tell `watcher` where every module stands now, and of every change from now on."""
+        self._watchers.append(watcher)
+        for cell, m in self.occupant.items():
+            watcher.occupy(cell, m, self.rot_of[m])
+
+    def unwatch(self, watcher: OccupancyWatcher) -> None:
+        """Stop telling `watcher` (one that `watch` was given)."""
+        self._watchers.remove(watcher)
+
     def _occupy(self, cell: Cell, module: str) -> None:
+        """`module` (its `rot_of` already set) now stands in `cell`."""
         self.occupant[cell] = module
-        block = (cell[0] // BLOCK, cell[1] // BLOCK, cell[2] // BLOCK)
-        self.blocks.setdefault(block, {})[cell] = module
+        for w in self._watchers:
+            w.occupy(cell, module, self.rot_of[module])
 
     def _vacate(self, cell: Cell) -> None:
         del self.occupant[cell]
-        block = (cell[0] // BLOCK, cell[1] // BLOCK, cell[2] // BLOCK)
-        members = self.blocks[block]
-        del members[cell]
-        if not members:
-            del self.blocks[block]
-
-    def occupied_in_box(self, lo: Cell, hi: Cell) -> list[tuple[Cell, str]]:
-        """(cell, module) of every occupied cell with lo <= cell <= hi (per axis), in cell
-        order; the cost depends on the box and what is in it, not on the client's size."""
-        (lx, ly, lz), (hx, hy, hz) = lo, hi
-        out = []
-        for bx in range(lx // BLOCK, hx // BLOCK + 1):
-            for by in range(ly // BLOCK, hy // BLOCK + 1):
-                for bz in range(lz // BLOCK, hz // BLOCK + 1):
-                    for c, m in self.blocks.get((bx, by, bz), {}).items():
-                        x, y, z = c
-                        if lx <= x <= hx and ly <= y <= hy and lz <= z <= hz:
-                            out.append((c, m))
-        out.sort()
-        return out
+        for w in self._watchers:
+            w.vacate(cell)
 
     def set_pose(self, pose: ServicerPose) -> None:
         """Move the servicer (the position_servicer effect); logged."""

@@ -13,6 +13,7 @@ from executive.domain.arm_kinematics import ArmKinematics
 from executive.scenario.loader import load_scenario
 from executive.world.geometry import FACE_VECTORS
 from executive.world.pose import ServicerPose
+from executive.world.state import WorldState
 from kin_core import workspace
 
 ROOT = Path(__file__).resolve().parents[3]
@@ -73,6 +74,32 @@ def test_a_module_where_the_arm_was_is_avoided(kin: ArmKinematics) -> None:
             scene.add_box([0.4 * v for v in c], [0.4] * 3, 1 if c == cell else 0)
         assert scene.is_collision_free(base, np.array(again), 1)
         assert not np.allclose(again, joints)
+
+
+def test_the_scene_follows_each_state_asked_about(kin: ArmKinematics) -> None:
+    """Answers about two states, asked in turn, through moves and undo, are those a fresh
+    ArmKinematics gives for each state as it is then."""
+    a = load_scenario(ROOT / "data" / "scenarios" / "stack-10-move-1.yaml").state
+    b = load_scenario(ROOT / "data" / "scenarios" / "stack-10-move-1.yaml").state
+    cell, face = a.cell_of["M9"], 3
+    poses = list(kin.poses_reaching([(cell, face)])[:6])
+
+    def answers(k: ArmKinematics, state: WorldState) -> list[tuple[float, ...] | None]:
+        return [k.confirm(state, p, cell, face, None) for p in poses]
+
+    free = answers(kin, a)
+    assert any(j is not None for j in free)
+    m = b.mark()
+    p, j = next((p, j) for p, j in zip(poses, free, strict=True) if j is not None)
+    base = kin_core.base_transform(p.cell, workspace.offset_index(p.offset), p.orientation, 0.4)
+    elbow = base[:3, :3] @ ARM.model.capsules(np.array(j))[1][1] + base[:3, 3]
+    b.move_module("M5", tuple(math.floor(v / 0.4 + 0.5) for v in elbow), 0)  # type: ignore[arg-type]
+    blocked = answers(kin, b)
+    assert blocked != free
+    assert blocked == answers(ArmKinematics(ARM, kin.model), b)
+    assert answers(kin, a) == free  # back to a: its own scene
+    b.undo_to(m)
+    assert answers(kin, b) == free
 
 
 def test_servicer_body_must_not_overlap_a_module(kin: ArmKinematics) -> None:

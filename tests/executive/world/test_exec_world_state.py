@@ -85,24 +85,40 @@ def test_undo_restores_everything() -> None:
     assert check_invariants(s) == []
 
 
-def test_occupied_in_box_agrees_with_occupancy_through_moves_and_undo() -> None:
-    s = parse_scenario(stack_scenario(40, 1)).state  # spans several blocks
+class _Copy:
+    """An OccupancyWatcher that keeps a plain copy: cell -> (module, rotation)."""
 
-    def brute(lo: tuple[int, int, int], hi: tuple[int, int, int]) -> list[tuple[object, str]]:
-        def inside(c: tuple[int, int, int]) -> bool:
-            return all(a <= x <= b for a, x, b in zip(lo, c, hi, strict=True))
+    def __init__(self) -> None:
+        self.cells: dict[tuple[int, int, int], tuple[str, int]] = {}
 
-        return sorted((c, m) for c, m in s.occupant.items() if inside(c))
+    def occupy(self, cell: tuple[int, int, int], module: str, rot: int) -> None:
+        self.cells[cell] = (module, rot)
 
-    boxes = [((-3, -1, -1), (5, 1, 1)), ((6, 0, 0), (17, 0, 0)), ((-40, -9, -9), (60, 9, 9))]
+    def vacate(self, cell: tuple[int, int, int]) -> None:
+        del self.cells[cell]
+
+
+def _truth(s: WorldState) -> dict[tuple[int, int, int], tuple[str, int]]:
+    return {c: (m, s.rot_of[m]) for c, m in s.occupant.items()}
+
+
+def test_a_watcher_stays_in_step_through_moves_turns_and_undo() -> None:
+    s = _stack()
+    early = _Copy()
+    s.watch(early)  # told of the modules already there
+    assert early.cells == _truth(s)
     m = s.mark()
-    s.move_module("M39", (-9, 3, -2), 0)  # into another block, below zero
-    s.move_module("M20", (20, 0, 1), 0)  # within its block
-    assert [s.occupied_in_box(lo, hi) for lo, hi in boxes] == [brute(lo, hi) for lo, hi in boxes]
-    assert s.occupied_in_box((-9, 3, -2), (-9, 3, -2)) == [((-9, 3, -2), "M39")]
+    s.move_module("M3", (-1, 0, 0), 5)
+    late = _Copy()
+    s.watch(late)
+    s.move_module("M2", (2, 0, 0), 7)  # turned where it stands
+    s.move_module("M3", (2, 1, 0), 9)
+    assert early.cells == late.cells == _truth(s)
     s.undo_to(m)
-    assert [s.occupied_in_box(lo, hi) for lo, hi in boxes] == [brute(lo, hi) for lo, hi in boxes]
-    assert sum(len(b) for b in s.blocks.values()) == len(s.occupant) == 40
+    assert early.cells == late.cells == _truth(s)
+    s.unwatch(late)
+    s.move_module("M3", (3, 3, 3), 0)
+    assert early.cells == _truth(s) != late.cells
 
 
 def test_unlock_refuses_to_leave_modules_floating() -> None:

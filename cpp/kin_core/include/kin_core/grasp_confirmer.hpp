@@ -8,11 +8,13 @@
 
 #include <Eigen/Geometry>
 #include <array>
+#include <map>
 #include <memory>
 #include <optional>
 #include <vector>
 
 #include "kin_core/arm_model.hpp"
+#include "kin_core/cell_occupancy.hpp"
 #include "kin_core/collision_scene.hpp"
 #include "kin_core/elbow_swivel_check.hpp"
 #include "kin_core/ik_solver_pos_lma_jl.hpp"
@@ -48,6 +50,27 @@ class GraspConfirmer {
   std::optional<Eigen::VectorXd> confirm(int kind, const Eigen::Vector3i& d, int face,
                                          const std::vector<SceneCell>& cells, int grasped_tag);
 
+  /// Tags of the boxes of `scene_near`: the module to grasp, the other modules. The cells in
+  /// front of payloads are tagged kNoTag.
+  static constexpr int kGraspedTag = 1;
+  static constexpr int kModuleTag = 0;
+
+  /// The scene around a servicer pose whose base cell is `base_cell`, relative to it (in
+  /// cell order): every module of `occupancy` whose centre lies within the arm's reach plus
+  /// a half cell diagonal of the base cell's centre, but `exclude`, is a box, tagged
+  /// kGraspedTag in `target_cell` (where the carried module goes, if that cell is empty)
+  /// and kModuleTag elsewhere; each of its payloads keeps the cell in front clear.
+  std::vector<SceneCell> scene_near(const CellOccupancy& occupancy, const Eigen::Vector3i& base_cell,
+                                    const Eigen::Vector3i& target_cell, int exclude = -1) const;
+
+  /// `confirm` for face `face` of the module at `target_cell` from a pose of kind `kind` at
+  /// `base_cell`, in `scene_near(occupancy, base_cell, target_cell, exclude)` (`exclude`: the
+  /// carried module, at the cell it came from). Answers are kept per problem (kind, target
+  /// relative to the base, face, scene), so the same problem anywhere costs a lookup.
+  std::optional<Eigen::VectorXd> confirm_near(const CellOccupancy& occupancy, int kind,
+                                              const Eigen::Vector3i& base_cell,
+                                              const Eigen::Vector3i& target_cell, int face, int exclude = -1);
+
   const WorkspaceModel& model() const { return *model_; }
 
  private:
@@ -60,6 +83,9 @@ class GraspConfirmer {
   CollisionScene scene_;       // refilled on every call: its tree, boxes and link shapes are kept
   std::vector<int> box_ids_;   // the boxes of the last call
   std::array<Eigen::Isometry3d, kPoseKinds> bases_;  // base frame of each kind at cell 0
+  double near_cells_ = 0.0;  // scene_near's radius, in cells
+  static constexpr std::size_t kAnswersKept = 1 << 16;  // then confirm_near starts afresh
+  std::map<std::vector<int>, std::optional<Eigen::VectorXd>> answers_;  // of confirm_near
 };
 
 }  // namespace kin_core

@@ -1,0 +1,50 @@
+#include "kin_core/cell_occupancy.hpp"
+
+#include <string>
+
+#include "kin_core/errors.hpp"
+
+namespace kin_core {
+namespace {
+
+CellOccupancy::Cell key(const Eigen::Vector3i& c) { return {c.x(), c.y(), c.z()}; }
+
+}  // namespace
+
+void CellOccupancy::occupy(const Eigen::Vector3i& cell, int id, unsigned payloads) {
+  if (id < 0) throw InputError("module id: expected 0 or more, got " + std::to_string(id));
+  if (payloads >= (1u << kFaceDirections)) {
+    throw InputError("payloads: expected direction bits 0..63, got " + std::to_string(payloads));
+  }
+  cells_[key(cell)] = Module{id, static_cast<std::uint8_t>(payloads)};
+}
+
+void CellOccupancy::vacate(const Eigen::Vector3i& cell) { cells_.erase(key(cell)); }
+
+const CellOccupancy::Module* CellOccupancy::at(const Eigen::Vector3i& cell) const {
+  const auto it = cells_.find(key(cell));
+  return it == cells_.end() ? nullptr : &it->second;
+}
+
+std::vector<std::pair<CellOccupancy::Cell, CellOccupancy::Module>> CellOccupancy::in_box(
+    const Eigen::Vector3i& lo, const Eigen::Vector3i& hi) const {
+  std::vector<std::pair<Cell, Module>> out;
+  // One ordered range per (x, y) row of the box; the search jumps over empty rows.
+  for (int x = lo.x(); x <= hi.x(); ++x) {
+    for (int y = lo.y(); y <= hi.y();) {
+      auto it = cells_.lower_bound({x, y, lo.z()});
+      if (it == cells_.end() || it->first[0] != x) break;
+      if (it->first[1] != y) {  // rows y .. it's row - 1 are empty: search that row from lo.z
+        y = it->first[1];
+        continue;
+      }
+      for (; it != cells_.end() && it->first[0] == x && it->first[1] == y && it->first[2] <= hi.z(); ++it) {
+        out.emplace_back(it->first, it->second);
+      }
+      ++y;
+    }
+  }
+  return out;
+}
+
+}  // namespace kin_core

@@ -1,0 +1,70 @@
+// CellOccupancy: in_box against a brute-force scan of random clients, through occupy and
+// vacate; bad input.
+#include <map>
+
+#include "check.hpp"
+#include "kin_core/cell_occupancy.hpp"
+
+using namespace kin_core;
+using Cell = CellOccupancy::Cell;
+
+static int pick(SplitMix64& rng, int lo, int hi) { return lo + static_cast<int>(rng.next() % (hi - lo + 1)); }
+
+static Eigen::Vector3i random_cell(SplitMix64& rng, int r) {
+  return {pick(rng, -r, r), pick(rng, -r, r), pick(rng, -r, r)};
+}
+
+TEST(in_box_is_every_occupied_cell_in_the_box_in_cell_order) {
+  SplitMix64 rng(7);
+  for (int round = 0; round < 200; ++round) {
+    CellOccupancy occ;
+    std::map<Cell, int> truth;
+    const int spread = pick(rng, 1, 12);
+    for (int i = 0; i < 80; ++i) {
+      const Eigen::Vector3i c = random_cell(rng, spread);
+      if (rng.next() % 4 == 0) {
+        occ.vacate(c);
+        truth.erase({c.x(), c.y(), c.z()});
+      } else {
+        occ.occupy(c, i, static_cast<unsigned>(i % 64));
+        truth[{c.x(), c.y(), c.z()}] = i;
+      }
+    }
+    CHECK(occ.size() == truth.size());
+    Eigen::Vector3i lo = random_cell(rng, spread + 2);
+    Eigen::Vector3i hi = lo + Eigen::Vector3i(pick(rng, 0, 9), pick(rng, 0, 9), pick(rng, 0, 9));
+    std::vector<std::pair<Cell, int>> want;
+    for (const auto& [c, id] : truth) {
+      if (c[0] >= lo.x() && c[0] <= hi.x() && c[1] >= lo.y() && c[1] <= hi.y() && c[2] >= lo.z() && c[2] <= hi.z()) {
+        want.emplace_back(c, id);
+      }
+    }
+    const auto got = occ.in_box(lo, hi);
+    CHECK(got.size() == want.size());
+    for (std::size_t i = 0; i < std::min(got.size(), want.size()); ++i) {
+      CHECK(got[i].first == want[i].first);
+      CHECK(got[i].second.id == want[i].second);
+      CHECK(got[i].second.payloads == want[i].second % 64);
+    }
+  }
+}
+
+TEST(at_and_replace) {
+  CellOccupancy occ;
+  occ.occupy({1, 2, 3}, 4, 0b100001);
+  CHECK(occ.at({1, 2, 3}) != nullptr && occ.at({1, 2, 3})->id == 4 && occ.at({1, 2, 3})->payloads == 0b100001);
+  occ.occupy({1, 2, 3}, 5, 0);
+  CHECK(occ.at({1, 2, 3})->id == 5 && occ.size() == 1);
+  occ.vacate({1, 2, 3});
+  occ.vacate({1, 2, 3});  // already empty: nothing happens
+  CHECK(occ.at({1, 2, 3}) == nullptr && occ.size() == 0);
+}
+
+TEST(bad_input_throws_and_changes_nothing) {
+  CellOccupancy occ;
+  CHECK_THROWS(occ.occupy({0, 0, 0}, -1, 0));
+  CHECK_THROWS(occ.occupy({0, 0, 0}, 1, 64));
+  CHECK(occ.size() == 0);
+}
+
+TEST_MAIN()
