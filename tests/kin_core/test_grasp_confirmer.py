@@ -150,3 +150,10 @@ def test_cell_occupancy_bad_input_is_a_clear_error() -> None:
     with pytest.raises(kin_core.InputError, match="module id"):
         occupancy.occupy((0, 0, 0), -2)
     assert len(occupancy) == 0 and occupancy.at((0, 0, 0)) is None
+    occupancy.occupy_all([[1, 2, 3], [4, 5, 6]], [0, 1], [0, 3])
+    assert occupancy.at((4, 5, 6)) == (1, 3) and len(occupancy) == 2
+    with pytest.raises(kin_core.InputError, match="payloads"):  # all or nothing
+        occupancy.occupy_all([[7, 7, 7], [8, 8, 8]], [2, 3], [0, 99])
+    with pytest.raises(kin_core.InputError, match="occupy_all"):
+        occupancy.occupy_all([[7, 7, 7]], [2, 3], [0, 0])
+    assert len(occupancy) == 2 and occupancy.at((7, 7, 7)) is None

@@ -34,6 +34,24 @@ void init_grasp_confirmer(py::module_& m) {
       .def(py::init<>())
       .def("occupy", &CellOccupancy::occupy, py::arg("cell"), py::arg("id"), py::arg("payloads") = 0u,
            "Puts module id (0 or more) in cell (3,), payload direction bits 0..63.")
+      .def(
+          "occupy_all",
+          [](CellOccupancy& o, const py::array_t<int, py::array::c_style | py::array::forcecast>& cells,
+             const py::array_t<int, py::array::c_style | py::array::forcecast>& ids,
+             const py::array_t<unsigned, py::array::c_style | py::array::forcecast>& payloads) {
+            const py::ssize_t n = ids.size();
+            if (cells.ndim() != 2 || cells.shape(0) != n || cells.shape(1) != 3 || payloads.size() != n) {
+              throw InputError("occupy_all: expected cells (N, 3), ids (N,) and payloads (N,)");
+            }
+            auto c = cells.unchecked<2>();
+            CellOccupancy filled = o;  // all or nothing
+            for (py::ssize_t i = 0; i < n; ++i) {
+              filled.occupy({c(i, 0), c(i, 1), c(i, 2)}, ids.data()[i], payloads.data()[i]);
+            }
+            o = std::move(filled);
+          },
+          py::arg("cells"), py::arg("ids"), py::arg("payloads"),
+          "occupy for each row: cells (N, 3), ids (N,), payload bits (N,); all or, on bad input, none.")
       .def("vacate", &CellOccupancy::vacate, py::arg("cell"), "Empties cell (3,).")
       .def(
           "at",

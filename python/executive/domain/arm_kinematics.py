@@ -17,6 +17,7 @@ from __future__ import annotations
 
 from collections.abc import Iterator, Sequence
 from functools import lru_cache
+from itertools import chain
 from pathlib import Path
 from typing import overload
 
@@ -133,8 +134,8 @@ class ArmKinematics:
         if mirror is None or mirror.state is not state:
             if mirror is not None:
                 mirror.state.unwatch(mirror)
-            mirror = self._mirror = _Mirror(state)
-            state.watch(mirror)
+            mirror = self._mirror = _Mirror(state)  # a copy of the occupancy now
+            state.watch(mirror)  # and of every change
         return mirror
 
     def servicer_fits(self, state: WorldState, pose: ServicerPose) -> bool:
@@ -209,6 +210,16 @@ class _Mirror:
         self.state = state
         self.occupancy = kin_core.CellOccupancy()
         self.ids = {m: i for i, m in enumerate(state.specs)}
+        n = len(state.occupant)
+        row = {m: i for i, m in enumerate(state.occupant.values())}
+        payloads = np.zeros(n, dtype=np.uint32)
+        for m in state.payload_modules:  # few: most modules have interfaces only
+            payloads[row[m]] = _payload_bits(state.specs[m].faces, state.rot_of[m])
+        self.occupancy.occupy_all(
+            np.fromiter(chain.from_iterable(state.occupant), np.int32, 3 * n).reshape(n, 3),
+            np.fromiter(map(self.ids.__getitem__, row), np.int32, n),
+            payloads,
+        )
 
     def occupy(self, cell: Cell, module: str, rot: int) -> None:
         bits = _payload_bits(self.state.specs[module].faces, rot)

@@ -342,10 +342,9 @@ class WorldState:
         self._log.append(undo)
 
     def watch(self, watcher: OccupancyWatcher) -> None:
-        """Tell `watcher` where every module stands now, and of every change from now on."""
+        """Tell `watcher` of every change from now on (it reads where modules stand now
+        from `occupant` and `rot_of` itself: one bulk copy, not a call per module)."""
         self._watchers.append(watcher)
-        for cell, m in self.occupant.items():
-            watcher.occupy(cell, m, self.rot_of[m])
 
     def unwatch(self, watcher: OccupancyWatcher) -> None:
         """Stop telling `watcher` (one that `watch` was given)."""

@@ -88,8 +88,8 @@ def test_undo_restores_everything() -> None:
 class _Copy:
     """An OccupancyWatcher that keeps a plain copy: cell -> (module, rotation)."""
 
-    def __init__(self) -> None:
-        self.cells: dict[tuple[int, int, int], tuple[str, int]] = {}
+    def __init__(self, s: WorldState) -> None:
+        self.cells = _truth(s)
 
     def occupy(self, cell: tuple[int, int, int], module: str, rot: int) -> None:
         self.cells[cell] = (module, rot)
@@ -104,12 +104,11 @@ def _truth(s: WorldState) -> dict[tuple[int, int, int], tuple[str, int]]:
 
 def test_a_watcher_stays_in_step_through_moves_turns_and_undo() -> None:
     s = _stack()
-    early = _Copy()
-    s.watch(early)  # told of the modules already there
-    assert early.cells == _truth(s)
+    early = _Copy(s)
+    s.watch(early)
     m = s.mark()
     s.move_module("M3", (-1, 0, 0), 5)
-    late = _Copy()
+    late = _Copy(s)
     s.watch(late)
     s.move_module("M2", (2, 0, 0), 7)  # turned where it stands
     s.move_module("M3", (2, 1, 0), 9)
