@@ -157,3 +157,48 @@ def test_cell_occupancy_bad_input_is_a_clear_error() -> None:
     with pytest.raises(kin_core.InputError, match="occupy_all"):
         occupancy.occupy_all([[7, 7, 7]], [2, 3], [0, 0])
     assert len(occupancy) == 2 and occupancy.at((7, 7, 7)) is None
+
+
+def test_the_servicer_body_fits_unless_a_module_overlaps_it(model: kin_core.WorkspaceModel) -> None:
+    confirmer = kin_core.GraspConfirmer(LWR.model, model)
+    body = LWR.model.description.servicer_body
+    for kind in (0, 13, 63):
+        cells = confirmer.body_cells(kind)
+        assert cells == sorted(cells) and len(cells) >= 1
+        occupancy = kin_core.CellOccupancy()
+        base = (3, -1, 2)
+        assert confirmer.body_fits(occupancy, kind, base)
+        # A module in every cell next to the body's cells, none in them: it still fits.
+        inside = {tuple(c) for c in cells}
+        for i, (x, y, z) in enumerate(cells):
+            for v in FACE_VECTORS:
+                n = (x + v[0], y + v[1], z + v[2])
+                if n not in inside:
+                    occupancy.occupy(tuple(b + c for b, c in zip(base, n, strict=True)), i)
+        assert confirmer.body_fits(occupancy, kind, base)
+        # A module where the body's centre is: it does not.
+        t = np.asarray(kin_core.base_transform((0, 0, 0), kind // 8, kind % 8, model.edge))
+        centre = t[:3, :3] @ np.asarray(body.center) + t[:3, 3]
+        cell = tuple(int(np.floor(v / model.edge + 0.5)) for v in centre)
+        assert cell in inside
+        occupancy.occupy(tuple(b + c for b, c in zip(base, cell, strict=True)), 99)
+        assert not confirmer.body_fits(occupancy, kind, base)
+
+
+def test_body_fits_agrees_with_fcl_cell_by_cell(model: kin_core.WorkspaceModel) -> None:
+    """A module in one body cell: body_fits is what FCL says of the body and that cube (the
+    body may fill a cell only in part)."""
+    confirmer = kin_core.GraspConfirmer(LWR.model, model)
+    edge = model.edge
+    answers = set()
+    for kind in (0, 21, 42):
+        base = np.asarray(kin_core.base_transform((0, 0, 0), kind // 8, kind % 8, edge))
+        for cell in confirmer.body_cells(kind):
+            occupancy = kin_core.CellOccupancy()
+            occupancy.occupy(cell, 0)
+            scene = kin_core.CollisionScene(LWR.model)
+            scene.add_box([edge * v for v in cell], [edge] * 3, 0)
+            want = not scene.body_collides(base)
+            assert confirmer.body_fits(occupancy, kind, (0, 0, 0)) == want
+            answers.add(want)
+    assert answers == {True, False}  # both kinds of cell occur

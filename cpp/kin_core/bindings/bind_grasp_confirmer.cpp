@@ -101,6 +101,23 @@ void init_grasp_confirmer(py::module_& m) {
           "confirm for face 0..5 of the module at target_cell (3,) from pose kind 0..63 at base_cell (3,), "
           "in the scene of occupancy near the base (module exclude left out); kept per problem.")
       .def(
+          "body_fits",
+          [](LockedGraspConfirmer& s, const CellOccupancy& occupancy, int kind, const Eigen::Vector3i& base_cell) {
+            std::lock_guard<std::mutex> lock(s.mutex);
+            return s.confirmer.body_fits(occupancy, kind, base_cell);
+          },
+          py::arg("occupancy"), py::arg("kind"), py::arg("base_cell"),
+          "True when the servicer body of pose kind 0..63 at base_cell (3,) overlaps no module of occupancy.")
+      .def(
+          "body_cells",
+          [](const LockedGraspConfirmer& s, int kind) {
+            std::vector<std::array<int, 3>> rows;
+            for (const Eigen::Vector3i& c : s.confirmer.body_cells(kind)) rows.push_back({c.x(), c.y(), c.z()});
+            return rows;
+          },
+          py::arg("kind"),
+          "Cells (relative to the base cell) that the servicer body of pose kind 0..63 reaches into, in cell order.")
+      .def(
           "scene_near",
           [](const LockedGraspConfirmer& s, const CellOccupancy& occupancy, const Eigen::Vector3i& base_cell,
              const Eigen::Vector3i& target_cell, int exclude) {

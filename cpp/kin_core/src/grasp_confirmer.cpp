@@ -1,6 +1,7 @@
 #include "kin_core/grasp_confirmer.hpp"
 
 #include <cmath>
+#include <limits>
 
 #include "kin_core/errors.hpp"
 
@@ -13,6 +14,27 @@ Eigen::Isometry3d with_roll_of(const Eigen::Isometry3d& target, const Eigen::Iso
   const Eigen::Vector3d x = reached.linear().col(0);
   const double roll = std::atan2(x.dot(target.linear().col(1)), x.dot(target.linear().col(0)));
   return target * Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitZ());
+}
+
+// Cells (of edge `edge`, cell c centred at edge * c) that the box `body` (base frame) mounted
+// at `base` touches: those its axis-aligned bounds in the client frame reach into.
+std::vector<Eigen::Vector3i> cells_touched(const BoxDescription& body, const Eigen::Isometry3d& base,
+                                           double edge) {
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
+  Eigen::Vector3d hi = -lo;
+  for (int corner = 0; corner < 8; ++corner) {
+    const Eigen::Vector3d sign((corner & 4) ? 1 : -1, (corner & 2) ? 1 : -1, (corner & 1) ? 1 : -1);
+    const Eigen::Vector3d p = base * (body.center + 0.5 * sign.cwiseProduct(body.size));
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  const Eigen::Vector3i a = (lo / edge).array().unaryExpr([](double v) { return std::floor(v + 0.5); }).cast<int>();
+  const Eigen::Vector3i b = (hi / edge).array().unaryExpr([](double v) { return std::floor(v + 0.5); }).cast<int>();
+  std::vector<Eigen::Vector3i> out;
+  for (int i = a.x(); i <= b.x(); ++i)
+    for (int j = a.y(); j <= b.y(); ++j)
+      for (int k = a.z(); k <= b.z(); ++k) out.emplace_back(i, j, k);
+  return out;
 }
 
 }  // namespace
@@ -36,8 +58,9 @@ GraspConfirmer::GraspConfirmer(std::shared_ptr<const ArmModel> arm, std::shared_
       // half a cube's diagonal; the base lies anywhere in its cell (half a cell more).
       near_cells_(arm_->reach() / model_->edge() + std::sqrt(3.0) / 2 + 0.5) {
   for (int kind = 0; kind < kPoseKinds; ++kind) {
-    bases_[static_cast<std::size_t>(kind)] =
-        base_transform(ServicerPose{{0, 0, 0}, kind / kOrientations, kind % kOrientations}, model_->edge());
+    const auto k = static_cast<std::size_t>(kind);
+    bases_[k] = base_transform(ServicerPose{{0, 0, 0}, kind / kOrientations, kind % kOrientations}, model_->edge());
+    body_cells_[k] = cells_touched(arm_->description().servicer_body, bases_[k], model_->edge());
   }
 }
 
@@ -78,6 +101,21 @@ std::optional<Eigen::VectorXd> GraspConfirmer::confirm(int kind, const Eigen::Ve
   const IkResult r = solve_in_scene(solver_, swivel_, scene_, base, target, seed, grasped_tag);
   if (!r.success) return std::nullopt;
   return r.q;
+}
+
+const std::vector<Eigen::Vector3i>& GraspConfirmer::body_cells(int kind) const {
+  if (kind < 0 || kind >= kPoseKinds) throw InputError("kind: expected 0..63, got " + std::to_string(kind));
+  return body_cells_[static_cast<std::size_t>(kind)];
+}
+
+bool GraspConfirmer::body_fits(const CellOccupancy& occupancy, int kind, const Eigen::Vector3i& base_cell) {
+  std::vector<SceneCell> overlapped;
+  for (const Eigen::Vector3i& d : body_cells(kind)) {
+    if (occupancy.at(base_cell + d) != nullptr) overlapped.push_back({d, kModuleTag});
+  }
+  if (overlapped.empty()) return true;
+  fill_scene(overlapped);
+  return !scene_.body_collides(bases_[static_cast<std::size_t>(kind)]);
 }
 
 std::vector<SceneCell> GraspConfirmer::scene_near(const CellOccupancy& occupancy, const Eigen::Vector3i& base_cell,

@@ -33,7 +33,6 @@ from kin_core import workspace
 from kin_core.workspace import offset_index, offset_vector
 
 Target = tuple[Cell, Face]
-OTHER_TAG = 0
 _NO_ROWS: NDArray[np.int32] = np.zeros((0, 5), dtype=np.int32)
 
 
@@ -58,13 +57,9 @@ class ArmKinematics:
         options = kin_core.IkOptions()
         options.max_restarts = scene_restarts
         self.confirmer = kin_core.GraspConfirmer(self.arm, model, options)
-        body = self.arm.description.servicer_body
-        self._body = (*body.center, *(0.5 * np.asarray(body.size, dtype=float)).tolist())
-        self._fits: dict[tuple[object, ...], bool] = {}
         self._reach: dict[tuple[object, ...], bool] = {}
         self._relative: dict[tuple[Target, ...], _Answer] = {}
         self._mirror: _Mirror | None = None
-        self._body_at: dict[ServicerPose, tuple[Cell, ...]] = {}
 
     # -- the workspace model -------------------------------------------------------------
     def poses_reaching(self, targets: Sequence[Target]) -> Sequence[ServicerPose]:
@@ -140,29 +135,14 @@ class ArmKinematics:
 
     def servicer_fits(self, state: WorldState, pose: ServicerPose) -> bool:
         """The servicer body at `pose` overlaps no module."""
-        cells = self._body_at.get(pose)
-        if cells is None:
-            cells = self._body_at[pose] = tuple(self.body_cells(pose))
-        occupant = state.occupant
-        occupied = tuple((c, occupant[c]) for c in cells if c in occupant)
-        if not occupied:
-            return True
-        key = (pose, occupied)
-        if key not in self._fits:
-            scene = kin_core.CollisionScene(self.arm)
-            for c, _ in occupied:
-                scene.add_box(self._centre(c), [self.edge] * 3, OTHER_TAG)
-            self._fits[key] = not scene.body_collides(_base(pose, self.edge))
-        return self._fits[key]
-
-    def _centre(self, cell: Cell) -> list[float]:
-        return [self.edge * cell[0], self.edge * cell[1], self.edge * cell[2]]
+        kind = 8 * offset_index(pose.offset) + pose.orientation
+        return self.confirmer.body_fits(self._mirror_of(state).occupancy, kind, pose.cell)
 
     def body_cells(self, pose: ServicerPose) -> list[Cell]:
         """Cells whose cube the servicer body's bounding box touches, in cell order (what
         `servicer_fits` checks; plan validators ask it too)."""
         c = pose.cell
-        offsets = _body_offsets(self._body, self.edge, pose.offset, pose.orientation)
+        offsets = self.confirmer.body_cells(8 * offset_index(pose.offset) + pose.orientation)
         return [(c[0] + i, c[1] + j, c[2] + k) for i, j, k in offsets]
 
 
@@ -179,27 +159,6 @@ def _face_boxes(model: kin_core.WorkspaceModel) -> tuple[tuple[Cell, Cell], ...]
         lo, hi = rows[:, :3].min(axis=0).tolist(), rows[:, :3].max(axis=0).tolist()
         out.append(((lo[0], lo[1], lo[2]), (hi[0], hi[1], hi[2])))
     return tuple(out)
-
-
-@lru_cache(maxsize=1024)
-def _body_offsets(
-    body: tuple[float, ...], edge: float, offset: Cell, orientation: int
-) -> tuple[Cell, ...]:
-    """Cells (relative to the pose's cell) whose cube the bounding box of the servicer body
-    (`body` = centre and half size, base frame) touches, in cell order: a fact of the arm
-    and the pose class alone, so shared by every ArmKinematics."""
-    base = _base(ServicerPose((0, 0, 0), offset, orientation), edge)
-    signs = [[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]
-    corners = np.array(signs, dtype=float) * np.array(body[3:]) + np.array(body[:3])
-    world = corners @ base[:3, :3].T + base[:3, 3]
-    lo = np.floor(world.min(axis=0) / edge + 0.5).astype(int).tolist()
-    hi = np.floor(world.max(axis=0) / edge + 0.5).astype(int).tolist()
-    return tuple(
-        (i, j, k)
-        for i in range(lo[0], hi[0] + 1)
-        for j in range(lo[1], hi[1] + 1)
-        for k in range(lo[2], hi[2] + 1)
-    )
 
 
 class _Mirror:
@@ -313,17 +272,6 @@ _OFFSETS: tuple[Cell, ...] = tuple(offset_vector(o) for o in range(8))
 
 def _pose(cell: Cell, offset: int, orientation: int) -> ServicerPose:
     return ServicerPose.trusted(cell, _OFFSETS[offset], orientation)
-
-
-@lru_cache(maxsize=65536)
-def _base_cached(pose: ServicerPose, edge: float) -> bytes:
-    m = kin_core.base_transform(pose.cell, offset_index(pose.offset), pose.orientation, edge)
-    return m.tobytes()
-
-
-def _base(pose: ServicerPose, edge: float) -> NDArray[np.float64]:
-    """The arm base frame (4, 4) of `pose` in the client frame."""
-    return np.frombuffer(_base_cached(pose, edge)).reshape(4, 4)
 
 
 DEFAULT_ARM = Path(__file__).resolve().parents[3] / "data" / "arms" / "lwr4.yaml"

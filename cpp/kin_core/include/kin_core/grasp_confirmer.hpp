@@ -71,6 +71,14 @@ class GraspConfirmer {
                                               const Eigen::Vector3i& base_cell,
                                               const Eigen::Vector3i& target_cell, int face, int exclude = -1);
 
+  /// Cells (relative to the base cell) whose cube the bounding box of the servicer body of a
+  /// pose of kind `kind` touches, in cell order: where a module may overlap the body.
+  const std::vector<Eigen::Vector3i>& body_cells(int kind) const;
+
+  /// True when the servicer body of a pose of kind `kind` at `base_cell` overlaps no module
+  /// of `occupancy` (FCL, only if a module stands in one of its `body_cells`).
+  bool body_fits(const CellOccupancy& occupancy, int kind, const Eigen::Vector3i& base_cell);
+
   const WorkspaceModel& model() const { return *model_; }
 
  private:
@@ -83,6 +91,7 @@ class GraspConfirmer {
   CollisionScene scene_;       // refilled on every call: its tree, boxes and link shapes are kept
   std::vector<int> box_ids_;   // the boxes of the last call
   std::array<Eigen::Isometry3d, kPoseKinds> bases_;  // base frame of each kind at cell 0
+  std::array<std::vector<Eigen::Vector3i>, kPoseKinds> body_cells_;
   double near_cells_ = 0.0;  // scene_near's radius, in cells
   static constexpr std::size_t kAnswersKept = 1 << 16;  // then confirm_near starts afresh
   std::map<std::vector<int>, std::optional<Eigen::VectorXd>> answers_;  // of confirm_near
