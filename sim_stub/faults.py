@@ -14,8 +14,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
-
+from executive.scenario.loader import read_yaml
 from msgs import ReplyCode
 from msgs.validate import FACES
 
@@ -138,13 +137,7 @@ def parse_faults(doc: Any, where: str = "faults") -> FaultPlan:
 
 def load_faults(path: str | Path) -> FaultPlan:
     """Read a fault script (YAML, see sim_stub/README.md)."""
-    try:
-        doc = yaml.safe_load(Path(path).read_text(encoding="utf-8"))
-    except OSError as e:
-        raise FaultError(f"{path}: cannot read: {e.strerror or e}") from None
-    except yaml.YAMLError as e:
-        raise FaultError(f"{path}: not valid YAML: {e}") from None
-    return parse_faults(doc, str(path))
+    return parse_faults(read_yaml(path, FaultError), str(path))
 
 
 def add_fault_arguments(parser: argparse.ArgumentParser) -> None:

@@ -35,7 +35,7 @@ from pathlib import Path
 from types import FrameType
 from typing import Any
 
-import yaml
+from executive.scenario.loader import read_yaml
 
 POLL = 0.02
 """Seconds between schedule checks: how late a window edge can cut or restore the link."""
@@ -102,13 +102,7 @@ def parse_schedule(doc: Any, where: str = "schedule") -> Schedule:
 
 def load_schedule(path: str | Path) -> Schedule:
     """Read a schedule YAML file."""
-    try:
-        doc = yaml.safe_load(Path(path).read_text(encoding="utf-8"))
-    except OSError as e:
-        raise ScheduleError(f"{path}: cannot read: {e.strerror or e}") from None
-    except yaml.YAMLError as e:
-        raise ScheduleError(f"{path}: not valid YAML: {e}") from None
-    return parse_schedule(doc, str(path))
+    return parse_schedule(read_yaml(path, ScheduleError), str(path))
 
 
 def _reset(sock: socket.socket) -> None:

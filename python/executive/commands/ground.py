@@ -8,12 +8,12 @@ import time
 import uuid
 from pathlib import Path
 
-import yaml
 import zenoh
 
 import msgs
 from executive.domain.steps import op_name
 from executive.exit_codes import ExitCode
+from executive.scenario.loader import read_yaml
 from msgs import keys
 from msgs.session import add_session_arguments, config_from_args, namespace_from_args
 
@@ -61,12 +61,7 @@ def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) 
 
 def load_goal(path: Path, goal_id: str) -> msgs.Goal:
     """A Goal telecommand from a YAML file (`goal:` list, as in a scenario); names the entry."""
-    try:
-        raw = yaml.safe_load(path.read_text())
-    except OSError as e:
-        raise ValueError(f"{path}: cannot read: {e.strerror}") from e
-    except yaml.YAMLError as e:
-        raise ValueError(f"{path}: not valid YAML: {e}") from e
+    raw = read_yaml(path, ValueError)
     items = raw.get("goal") if isinstance(raw, dict) else raw
     if not isinstance(items, list) or not items:
         raise ValueError(f"{path}: goal: expected a non-empty list of placements")

@@ -50,18 +50,23 @@ class _Ctx:
         return ScenarioError(f"{self.path}: {where}: {msg}")
 
 
-def load_scenario(path: str | Path) -> Scenario:
-    """Read and validate the YAML scenario at `path`."""
-    p = str(path)
+def read_yaml(path: str | Path, error: type[Exception]) -> Any:
+    """The parsed YAML document at `path`; an `error` naming the file if it cannot be read
+    or parsed (what every input file of oos goes through: scenarios, goals, fault scripts,
+    link schedules)."""
     try:
         text = Path(path).read_text(encoding="utf-8")
     except OSError as e:
-        raise ScenarioError(f"{p}: cannot read: {e.strerror or e}") from None
+        raise error(f"{path}: cannot read: {e.strerror or e}") from None
     try:
-        doc = yaml.safe_load(text)
+        return yaml.safe_load(text)
     except yaml.YAMLError as e:
-        raise ScenarioError(f"{p}: not valid YAML: {e}") from None
-    return parse_scenario(doc, p)
+        raise error(f"{path}: not valid YAML: {e}") from None
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Read and validate the YAML scenario at `path`."""
+    return parse_scenario(read_yaml(path, ScenarioError), str(path))
 
 
 def _cell(ctx: _Ctx, entry: str, field: str, v: Any) -> Cell:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -16,6 +17,8 @@ from executive.scenario import (
     stack_scenario,
     write_scenario,
 )
+from sim_stub.faults import FaultError, load_faults
+from sim_stub.link import ScheduleError, load_schedule
 
 
 def _doc() -> dict[str, Any]:
@@ -100,13 +103,32 @@ def test_two_goals_in_one_cell_are_refused() -> None:
         parse_scenario(doc, "x.yaml")
 
 
-def test_unreadable_and_non_yaml_files(tmp_path: Path) -> None:
-    with pytest.raises(ScenarioError, match="cannot read"):
-        load_scenario(tmp_path / "missing.yaml")
+def _goal_file(path: Path) -> object:
+    from executive.commands.ground import load_goal
+
+    return load_goal(path, "g1")
+
+
+@pytest.mark.parametrize(
+    ("load", "error"),
+    [
+        (load_scenario, ScenarioError),
+        (_goal_file, ValueError),
+        (load_faults, FaultError),
+        (load_schedule, ScheduleError),
+    ],
+)
+def test_unreadable_and_non_yaml_files(
+    tmp_path: Path, load: Callable[[Path], object], error: type[Exception]
+) -> None:
+    """Every input file of oos: a missing or broken one is an error naming the file."""
+    missing = tmp_path / "missing.yaml"
+    with pytest.raises(error, match=f"{missing}: cannot read"):
+        load(missing)
     p = tmp_path / "broken.yaml"
     p.write_text("modules: [\n", encoding="utf-8")
-    with pytest.raises(ScenarioError, match="not valid YAML"):
-        load_scenario(p)
+    with pytest.raises(error, match=f"{p}: not valid YAML"):
+        load(p)
 
 
 @pytest.mark.parametrize(
