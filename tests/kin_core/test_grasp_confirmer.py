@@ -143,7 +143,7 @@ def test_confirm_near_is_confirm_in_that_scene_and_keeps_its_answers(
             np.testing.assert_array_equal(a, b)
 
 
-def test_cell_occupancy_bad_input_is_a_clear_error() -> None:
+def test_cell_occupancy_bad_input_is_a_clear_error(model: kin_core.WorkspaceModel) -> None:
     occupancy = kin_core.CellOccupancy()
     with pytest.raises(kin_core.InputError, match="payloads"):
         occupancy.occupy((0, 0, 0), 1, 64)
@@ -156,7 +156,14 @@ def test_cell_occupancy_bad_input_is_a_clear_error() -> None:
         occupancy.occupy_all([[7, 7, 7], [8, 8, 8]], [2, 3], [0, 99])
     with pytest.raises(kin_core.InputError, match="occupy_all"):
         occupancy.occupy_all([[7, 7, 7]], [2, 3], [0, 0])
+    with pytest.raises(kin_core.InputError, match="integer"):  # not truncated
+        occupancy.occupy_all(np.array([[7.5, 7, 7]]), [2], [0])
+    with pytest.raises(kin_core.InputError, match=r"cells\[1\]: coordinates"):
+        occupancy.occupy_all([[7, 7, 7], [2**40, 0, 0]], [2, 3], [0, 0])
     assert len(occupancy) == 2 and occupancy.at((7, 7, 7)) is None
+    confirmer = kin_core.GraspConfirmer(LWR.model, model)
+    with pytest.raises(kin_core.InputError, match="base_cell"):
+        confirmer.confirm_near(occupancy, 0, (2**31 - 1, 0, 0), (0, 0, 0), 0)
 
 
 def test_the_servicer_body_fits_unless_a_module_overlaps_it(model: kin_core.WorkspaceModel) -> None:

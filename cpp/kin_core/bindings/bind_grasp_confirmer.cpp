@@ -1,5 +1,7 @@
 #include <array>
+#include <climits>
 #include <mutex>
+#include <string>
 
 #include "bindings.hpp"
 #include "kin_core/grasp_confirmer.hpp"
@@ -36,22 +38,47 @@ void init_grasp_confirmer(py::module_& m) {
            "Puts module id (0 or more) in cell (3,), payload direction bits 0..63.")
       .def(
           "occupy_all",
-          [](CellOccupancy& o, const py::array_t<int, py::array::c_style | py::array::forcecast>& cells,
-             const py::array_t<int, py::array::c_style | py::array::forcecast>& ids,
-             const py::array_t<unsigned, py::array::c_style | py::array::forcecast>& payloads) {
-            const py::ssize_t n = ids.size();
-            if (cells.ndim() != 2 || cells.shape(0) != n || cells.shape(1) != 3 || payloads.size() != n) {
-              throw InputError("occupy_all: expected cells (N, 3), ids (N,) and payloads (N,)");
+          [](CellOccupancy& o, const py::object& cells_in, const py::object& ids_in, const py::object& payloads_in) {
+            const py::array cells = py::array::ensure(cells_in);
+            const py::array ids = py::array::ensure(ids_in);
+            const py::array payloads = py::array::ensure(payloads_in);
+            const auto integer = [](const py::array& a) {
+              return a && (a.dtype().kind() == 'i' || a.dtype().kind() == 'u');
+            };
+            if (!integer(cells) || !integer(ids) || !integer(payloads)) {
+              throw InputError("occupy_all: expected integer arrays cells (N, 3), ids (N,) and payloads (N,)");
             }
-            auto c = cells.unchecked<2>();
-            CellOccupancy filled = o;  // all or nothing
+            const auto n = static_cast<py::ssize_t>(ids.size());
+            if (cells.ndim() != 2 || cells.shape(0) != n || cells.shape(1) != 3 || ids.ndim() != 1 ||
+                payloads.ndim() != 1 || payloads.size() != n) {
+              throw InputError("occupy_all: expected integer arrays cells (N, 3), ids (N,) and payloads (N,)");
+            }
+            using Ints = py::array_t<long long, py::array::c_style | py::array::forcecast>;
+            const Ints cells64 = Ints::ensure(cells), ids64 = Ints::ensure(ids), payloads64 = Ints::ensure(payloads);
+            const auto c = cells64.unchecked<2>();
+            const auto id = ids64.unchecked<1>();
+            const auto bits = payloads64.unchecked<1>();
+            const long long limit = CellOccupancy::kMaxCoordinate;
+            for (py::ssize_t i = 0; i < n; ++i) {  // every row checked before any is stored
+              const std::string row = "[" + std::to_string(i) + "]";
+              for (int k = 0; k < 3; ++k) {
+                if (c(i, k) < -limit || c(i, k) > limit) {
+                  throw InputError("occupy_all: cells" + row + ": coordinates beyond +-" + std::to_string(limit));
+                }
+              }
+              if (id(i) < 0 || id(i) > INT_MAX) throw InputError("occupy_all: ids" + row + ": expected 0 or more");
+              if (bits(i) < 0 || bits(i) >= (1 << kFaces)) {
+                throw InputError("occupy_all: payloads" + row + ": expected direction bits 0..63");
+              }
+            }
             for (py::ssize_t i = 0; i < n; ++i) {
-              filled.occupy({c(i, 0), c(i, 1), c(i, 2)}, ids.data()[i], payloads.data()[i]);
+              o.occupy({static_cast<int>(c(i, 0)), static_cast<int>(c(i, 1)), static_cast<int>(c(i, 2))},
+                       static_cast<int>(id(i)), static_cast<unsigned>(bits(i)));
             }
-            o = std::move(filled);
           },
           py::arg("cells"), py::arg("ids"), py::arg("payloads"),
-          "occupy for each row: cells (N, 3), ids (N,), payload bits (N,); all or, on bad input, none.")
+          "occupy for each row: integer arrays cells (N, 3), ids (N,), payload bits (N,); all or, on bad "
+          "input, none.")
       .def("vacate", &CellOccupancy::vacate, py::arg("cell"), "Empties cell (3,).")
       .def(
           "at",
@@ -88,11 +115,13 @@ void init_grasp_confirmer(py::module_& m) {
           "confirm_near",
           [](LockedGraspConfirmer& s, const CellOccupancy& occupancy, int kind, const Eigen::Vector3i& base_cell,
              const Eigen::Vector3i& target_cell, int face, int exclude) -> py::object {
+            // The occupancy is read with the GIL held (Python code may change it); IK runs without.
+            const std::vector<SceneCell> cells = s.confirmer.scene_near(occupancy, base_cell, target_cell, exclude);
             std::optional<Eigen::VectorXd> q;
             {
               py::gil_scoped_release release;
               std::lock_guard<std::mutex> lock(s.mutex);
-              q = s.confirmer.confirm_near(occupancy, kind, base_cell, target_cell, face, exclude);
+              q = s.confirmer.confirm_memoised(kind, target_cell - base_cell, face, cells);
             }
             return joints_or_none(q);
           },
@@ -103,6 +132,7 @@ void init_grasp_confirmer(py::module_& m) {
       .def(
           "body_fits",
           [](LockedGraspConfirmer& s, const CellOccupancy& occupancy, int kind, const Eigen::Vector3i& base_cell) {
+            // Microseconds (FCL only when a module stands in a body cell): the GIL stays held.
             std::lock_guard<std::mutex> lock(s.mutex);
             return s.confirmer.body_fits(occupancy, kind, base_cell);
           },

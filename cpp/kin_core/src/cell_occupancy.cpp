@@ -11,11 +11,18 @@ CellOccupancy::Cell key(const Eigen::Vector3i& c) { return {c.x(), c.y(), c.z()}
 
 }  // namespace
 
-void CellOccupancy::occupy(const Eigen::Vector3i& cell, int id, unsigned payloads) {
+void CellOccupancy::check(const Eigen::Vector3i& cell, int id, unsigned payloads) {
+  if ((cell.array().abs() > kMaxCoordinate).any()) {
+    throw InputError("cell: coordinates beyond +-" + std::to_string(kMaxCoordinate));
+  }
   if (id < 0) throw InputError("module id: expected 0 or more, got " + std::to_string(id));
-  if (payloads >= (1u << kFaceDirections)) {
+  if (payloads >= (1u << kFaces)) {
     throw InputError("payloads: expected direction bits 0..63, got " + std::to_string(payloads));
   }
+}
+
+void CellOccupancy::occupy(const Eigen::Vector3i& cell, int id, unsigned payloads) {
+  check(cell, id, payloads);
   cells_[key(cell)] = Module{id, static_cast<std::uint8_t>(payloads)};
 }
 
@@ -29,16 +36,19 @@ const CellOccupancy::Module* CellOccupancy::at(const Eigen::Vector3i& cell) cons
 std::vector<std::pair<CellOccupancy::Cell, CellOccupancy::Module>> CellOccupancy::in_box(
     const Eigen::Vector3i& lo, const Eigen::Vector3i& hi) const {
   std::vector<std::pair<Cell, Module>> out;
+  // Only occupied cells can be found: clamp the box to where they may be (no overflow below).
+  const Eigen::Vector3i a = lo.cwiseMax(-kMaxCoordinate);
+  const Eigen::Vector3i b = hi.cwiseMin(kMaxCoordinate);
   // One ordered range per (x, y) row of the box; the search jumps over empty rows.
-  for (int x = lo.x(); x <= hi.x(); ++x) {
-    for (int y = lo.y(); y <= hi.y();) {
-      auto it = cells_.lower_bound({x, y, lo.z()});
+  for (int x = a.x(); x <= b.x(); ++x) {
+    for (int y = a.y(); y <= b.y();) {
+      auto it = cells_.lower_bound({x, y, a.z()});
       if (it == cells_.end() || it->first[0] != x) break;
-      if (it->first[1] != y) {  // rows y .. it's row - 1 are empty: search that row from lo.z
+      if (it->first[1] != y) {  // rows y .. it's row - 1 are empty: search that row from a.z
         y = it->first[1];
         continue;
       }
-      for (; it != cells_.end() && it->first[0] == x && it->first[1] == y && it->first[2] <= hi.z(); ++it) {
+      for (; it != cells_.end() && it->first[0] == x && it->first[1] == y && it->first[2] <= b.z(); ++it) {
         out.emplace_back(it->first, it->second);
       }
       ++y;

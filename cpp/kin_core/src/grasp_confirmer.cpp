@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <limits>
+#include <string>
 
 #include "kin_core/errors.hpp"
 
@@ -14,6 +15,13 @@ Eigen::Isometry3d with_roll_of(const Eigen::Isometry3d& target, const Eigen::Iso
   const Eigen::Vector3d x = reached.linear().col(0);
   const double roll = std::atan2(x.dot(target.linear().col(1)), x.dot(target.linear().col(0)));
   return target * Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitZ());
+}
+
+// Cells far beyond any client would overflow the boxes around them.
+void check_cell(const Eigen::Vector3i& cell, const char* what) {
+  if ((cell.array().abs() > CellOccupancy::kMaxCoordinate).any()) {
+    throw InputError(std::string(what) + ": coordinates beyond +-" + std::to_string(CellOccupancy::kMaxCoordinate));
+  }
 }
 
 // Cells (of edge `edge`, cell c centred at edge * c) that the box `body` (base frame) mounted
@@ -109,6 +117,7 @@ const std::vector<Eigen::Vector3i>& GraspConfirmer::body_cells(int kind) const {
 }
 
 bool GraspConfirmer::body_fits(const CellOccupancy& occupancy, int kind, const Eigen::Vector3i& base_cell) {
+  check_cell(base_cell, "base_cell");
   std::vector<SceneCell> overlapped;
   for (const Eigen::Vector3i& d : body_cells(kind)) {
     if (occupancy.at(base_cell + d) != nullptr) overlapped.push_back({d, kModuleTag});
@@ -120,6 +129,8 @@ bool GraspConfirmer::body_fits(const CellOccupancy& occupancy, int kind, const E
 
 std::vector<SceneCell> GraspConfirmer::scene_near(const CellOccupancy& occupancy, const Eigen::Vector3i& base_cell,
                                                   const Eigen::Vector3i& target_cell, int exclude) const {
+  check_cell(base_cell, "base_cell");
+  check_cell(target_cell, "target_cell");
   const int n = static_cast<int>(std::ceil(near_cells_));
   const double r2 = near_cells_ * near_cells_;
   const Eigen::Vector3i target = target_cell - base_cell;
@@ -131,7 +142,7 @@ std::vector<SceneCell> GraspConfirmer::scene_near(const CellOccupancy& occupancy
     const bool grasped = d == target;
     target_taken = target_taken || grasped;
     out.push_back({d, grasped ? kGraspedTag : kModuleTag});
-    for (int w = 0; w < kFaceDirections; ++w) {
+    for (int w = 0; w < kFaces; ++w) {
       if (module.payloads & (1u << w)) out.push_back({d + face_direction(w), kNoTag});
     }
   }
@@ -143,8 +154,12 @@ std::optional<Eigen::VectorXd> GraspConfirmer::confirm_near(const CellOccupancy&
                                                             const Eigen::Vector3i& base_cell,
                                                             const Eigen::Vector3i& target_cell, int face,
                                                             int exclude) {
-  const std::vector<SceneCell> cells = scene_near(occupancy, base_cell, target_cell, exclude);
-  const Eigen::Vector3i d = target_cell - base_cell;
+  const std::vector<SceneCell> cells = scene_near(occupancy, base_cell, target_cell, exclude);  // checks the cells
+  return confirm_memoised(kind, target_cell - base_cell, face, cells);
+}
+
+std::optional<Eigen::VectorXd> GraspConfirmer::confirm_memoised(int kind, const Eigen::Vector3i& d, int face,
+                                                                const std::vector<SceneCell>& cells) {
   std::vector<int> problem{kind, d.x(), d.y(), d.z(), face};
   problem.reserve(problem.size() + 4 * cells.size());
   for (const SceneCell& c : cells) problem.insert(problem.end(), {c.cell.x(), c.cell.y(), c.cell.z(), c.tag});

@@ -1,5 +1,6 @@
 // CellOccupancy: in_box against a brute-force scan of random clients, through occupy and
 // vacate; bad input.
+#include <limits>
 #include <map>
 
 #include "check.hpp"
@@ -60,10 +61,22 @@ TEST(at_and_replace) {
   CHECK(occ.at({1, 2, 3}) == nullptr && occ.size() == 0);
 }
 
+TEST(inverted_and_far_boxes_are_empty_and_safe) {
+  CellOccupancy occ;
+  occ.occupy({0, 0, 0}, 1, 0);
+  occ.occupy({CellOccupancy::kMaxCoordinate, 0, 0}, 2, 0);
+  CHECK(occ.in_box({1, 0, 0}, {0, 0, 0}).empty());
+  CHECK(occ.in_box({0, 1, 0}, {0, 0, 0}).empty());
+  const int big = std::numeric_limits<int>::max();
+  const auto all = occ.in_box({-big, -big, -big}, {big, big, big});  // no overflow: clamped
+  CHECK(all.size() == 2 && all[1].second.id == 2);
+}
+
 TEST(bad_input_throws_and_changes_nothing) {
   CellOccupancy occ;
   CHECK_THROWS(occ.occupy({0, 0, 0}, -1, 0));
   CHECK_THROWS(occ.occupy({0, 0, 0}, 1, 64));
+  CHECK_THROWS(occ.occupy({CellOccupancy::kMaxCoordinate + 1, 0, 0}, 1, 0));
   CHECK(occ.size() == 0);
 }
 

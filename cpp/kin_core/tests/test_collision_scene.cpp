@@ -1,4 +1,6 @@
 // CollisionScene: true and false cases with known geometry, ignore tags, distance, body.
+#include <cmath>
+
 #include "check.hpp"
 #include "kin_core/collision_scene.hpp"
 
@@ -56,6 +58,7 @@ TEST(moving_boxes_together_moves_and_retags_them_all_or_none) {
   CHECK(s.is_collision_free(kBase, kUp));
   // One bad entry: nothing moves.
   CHECK_THROWS(s.move_boxes({{a, {0.0, 0, 0.5}, 1}, {42, {0, 0, 0}, 1}}));
+  CHECK_THROWS(s.move_boxes({{a, {0.0, 0, 0.5}, 1}, {b, {NAN, 0, 0}, 1}}));
   CHECK(s.is_collision_free(kBase, kUp));
   // b onto the tool, with a new tag: only the tool may touch it, and only by that tag.
   s.move_boxes({{a, {1.0, 0, 1.5}, 1}, {b, {0, 0, 1.2985 + 0.2}, 7}});

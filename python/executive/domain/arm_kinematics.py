@@ -37,7 +37,10 @@ _NO_ROWS: NDArray[np.int32] = np.zeros((0, 5), dtype=np.int32)
 
 
 class ArmKinematics:
-    """`Kinematics` over kin_core for one arm and one workspace model (deterministic)."""
+    """`Kinematics` over kin_core for one arm and one workspace model (deterministic).
+
+    For one thread: it keeps a copy of the occupancy of the last state it was asked about,
+    which that state's moves update (a planner on another thread needs its own)."""
 
     memoises_model_queries = True
     """poses_reaching and reaches keep their answers (per relative shape): the planner
@@ -102,7 +105,7 @@ class ArmKinematics:
         key = (pose.offset, pose.orientation, cell[0] - c[0], cell[1] - c[1], cell[2] - c[2], face)
         got = self._reach.get(key)
         if got is None:
-            kind = 8 * offset_index(pose.offset) + pose.orientation
+            kind = _kind(pose)
             got = self._reach[key] = self.model.quality(kind, key[2:5], face) >= 0
         return got
 
@@ -117,7 +120,7 @@ class ArmKinematics:
         the base cell, so two problems that differ by a whole-cell shift are one.
         """
         mirror = self._mirror_of(state)
-        kind = 8 * offset_index(pose.offset) + pose.orientation
+        kind = _kind(pose)
         exclude = -1 if held is None else mirror.ids[held]
         found = self.confirmer.confirm_near(mirror.occupancy, kind, pose.cell, cell, face, exclude)
         return None if found is None else tuple(found.tolist())
@@ -135,14 +138,14 @@ class ArmKinematics:
 
     def servicer_fits(self, state: WorldState, pose: ServicerPose) -> bool:
         """The servicer body at `pose` overlaps no module."""
-        kind = 8 * offset_index(pose.offset) + pose.orientation
+        kind = _kind(pose)
         return self.confirmer.body_fits(self._mirror_of(state).occupancy, kind, pose.cell)
 
     def body_cells(self, pose: ServicerPose) -> list[Cell]:
         """Cells whose cube the servicer body's bounding box touches, in cell order (what
         `servicer_fits` checks; plan validators ask it too)."""
         c = pose.cell
-        offsets = self.confirmer.body_cells(8 * offset_index(pose.offset) + pose.orientation)
+        offsets = self.confirmer.body_cells(_kind(pose))
         return [(c[0] + i, c[1] + j, c[2] + k) for i, j, k in offsets]
 
 
@@ -161,6 +164,11 @@ def _face_boxes(model: kin_core.WorkspaceModel) -> tuple[tuple[Cell, Cell], ...]
     return tuple(out)
 
 
+def _kind(pose: ServicerPose) -> int:
+    """The pose's kind as kin_core numbers it: 8 * offset index + orientation."""
+    return 8 * offset_index(pose.offset) + pose.orientation
+
+
 class _Mirror:
     """A kin_core.CellOccupancy kept in step with one WorldState (its OccupancyWatcher):
     modules by number (their order in `state.specs`), payloads as direction bits."""
@@ -173,7 +181,8 @@ class _Mirror:
         row = {m: i for i, m in enumerate(state.occupant.values())}
         payloads = np.zeros(n, dtype=np.uint32)
         for m in state.payload_modules:  # few: most modules have interfaces only
-            payloads[row[m]] = _payload_bits(state.specs[m].faces, state.rot_of[m])
+            if m in row:  # (a module that shares a cell with another has none of its own)
+                payloads[row[m]] = _payload_bits(state.specs[m].faces, state.rot_of[m])
         self.occupancy.occupy_all(
             np.fromiter(chain.from_iterable(state.occupant), np.int32, 3 * n).reshape(n, 3),
             np.fromiter(map(self.ids.__getitem__, row), np.int32, n),

@@ -152,7 +152,7 @@ def place_problem(
         return f"cell is occupied by {other}"
     if around is None:
         around = state.around(cell)
-    free = sum(1 for o in around if o is None or o == module)
+    free = state.empty_neighbours(cell, ignore=module, around=around)
     if free < 3:
         return f"only {free} empty neighbour cells, need 3"
     grasped = state.grasped_face()

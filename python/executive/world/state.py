@@ -157,12 +157,13 @@ class WorldState:
         get = self.occupant.get
         return [get(c) for c in ring(cell)]
 
-    def empty_neighbours(self, cell: Cell, ignore: str | None = None) -> int:
-        """How many of the six neighbour cells hold no module (`ignore` counts as absent)."""
-        get = self.occupant.get
+    def empty_neighbours(
+        self, cell: Cell, ignore: str | None = None, around: list[str | None] | None = None
+    ) -> int:
+        """How many of the six neighbour cells hold no module (`ignore` counts as absent;
+        `around`: `self.around(cell)`, if the caller has it)."""
         n = 0
-        for c in ring(cell):
-            o = get(c)
+        for o in self.around(cell) if around is None else around:
             if o is None or o == ignore:
                 n += 1
         return n

@@ -10,10 +10,11 @@ import pytest
 
 import kin_core
 from executive.domain.arm_kinematics import ArmKinematics
+from executive.scenario import parse_scenario, stack_scenario
 from executive.scenario.loader import load_scenario
-from executive.world.geometry import FACE_VECTORS
+from executive.world.geometry import FACE_VECTORS, world_face
 from executive.world.pose import ServicerPose
-from executive.world.state import WorldState
+from executive.world.state import INTERFACE, ModuleSpec, WorldState
 from kin_core import workspace
 
 ROOT = Path(__file__).resolve().parents[3]
@@ -145,3 +146,66 @@ def test_pose_sets_are_the_model_s_shifted_and_existence_agrees(kin: ArmKinemati
             assert asked_first == bool(poses) == (len(poses) > 0)
             for p in list(poses)[:50]:
                 assert all(kin.reaches(p, c, f) for c, f in targets)
+
+
+def _scene_from_state(
+    state: WorldState, base: tuple[int, int, int], target: tuple[int, int, int], radius: float
+) -> list[list[int]]:
+    """The scene a confirmation should see, from the state's own modules and faces (world
+    directions worked out with world_face, not with the mirror's payload bits)."""
+    rows: list[list[int]] = []
+    taken = False
+    for cell in sorted(state.occupant):
+        m = state.occupant[cell]
+        d = [c - b for c, b in zip(cell, base, strict=True)]
+        if sum(x * x for x in d) > radius * radius:
+            continue
+        taken = taken or cell == target
+        rows.append([*d, 1 if cell == target else 0])
+        for w in sorted(world_face(state.rot_of[m], f) for f, k in enumerate(state.specs[m].faces)
+                        if k != INTERFACE):  # fmt: skip
+            rows.append([d[i] + FACE_VECTORS[w][i] for i in range(3)] + [kin_core.NO_TAG])
+    if not taken:
+        rows.append([*(t - b for t, b in zip(target, base, strict=True)), 1])
+    return rows
+
+
+def test_the_mirrored_scene_follows_turns_moves_and_undo(kin: ArmKinematics) -> None:
+    doc = stack_scenario(10, 1)
+    doc["modules"][4]["payload"] = {"+z": "camera", "+y": "antenna"}
+    state = parse_scenario(doc).state
+    radius = ARM.model.reach / 0.4 + math.sqrt(3) / 2 + 0.5
+    base, target = (5, -2, -2), (9, 0, 0)
+    pose = ServicerPose(base, (1, 1, 1), 0)
+    kin.confirm(state, pose, target, 3, None)  # the mirror is made here
+    mirror = kin._mirror_of(state)
+
+    def same() -> None:
+        assert kin.confirmer.scene_near(mirror.occupancy, base, target) == _scene_from_state(
+            state, base, target, radius
+        )
+
+    same()
+    m = state.mark()
+    for rot in (5, 11, 17, 23):
+        state.move_module("M4", (4, 0, 0), rot)  # turned where it stands
+        same()
+    state.move_module("M4", (5, 1, 0), 9)
+    state.move_module("M7", (6, -1, 0), 0)
+    same()
+    state.undo_to(m)
+    same()
+    assert mirror is kin._mirror_of(state)  # kept in step, not made anew
+
+
+def test_a_module_without_a_cell_of_its_own_does_not_break_the_scene(kin: ArmKinematics) -> None:
+    """Two placements in one cell (a bad snapshot): the state keeps the first; the scene is
+    made of what the state has, and nothing fails."""
+    specs = {"a": ModuleSpec("a"), "b": ModuleSpec("b", ("camera",) + (INTERFACE,) * 5)}
+    cells = {"a": ((0, 0, 0), 0), "b": ((0, 0, 0), 0), "c": ((1, 0, 0), 0)}
+    state = WorldState(specs | {"c": ModuleSpec("c")}, cells, [], "a", ServicerPose((0, -3, 0)))
+    pose = ServicerPose((0, -3, 0), (0, 0, 0), 0)
+    kin.confirm(state, pose, (1, 0, 0), 2, None)
+    assert kin.servicer_fits(state, pose)
+    scene = kin.confirmer.scene_near(kin._mirror_of(state).occupancy, (0, -3, 0), (1, 0, 0))
+    assert scene == [[0, 3, 0, 0], [1, 3, 0, 1]]

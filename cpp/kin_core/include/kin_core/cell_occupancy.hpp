@@ -9,26 +9,33 @@
 
 #include <Eigen/Core>
 #include <array>
+#include <cstddef>
 #include <cstdint>
 #include <map>
+#include <utility>
 #include <vector>
+
+#include "kin_core/servicer_pose.hpp"
 
 namespace kin_core {
 
-/// Direction bits of `CellOccupancy::Module::payloads`: bit w is world direction w, in the
-/// face order +x -x +y -y +z -z.
-constexpr int kFaceDirections = 6;
-
 class CellOccupancy {
  public:
+  /// Cells are kept within this many cells of the origin on each axis, so that a box around
+  /// any of them (a reach, a body) stays far from integer overflow.
+  static constexpr int kMaxCoordinate = 1 << 28;
+
   struct Module {
-    int id = -1;                // the planner's number for the module
-    std::uint8_t payloads = 0;  // world directions its payload faces point in (bits)
+    int id = -1;                // the planner's number for the module (0 or more)
+    std::uint8_t payloads = 0;  // bit w: a payload faces world direction w (face order, kFaces bits)
   };
   using Cell = std::array<int, 3>;
 
-  /// Puts module `id` in `cell` (replacing what was there).
+  /// Puts module `id` in `cell` (replacing what was there); throws InputError on a cell
+  /// beyond kMaxCoordinate, a negative id or payload bits beyond kFaces, changing nothing.
   void occupy(const Eigen::Vector3i& cell, int id, unsigned payloads);
+  /// The same checks as `occupy`, without changing anything.
+  static void check(const Eigen::Vector3i& cell, int id, unsigned payloads);
   /// Empties `cell` (nothing happens if it is empty).
   void vacate(const Eigen::Vector3i& cell);
   /// The module in `cell`, or nullptr.

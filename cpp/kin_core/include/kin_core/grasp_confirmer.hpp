@@ -70,6 +70,10 @@ class GraspConfirmer {
   std::optional<Eigen::VectorXd> confirm_near(const CellOccupancy& occupancy, int kind,
                                               const Eigen::Vector3i& base_cell,
                                               const Eigen::Vector3i& target_cell, int face, int exclude = -1);
+  /// `confirm(kind, d, face, cells, kGraspedTag)`, its answer kept per problem (what
+  /// confirm_near does once it has the scene).
+  std::optional<Eigen::VectorXd> confirm_memoised(int kind, const Eigen::Vector3i& d, int face,
+                                                  const std::vector<SceneCell>& cells);
 
   /// Cells (relative to the base cell) whose cube the bounding box of the servicer body of a
   /// pose of kind `kind` touches, in cell order: where a module may overlap the body.
