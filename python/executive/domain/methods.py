@@ -281,14 +281,17 @@ class Methods:
                 )
         if deps:
             # A dependent with none of its own first: clearing a chain from its free end
-            # keeps Move Somewhere one level deep, however long the chain.
+            # keeps Move Somewhere one level deep, however long the chain. A leaf of the
+            # support tree has none (asked first: it costs nothing to know).
             # The rest of the chain moves too: the cleared module must not lean on it.
-            free_end = [d for d in deps if not state.has_dependents(d)]
-            if free_end:
-                rest = tuple(d for d in deps if d != free_end[0])
+            free_end = next((d for d in deps if not state.children.get(d)), None) or next(
+                (d for d in deps if not state.has_dependents(d)), None
+            )
+            if free_end is not None:
+                rest = tuple(d for d in deps if d != free_end)
                 rings = tuple(c for d in rest for c in ring(state.cell_of[d]))
                 return self._clear(
-                    (free_end[0],), (*busy_m, *rest), (*busy_c, *rings), state,
+                    (free_end,), (*busy_m, *rest), (*busy_c, *rings), state,
                     f"{deps} hang from {m}", depth,
                 )  # fmt: skip
             lockmates = [b[0] for _, b in state.module_locks(m) if b[0] in deps]
