@@ -202,5 +202,5 @@ def _rate_cells(
         reach = 0 if kin.reaches(state.pose, c, gdir) else 1
         onward = 0  # filled in by get_place_position for the best candidates
         near_busy = sum(1 for o in neighbours if o in busy_modules)
-        dist = sum(abs(a - b) for a, b in zip(c, home, strict=True))
+        dist = abs(c[0] - home[0]) + abs(c[1] - home[1]) + abs(c[2] - home[2])
         scored.append(((moving, reach, onward, near_busy, dist, c), c))

@@ -273,8 +273,7 @@ def find_plan(
             s.expansions += 1
             mark = state.mark()
             got = domain.operators[task[0]](state, *task[1:])
-            if isinstance(got, Success):
-                node.choice, node.children = None, []
+            if isinstance(got, Success):  # (an operator's node keeps no choice, no children)
                 s.plan.append((Step(task, got.data), node))
                 agenda = rest
                 continue

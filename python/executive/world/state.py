@@ -31,7 +31,6 @@ from executive.world.geometry import (
     neighbour,
     ring,
     world_face,
-    world_faces,
 )
 from executive.world.pose import ServicerPose
 
@@ -200,15 +199,18 @@ class WorldState:
         if around is None:
             around = self.around(cell)
         out: list[tuple[Port, Port]] = []
-        for local, w in enumerate(world_faces(rot)):
-            if faces[local] != INTERFACE:
-                continue
-            o = around[w]
+        own = local_faces(rot)
+        for w, o in enumerate(around):  # the few occupied neighbours, not all six faces
             if o is None or o == module:
+                continue
+            local = own[w]
+            if faces[local] != INTERFACE:
                 continue
             theirs = local_faces(self.rot_of[o])[w ^ 1]
             if self.specs[o].faces[theirs] == INTERFACE:
                 out.append(((module, FACE_NAMES[local]), (o, FACE_NAMES[theirs])))
+        if len(out) > 1:
+            out.sort(key=lambda pair: FACE_NAMES.index(pair[0][1]))  # local-face order
         return out
 
     def module_locks(self, module: str) -> list[tuple[Port, Port]]:
