@@ -34,7 +34,15 @@ from executive.domain.kinematics import Target
 from executive.domain.operators import ARM, Operators, place_problem
 from executive.htn.engine import Domain, Failure, Options, Task
 from executive.scenario.goals import Goal
-from executive.world.geometry import FACE_NAMES, Cell, neighbour, opposite, ring, world_face
+from executive.world.geometry import (
+    FACE_NAMES,
+    Cell,
+    neighbour,
+    opposite,
+    ring,
+    world_face,
+    world_faces,
+)
 from executive.world.state import INTERFACE, WORKER_TOOL, WorldState
 
 Decomposition = list[Task] | Options | Failure
@@ -89,20 +97,19 @@ class Methods:
         pending_cells = {g.cell for g in pending}
         pending_modules = {g.module for g in pending}
 
-        get = state.occupant.get
-
         def group(g: Goal) -> tuple[bool, ...]:
             m, cell, rot = g.module, g.cell, g.rot
-            supports = {b[0] for _, b in state.touching_interfaces(m, cell, rot)}
-            around = ring(cell)
+            occupants = state.around(cell)
+            supports = {b[0] for _, b in state.touching_interfaces(m, cell, rot, occupants)}
             return (
                 not supports
                 or bool(self._payload_blockers(state, m, cell, rot))
-                or bool(self._payloads_facing(state, cell, m)),
+                or bool(self._payloads_facing(state, cell, m, occupants)),
                 not any(self.ctx.satisfied(state, o) for o in supports),
-                any((o := get(c)) is not None and o != m and o in pending_modules for c in around),
+                any(o is not None and o != m and o in pending_modules for o in occupants),
                 any(
-                    c in pending_cells and state.empty_neighbours(c, ignore=m) <= 3 for c in around
+                    c in pending_cells and state.empty_neighbours(c, ignore=m) <= 3
+                    for c in ring(cell)
                 ),
             )
 
@@ -308,11 +315,13 @@ class Methods:
             return self._clear(ranked, busy_m, busy_c, state, "goal enclosed", depth)
         return None
 
-    def _payloads_facing(self, state: WorldState, cell: Cell, m: str) -> tuple[str, ...]:
-        """Modules (other than m) whose payload faces `cell`: they must move first."""
+    def _payloads_facing(
+        self, state: WorldState, cell: Cell, m: str, around: list[str | None] | None = None
+    ) -> tuple[str, ...]:
+        """Modules (other than m) whose payload faces `cell`: they must move first
+        (`around`: `state.around(cell)`, if the caller has it)."""
         out = []
-        for f, c in enumerate(ring(cell)):
-            o = state.occupant.get(c)
+        for f, o in enumerate(state.around(cell) if around is None else around):
             if o is not None and o != m:
                 local = state.face_toward(o, opposite(f))
                 if not state.specs[o].is_interface(local):
@@ -335,15 +344,16 @@ class Methods:
     def _grasp_faces(self, state: WorldState, m: str, target: tuple[Cell, int] | None) -> list[int]:
         """Interface faces of m with an empty front now (and at the target, if known)."""
         out = []
-        here = state.cell_of[m]
+        faces = state.specs[m].faces
+        now = world_faces(state.rot_of[m])
+        here = state.around(state.cell_of[m])
+        there = state.around(target[0]) if target is not None else None
         for local in range(6):
-            if not state.specs[m].is_interface(local):
+            if faces[local] != INTERFACE or here[now[local]] is not None:
                 continue
-            if neighbour(here, state.world_dir(m, local)) in state.occupant:
-                continue
-            if target is not None:
-                front = neighbour(target[0], world_face(target[1], local))
-                if state.occupant.get(front, m) != m:
+            if target is not None and there is not None:
+                o = there[world_face(target[1], local)]
+                if o is not None and o != m:
                     continue
             out.append(local)
         return out

@@ -118,7 +118,7 @@ class Operators:
 
         if not state.locked(a, b):
             return Failure(f"{what()}: not locked")
-        if frozenset((a, b)) in state.jammed:
+        if state.jammed and frozenset((a, b)) in state.jammed:
             return Failure(f"{what()}: the lock is jammed (reported by the arm)")
         if not state.remove_lock(a, b):
             return Failure(f"{what()}: modules would float (nothing else holds them)")
