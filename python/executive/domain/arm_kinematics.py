@@ -60,7 +60,7 @@ class ArmKinematics:
         options = kin_core.IkOptions()
         options.max_restarts = scene_restarts
         self.confirmer = kin_core.GraspConfirmer(self.arm, model, options)
-        self._reach: dict[tuple[object, ...], bool] = {}
+        self._reachable = _reachable_targets(model)
         self._relative: dict[tuple[Target, ...], _Answer] = {}
         self._mirror: _Mirror | None = None
 
@@ -99,15 +99,11 @@ class ArmKinematics:
         return _face_boxes(self.model)[face]
 
     def reaches(self, pose: ServicerPose, cell: Cell, face: Face) -> bool:
-        """Workspace-model lookup for one target, kept per target relative to the pose's
-        cell (the model is the same at every cell)."""
+        """Workspace-model lookup for one target, relative to the pose's cell (the model is
+        the same at every cell)."""
         c = pose.cell
-        key = (pose.offset, pose.orientation, cell[0] - c[0], cell[1] - c[1], cell[2] - c[2], face)
-        got = self._reach.get(key)
-        if got is None:
-            kind = _kind(pose)
-            got = self._reach[key] = self.model.quality(kind, key[2:5], face) >= 0
-        return got
+        d = (cell[0] - c[0], cell[1] - c[1], cell[2] - c[2])
+        return (pose.offset, pose.orientation, d, face) in self._reachable
 
     # -- the scene -----------------------------------------------------------------------
     def confirm(
@@ -147,6 +143,19 @@ class ArmKinematics:
         c = pose.cell
         offsets = self.confirmer.body_cells(_kind(pose))
         return [(c[0] + i, c[1] + j, c[2] + k) for i, j, k in offsets]
+
+
+@lru_cache(maxsize=8)
+def _reachable_targets(model: kin_core.WorkspaceModel) -> frozenset[tuple[Cell, int, Cell, Face]]:
+    """Every (pose offset, orientation, target cell relative to the pose's, face) the model
+    reaches: a few thousand, read from the model once (about 7 ms for the LWR's) so that
+    `reaches` is a set lookup. A fact of the model alone, shared by every ArmKinematics."""
+    out = set()
+    for kind in range(kin_core.POSE_KINDS):
+        offset = offset_vector(kind // 8)
+        for d, face, _ in model.faces_reachable((0, 0, 0), kind // 8, kind % 8):
+            out.add((offset, kind % 8, (d[0], d[1], d[2]), face))
+    return frozenset(out)
 
 
 @lru_cache(maxsize=8)

@@ -209,3 +209,19 @@ def test_a_module_without_a_cell_of_its_own_does_not_break_the_scene(kin: ArmKin
     assert kin.servicer_fits(state, pose)
     scene = kin.confirmer.scene_near(kin._mirror_of(state).occupancy, (0, -3, 0), (1, 0, 0))
     assert scene == [[0, 3, 0, 0], [1, 3, 0, 1]]
+
+
+def test_reaches_is_the_model_s_quality_lookup(kin: ArmKinematics) -> None:
+    rng = np.random.default_rng(5)
+    agree = {True: 0, False: 0}
+    for _ in range(20000):
+        kind = int(rng.integers(64))
+        base = tuple(int(v) for v in rng.integers(-50, 50, size=3))
+        d = tuple(int(v) for v in rng.integers(-6, 7, size=3))
+        face = int(rng.integers(6))
+        pose = ServicerPose(base, workspace.offset_vector(kind // 8), kind % 8)  # type: ignore[arg-type]
+        cell = (base[0] + d[0], base[1] + d[1], base[2] + d[2])
+        want = kin.model.quality(kind, d, face) >= 0
+        assert kin.reaches(pose, cell, face) == want
+        agree[want] += 1
+    assert agree[True] > 100 and agree[False] > 100
