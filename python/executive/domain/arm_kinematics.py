@@ -30,7 +30,7 @@ from executive.world.geometry import Cell, Face, world_face
 from executive.world.pose import ServicerPose
 from executive.world.state import INTERFACE, WorldState
 from kin_core import workspace
-from kin_core.workspace import offset_index, offset_vector
+from kin_core.workspace import offset_vector
 
 Target = tuple[Cell, Face]
 _NO_ROWS: NDArray[np.int32] = np.zeros((0, 5), dtype=np.int32)
@@ -83,20 +83,17 @@ class ArmKinematics:
     def _boxes_meet(self, targets: Sequence[Target]) -> bool:
         """Whether the bounding boxes of the base cells reaching each target overlap: if
         not, no pose reaches them all (a necessary condition, so the answer is exact)."""
-        lo = [-(1 << 30)] * 3
-        hi = [1 << 30] * 3
-        for c, f in targets:
-            flo, fhi = self._face_box(f)
-            for a in range(3):
-                lo[a] = max(lo[a], c[a] + flo[a])
-                hi[a] = min(hi[a], c[a] + fhi[a])
-                if lo[a] > hi[a]:
-                    return False
+        boxes = _face_boxes(self.model)
+        (x, y, z), f = targets[0]
+        (ax, ay, az), (bx, by, bz) = boxes[f]
+        lx, ly, lz, hx, hy, hz = x + ax, y + ay, z + az, x + bx, y + by, z + bz
+        for (x, y, z), f in targets[1:]:
+            (ax, ay, az), (bx, by, bz) = boxes[f]
+            lx, ly, lz = max(lx, x + ax), max(ly, y + ay), max(lz, z + az)
+            hx, hy, hz = min(hx, x + bx), min(hy, y + by), min(hz, z + bz)
+            if lx > hx or ly > hy or lz > hz:
+                return False
         return True
-
-    def _face_box(self, face: Face) -> tuple[Cell, Cell]:
-        """Bounds of the base cells (relative to the module) of the poses reaching `face`."""
-        return _face_boxes(self.model)[face]
 
     def reaches(self, pose: ServicerPose, cell: Cell, face: Face) -> bool:
         """Workspace-model lookup for one target, relative to the pose's cell (the model is
@@ -175,7 +172,10 @@ def _face_boxes(model: kin_core.WorkspaceModel) -> tuple[tuple[Cell, Cell], ...]
 
 def _kind(pose: ServicerPose) -> int:
     """The pose's kind as kin_core numbers it: 8 * offset index + orientation."""
-    return 8 * offset_index(pose.offset) + pose.orientation
+    return _KIND_BASE[pose.offset] + pose.orientation
+
+
+_KIND_BASE = {offset_vector(o): 8 * o for o in range(8)}
 
 
 class _Mirror:
@@ -281,8 +281,13 @@ class _LazyPoses(Sequence[ServicerPose]):
         return made
 
     def __iter__(self) -> Iterator[ServicerPose]:
-        for i in range(len(self._answer.rows())):
-            yield self[i]
+        rows, made, (cx, cy, cz) = self._answer.rows(), self._made, self._origin
+        for i in range(len(rows)):
+            p = made.get(i)
+            if p is None:
+                x, y, z, o, n = rows[i].tolist()
+                p = made[i] = _pose((x + cx, y + cy, z + cz), o, n)
+            yield p
 
 
 _OFFSETS: tuple[Cell, ...] = tuple(offset_vector(o) for o in range(8))
