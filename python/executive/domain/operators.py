@@ -20,7 +20,7 @@ from executive.domain.kinematics import Kinematics
 from executive.htn.engine import Failure, Success
 from executive.world.geometry import FACE_NAMES, Cell, neighbour, rpy_of, world_face
 from executive.world.pose import ServicerPose
-from executive.world.state import INTERFACE, WORKER_TOOL, Port, WorldState
+from executive.world.state import WORKER_TOOL, Port, WorldState
 
 ARM = "worker"
 
@@ -163,9 +163,9 @@ def place_problem(
     blocked = state.payload_facing(cell, ignore=module, around=around)
     if blocked:
         return f"cell must stay empty: {blocked}"
-    for local, kind in enumerate(state.specs[module].faces):
-        if kind != INTERFACE:
-            front = around[world_face(rot, local)]
-            if front is not None and front != module:
-                return f"payload {kind!r} would face {front}"
+    faces = state.specs[module].faces
+    for local in state.specs[module].payload_faces:
+        front = around[world_face(rot, local)]
+        if front is not None and front != module:
+            return f"payload {faces[local]!r} would face {front}"
     return None

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Protocol
 
 from executive.world.geometry import (
@@ -56,6 +57,11 @@ class ModuleSpec:
         """True if local face `local` can lock and be grasped."""
         return self.faces[local] == INTERFACE
 
+    @cached_property
+    def payload_faces(self) -> tuple[Face, ...]:
+        """The local faces that carry a payload (most modules have none)."""
+        return tuple(f for f, kind in enumerate(self.faces) if kind != INTERFACE)
+
 
 class OccupancyWatcher(Protocol):
     """Told of every change of where modules stand, undos included (`WorldState.watch`):
@@ -87,6 +93,7 @@ class WorldState:
         self.payload_modules: tuple[str, ...] = tuple(
             m for m, s in self.specs.items() if any(f != INTERFACE for f in s.faces)
         )
+        self._with_payload = frozenset(self.payload_modules)
         self._watchers: list[OccupancyWatcher] = []
         self.anchor = anchor
         self.pose = pose
@@ -173,7 +180,7 @@ class WorldState:
         """Why `cell` must stay empty because a neighbour's payload faces it, or None
         (`around`: `self.around(cell)`, if the caller has it)."""
         for f, o in enumerate(self.around(cell) if around is None else around):
-            if o is None or o == ignore:
+            if o is None or o == ignore or o not in self._with_payload:
                 continue
             local = local_faces(self.rot_of[o])[f ^ 1]
             kind = self.specs[o].faces[local]
