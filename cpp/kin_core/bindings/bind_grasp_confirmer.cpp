@@ -129,6 +129,9 @@ void init_grasp_confirmer(py::module_& m) {
           py::arg("exclude") = -1,
           "confirm for face 0..5 of the module at target_cell (3,) from pose kind 0..63 at base_cell (3,), "
           "in the scene of occupancy near the base (module exclude left out); kept per problem.")
+      .def_property_readonly(
+          "near_cells", [](const LockedGraspConfirmer& s) { return s.confirmer.near_cells(); },
+          "Radius (cells, from the base cell's centre) within which scene_near takes modules.")
       .def(
           "body_fits",
           [](LockedGraspConfirmer& s, const CellOccupancy& occupancy, int kind, const Eigen::Vector3i& base_cell) {

@@ -15,9 +15,9 @@ are not modelled (they move with it; checking that is motion planning, paper sec
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterator, Sequence
 from functools import lru_cache
-from itertools import chain
 from pathlib import Path
 from typing import overload
 
@@ -28,7 +28,7 @@ import kin_core
 from executive.scenario.loader import Scenario
 from executive.world.geometry import Cell, Face, world_face
 from executive.world.pose import ServicerPose
-from executive.world.state import INTERFACE, WorldState
+from executive.world.state import INTERFACE, WorldState, block_of
 from kin_core import workspace
 from kin_core.workspace import offset_vector
 
@@ -63,6 +63,11 @@ class ArmKinematics:
         self._reachable = _reachable_targets(model)
         self._relative: dict[tuple[Target, ...], _Answer] = {}
         self._mirror: _Mirror | None = None
+        # How far (cells, on each axis) a confirmation's scene or the servicer body reaches
+        # from a base cell: what the occupancy copy must hold around it.
+        body = max(abs(v) for kind in range(kin_core.POSE_KINDS)
+                   for c in self.confirmer.body_cells(kind) for v in c)  # fmt: skip
+        self._reach = max(math.ceil(self.confirmer.near_cells), body)
 
     # -- the workspace model -------------------------------------------------------------
     def poses_reaching(self, targets: Sequence[Target]) -> Sequence[ServicerPose]:
@@ -113,9 +118,9 @@ class ArmKinematics:
         the base cell, so two problems that differ by a whole-cell shift are one.
         """
         mirror = self._mirror_of(state)
-        kind = _kind(pose)
-        exclude = -1 if held is None else mirror.ids[held]
-        found = self.confirmer.confirm_near(mirror.occupancy, kind, pose.cell, cell, face, exclude)
+        exclude = -1 if held is None else mirror.id(held)
+        occupancy = mirror.near(pose.cell)
+        found = self.confirmer.confirm_near(occupancy, _kind(pose), pose.cell, cell, face, exclude)
         return None if found is None else tuple(found.tolist())
 
     def _mirror_of(self, state: WorldState) -> _Mirror:
@@ -125,14 +130,14 @@ class ArmKinematics:
         if mirror is None or mirror.state is not state:
             if mirror is not None:
                 mirror.state.unwatch(mirror)
-            mirror = self._mirror = _Mirror(state)  # a copy of the occupancy now
-            state.watch(mirror)  # and of every change
+            mirror = self._mirror = _Mirror(state, self._reach)
+            state.watch(mirror)
         return mirror
 
     def servicer_fits(self, state: WorldState, pose: ServicerPose) -> bool:
         """The servicer body at `pose` overlaps no module."""
-        kind = _kind(pose)
-        return self.confirmer.body_fits(self._mirror_of(state).occupancy, kind, pose.cell)
+        occupancy = self._mirror_of(state).near(pose.cell)
+        return self.confirmer.body_fits(occupancy, _kind(pose), pose.cell)
 
     def body_cells(self, pose: ServicerPose) -> list[Cell]:
         """Cells whose cube the servicer body's bounding box touches, in cell order (what
@@ -178,32 +183,73 @@ def _kind(pose: ServicerPose) -> int:
 _KIND_BASE = {offset_vector(o): 8 * o for o in range(8)}
 
 
-class _Mirror:
-    """A kin_core.CellOccupancy kept in step with one WorldState (its OccupancyWatcher):
-    modules by number (their order in `state.specs`), payloads as direction bits."""
+_COPY_AT_ONCE = 256
+"""Clients of up to this many modules are copied whole at the first question (one call);
+larger ones block by block, as questions reach them."""
 
-    def __init__(self, state: WorldState) -> None:
+
+class _Mirror:
+    """A kin_core.CellOccupancy kept in step with one WorldState (its OccupancyWatcher).
+
+    A large client is copied only where questions reach: the first question about a base
+    cell copies the state's blocks within `reach` cells of it, and from then on every change
+    in a copied block is passed on, so the copy costs what the plan looks at, not the size
+    of the client. Modules are numbered in the order first seen, payloads are direction
+    bits."""
+
+    def __init__(self, state: WorldState, reach: int) -> None:
         self.state = state
         self.occupancy = kin_core.CellOccupancy()
-        self.ids = {m: i for i, m in enumerate(state.specs)}
-        n = len(state.occupant)
-        row = {m: i for i, m in enumerate(state.occupant.values())}
-        payloads = np.zeros(n, dtype=np.uint32)
-        for m in state.payload_modules:  # few: most modules have interfaces only
-            if m in row:  # (a module that shares a cell with another has none of its own)
-                payloads[row[m]] = _payload_bits(state.specs[m].faces, state.rot_of[m])
+        self.ids: dict[str, int] = {}
+        self._reach = reach
+        self._blocks: set[Cell] = set()  # copied
+        self._bases: set[Cell] = set()  # base cells whose surroundings are copied
+        self._whole = len(state.occupant) <= _COPY_AT_ONCE
+        if self._whole:
+            self._copy(state.occupant)
+
+    def id(self, module: str) -> int:
+        """The module's number in the copy."""
+        return self.ids.setdefault(module, len(self.ids))
+
+    def near(self, base: Cell) -> kin_core.CellOccupancy:
+        """The copy, with every cell within `reach` of `base` (on each axis) in it."""
+        if not self._whole and base not in self._bases:
+            n = self._reach
+            lo, hi = (
+                block_of((base[0] - n, base[1] - n, base[2] - n)),
+                block_of((base[0] + n, base[1] + n, base[2] + n)),
+            )
+            for bx in range(lo[0], hi[0] + 1):
+                for by in range(lo[1], hi[1] + 1):
+                    for bz in range(lo[2], hi[2] + 1):
+                        if (bx, by, bz) not in self._blocks:
+                            self._blocks.add((bx, by, bz))
+                            self._copy(self.state.blocks.get((bx, by, bz), {}))
+            self._bases.add(base)
+        return self.occupancy
+
+    def _copy(self, members: dict[Cell, str]) -> None:
+        if not members:
+            return
+        specs, rot_of = self.state.specs, self.state.rot_of
         self.occupancy.occupy_all(
-            np.fromiter(chain.from_iterable(state.occupant), np.int32, 3 * n).reshape(n, 3),
-            np.fromiter(map(self.ids.__getitem__, row), np.int32, n),
-            payloads,
+            np.array(list(members), dtype=np.int32).reshape(-1, 3),
+            np.array([self.id(m) for m in members.values()], dtype=np.int32),
+            np.array(
+                [_payload_bits(specs[m].faces, rot_of[m]) for m in members.values()],
+                dtype=np.uint32,
+            ),
         )
 
     def occupy(self, cell: Cell, module: str, rot: int) -> None:
-        bits = _payload_bits(self.state.specs[module].faces, rot)
-        self.occupancy.occupy(cell, self.ids[module], bits)
+        if self._whole or block_of(cell) in self._blocks:
+            bits = _payload_bits(self.state.specs[module].faces, rot)
+            self.occupancy.occupy(cell, self.id(module), bits)
 
     def vacate(self, cell: Cell) -> None:
-        self.occupancy.vacate(cell)
+        if self._whole or block_of(cell) in self._blocks:
+            self.occupancy.vacate(cell)
 
 
 @lru_cache(maxsize=4096)

@@ -63,6 +63,15 @@ class ModuleSpec:
         return tuple(f for f, kind in enumerate(self.faces) if kind != INTERFACE)
 
 
+BLOCK = 8
+"""Edge, in cells, of the coarse blocks `WorldState.blocks` groups occupied cells by."""
+
+
+def block_of(cell: Cell) -> Cell:
+    """The coarse block (of BLOCK^3 cells) that `cell` lies in."""
+    return (cell[0] // BLOCK, cell[1] // BLOCK, cell[2] // BLOCK)
+
+
 class OccupancyWatcher(Protocol):
     """Told of every change of where modules stand, undos included (`WorldState.watch`):
     what keeps a copy of the occupancy elsewhere (the kinematics' scene source) in step."""
@@ -100,6 +109,9 @@ class WorldState:
         self.cell_of: dict[str, Cell] = {}
         self.rot_of: dict[str, int] = {}
         self.occupant: dict[Cell, str] = {}
+        # The occupied cells again, by coarse block: what is near a cell is found by looking
+        # at a few blocks, not at the whole client.
+        self.blocks: dict[Cell, dict[Cell, str]] = {}
         self.home: dict[str, tuple[Cell, int]] = {m: placements[m] for m in self.specs}
         self.moved: dict[str, None] = {}
         for mid in self.specs:
@@ -363,11 +375,17 @@ class WorldState:
     def _occupy(self, cell: Cell, module: str) -> None:
         """`module` (its `rot_of` already set) now stands in `cell`."""
         self.occupant[cell] = module
+        self.blocks.setdefault(block_of(cell), {})[cell] = module
         for w in self._watchers:
             w.occupy(cell, module, self.rot_of[module])
 
     def _vacate(self, cell: Cell) -> None:
         del self.occupant[cell]
+        block = block_of(cell)
+        members = self.blocks[block]
+        del members[cell]
+        if not members:
+            del self.blocks[block]
         for w in self._watchers:
             w.vacate(cell)
 

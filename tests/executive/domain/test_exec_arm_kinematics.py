@@ -225,3 +225,29 @@ def test_reaches_is_the_model_s_quality_lookup(kin: ArmKinematics) -> None:
         assert kin.reaches(pose, cell, face) == want
         agree[want] += 1
     assert agree[True] > 100 and agree[False] > 100
+
+
+def test_a_large_client_is_copied_where_asked_and_kept_in_step(kin: ArmKinematics) -> None:
+    """Over 256 modules the occupancy is copied block by block as questions reach them;
+    changes in blocks not yet copied are read when a question gets there."""
+    state = parse_scenario(stack_scenario(400, 1)).state
+    radius = kin.confirmer.near_cells
+    far, near = (300, -2, -2), (5, -2, -2)
+
+    def same(base: tuple[int, int, int], target: tuple[int, int, int]) -> None:
+        kin.servicer_fits(state, ServicerPose(base, (1, 1, 1), 0))  # a question about base
+        occupancy = kin._mirror_of(state).occupancy
+        assert kin.confirmer.scene_near(occupancy, base, target) == _scene_from_state(
+            state, base, target, radius
+        )
+
+    same(near, (6, 0, 0))
+    assert len(kin._mirror_of(state).occupancy) < 50  # only the blocks around `near`
+    m = state.mark()
+    state.move_module("M300", (6, 1, 0), 0)  # from a block not copied into a copied one
+    state.move_module("M6", (301, 1, 0), 0)  # and the other way
+    same(near, (6, 0, 0))
+    same(far, (301, 0, 0))
+    state.undo_to(m)
+    same(near, (6, 0, 0))
+    same(far, (300, 0, 0))

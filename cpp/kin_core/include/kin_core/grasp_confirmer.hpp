@@ -83,6 +83,9 @@ class GraspConfirmer {
   /// of `occupancy` (FCL, only if a module stands in one of its `body_cells`).
   bool body_fits(const CellOccupancy& occupancy, int kind, const Eigen::Vector3i& base_cell);
 
+  /// The radius (cells, from the base cell's centre) within which scene_near takes modules.
+  double near_cells() const { return near_cells_; }
+
   const WorkspaceModel& model() const { return *model_; }
 
  private:
