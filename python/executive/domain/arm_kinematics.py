@@ -43,8 +43,8 @@ class ArmKinematics:
     which that state's moves update (a planner on another thread needs its own)."""
 
     memoises_model_queries = True
-    """poses_reaching and reaches keep their answers (per relative shape): the planner
-    needs no CachedKinematics around this."""
+    """poses_reaching keeps its answers (per relative shape) and reaches is a lookup in the
+    model's reachable set: the planner needs no CachedKinematics around this."""
 
     def __init__(
         self, arm: kin_core.ArmFile, model: kin_core.WorkspaceModel, scene_restarts: int = 3
