@@ -86,8 +86,9 @@ class ArmKinematics:
         return _LazyPoses(answer, c0)
 
     def _boxes_meet(self, targets: Sequence[Target]) -> bool:
-        """Whether the bounding boxes of the base cells reaching each target overlap: if
-        not, no pose reaches them all (a necessary condition, so the answer is exact)."""
+        """Whether the bounding boxes of the base cells reaching each of two or more targets
+        overlap: if not, no pose reaches them all (a necessary condition, so the answer is
+        exact)."""
         boxes = _face_boxes(self.model)
         (x, y, z), f = targets[0]
         (ax, ay, az), (bx, by, bz) = boxes[f]
@@ -184,8 +185,8 @@ _KIND_BASE = {offset_vector(o): 8 * o for o in range(8)}
 
 
 _COPY_AT_ONCE = 256
-"""Clients of up to this many modules are copied whole at the first question (one call);
-larger ones block by block, as questions reach them."""
+"""Clients of up to this many occupied cells are copied whole at the first question (one
+call); larger ones block by block, as questions reach them."""
 
 
 class _Mirror:

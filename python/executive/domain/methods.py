@@ -288,12 +288,9 @@ class Methods:
                 )
         if deps:
             # A dependent with none of its own first: clearing a chain from its free end
-            # keeps Move Somewhere one level deep, however long the chain. A leaf of the
-            # support tree has none (asked first: it costs nothing to know).
+            # keeps Move Somewhere one level deep, however long the chain.
             # The rest of the chain moves too: the cleared module must not lean on it.
-            free_end = next((d for d in deps if not state.children.get(d)), None) or next(
-                (d for d in deps if not state.has_dependents(d)), None
-            )
+            free_end = next((d for d in deps if not state.has_dependents(d)), None)
             if free_end is not None:
                 rest = tuple(d for d in deps if d != free_end)
                 rings = tuple(c for d in rest for c in ring(state.cell_of[d]))

@@ -364,8 +364,10 @@ class WorldState:
         self._log.append(undo)
 
     def watch(self, watcher: OccupancyWatcher) -> None:
-        """Tell `watcher` of every change from now on (it reads where modules stand now
-        from `occupant` and `rot_of` itself: one bulk copy, not a call per module)."""
+        """Tell `watcher` of every change from now on. It reads where modules stand now
+        from `occupant` (or `blocks`) and `rot_of` itself, in bulk; a watcher that copies
+        only some blocks may drop the changes in the others and read them from `blocks`
+        when it gets there."""
         self._watchers.append(watcher)
 
     def unwatch(self, watcher: OccupancyWatcher) -> None:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -149,16 +150,21 @@ def test_pose_sets_are_the_model_s_shifted_and_existence_agrees(kin: ArmKinemati
 
 
 def _scene_from_state(
-    state: WorldState, base: tuple[int, int, int], target: tuple[int, int, int], radius: float
+    state: WorldState,
+    base: tuple[int, int, int],
+    target: tuple[int, int, int],
+    radius: float,
+    held: str | None = None,
 ) -> list[list[int]]:
     """The scene a confirmation should see, from the state's own modules and faces (world
-    directions worked out with world_face, not with the mirror's payload bits)."""
+    directions worked out with world_face, not with the mirror's payload bits), the held
+    module left out."""
     rows: list[list[int]] = []
     taken = False
     for cell in sorted(state.occupant):
         m = state.occupant[cell]
         d = [c - b for c, b in zip(cell, base, strict=True)]
-        if sum(x * x for x in d) > radius * radius:
+        if m == held or sum(x * x for x in d) > radius * radius:
             continue
         taken = taken or cell == target
         rows.append([*d, 1 if cell == target else 0])
@@ -251,3 +257,54 @@ def test_a_large_client_is_copied_where_asked_and_kept_in_step(kin: ArmKinematic
     state.undo_to(m)
     same(near, (6, 0, 0))
     same(far, (300, 0, 0))
+
+
+def test_block_by_block_copies_answer_as_a_whole_copy(
+    kin: ArmKinematics, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Scenes, body checks and whole plans are the same whether the occupancy is copied
+    whole or block by block: payloads, negative cells, a held module left out, a block
+    changed and changed back before any question reaches it."""
+    import executive.domain.arm_kinematics as ak
+    from executive.domain.planner import plan_goals
+
+    def scenario() -> Any:
+        doc = stack_scenario(12, 9, True)
+        for i, m in enumerate(doc["modules"]):
+            m["cell"] = [m["cell"][0] - 20, m["cell"][1] - 7, m["cell"][2] - 3]  # below zero
+            if i == 5:
+                m["payload"] = {"+z": "camera"}
+        for g in doc["goal"]:
+            g["cell"] = [g["cell"][0] - 20, g["cell"][1] - 7, g["cell"][2] - 3]
+        shift = (20, 7, 3)
+        doc["servicer"]["cell"] = [
+            v - d for v, d in zip(doc["servicer"]["cell"], shift, strict=True)
+        ]
+        return parse_scenario(doc)
+
+    whole = plan_goals(scenario().state, scenario().goals, ArmKinematics(ARM, kin.model))
+    monkeypatch.setattr(ak, "_COPY_AT_ONCE", 0)
+    s = scenario()
+    lazy_kin = ArmKinematics(ARM, kin.model)
+    lazy = plan_goals(s.state, s.goals, lazy_kin)
+    assert whole.steps is not None and lazy.steps == whole.steps
+
+    state = scenario().state
+    radius = lazy_kin.confirmer.near_cells
+    far = ServicerPose((-10, -9, -5), (1, 1, 1), 0)
+    m = state.mark()
+    state.move_module("M11", (-9, -7, -2), 0)  # far from any question so far, then back
+    state.undo_to(m)
+    for base in ((-15, -9, -5), far.cell, (-20, -9, -5)):
+        pose = ServicerPose(base, (1, 1, 1), 0)
+        fresh = ArmKinematics(ARM, kin.model)
+        monkeypatch.setattr(ak, "_COPY_AT_ONCE", 256)
+        want = fresh.servicer_fits(state, pose)
+        monkeypatch.setattr(ak, "_COPY_AT_ONCE", 0)
+        assert lazy_kin.servicer_fits(state, pose) == want
+        for target, held in (((-9, -7, -3), None), ((-12, -6, -3), "M11")):
+            occupancy = lazy_kin._mirror_of(state).near(base)
+            exclude = -1 if held is None else lazy_kin._mirror_of(state).id(held)
+            got = lazy_kin.confirmer.scene_near(occupancy, base, target, exclude)
+            by_hand = _scene_from_state(state, base, target, radius, held)
+            assert got == by_hand

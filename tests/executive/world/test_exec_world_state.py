@@ -6,7 +6,7 @@ import itertools
 
 import pytest
 
-from executive.scenario import parse_scenario, stack_scenario
+from executive.scenario import exchange_scenario, parse_scenario, stack_scenario
 from executive.world import (
     FACE_NAMES,
     ROTATION_COUNT,
@@ -18,7 +18,8 @@ from executive.world import (
     rpy_of,
     world_face,
 )
-from executive.world.geometry import ROTATIONS
+from executive.world.geometry import FACE_VECTORS, ROTATIONS, local_face_of
+from executive.world.state import INTERFACE, block_of
 
 
 def test_24_rotations_and_canonical_rpy_round_trip() -> None:
@@ -156,3 +157,45 @@ def test_pose_tuple_helpers_check_like_the_constructor() -> None:
     with pytest.raises(ValueError, match="offset"):
         ServicerPose._make([(0, 0, 0), (5, 5, 5), 0])
     assert hash(ServicerPose([1, 2, 3], [0, 1, 0], 2)) == hash(p)  # lists become tuples
+
+
+def test_blocks_group_the_occupied_cells_through_moves_and_undo() -> None:
+    s = parse_scenario(stack_scenario(40, 1)).state  # spans several blocks
+
+    def grouped() -> dict[tuple[int, int, int], dict[tuple[int, int, int], str]]:
+        out: dict[tuple[int, int, int], dict[tuple[int, int, int], str]] = {}
+        for c, m in s.occupant.items():
+            out.setdefault(block_of(c), {})[c] = m
+        return out
+
+    assert s.blocks == grouped()
+    m = s.mark()
+    s.move_module("M39", (-9, 3, -2), 0)  # into a new block, below zero
+    s.move_module("M38", (-1, -1, -1), 0)  # the block just below the origin
+    s.move_module("M20", (20, 0, 1), 0)  # within its block
+    assert s.blocks == grouped() and (-2, 0, -1) in s.blocks and (-1, -1, -1) in s.blocks
+    s.undo_to(m)
+    assert s.blocks == grouped() and (-2, 0, -1) not in s.blocks  # emptied blocks go
+
+
+def _touching_by_local_face(s: WorldState, module: str) -> list[tuple[object, object]]:
+    """touching_interfaces written out the first way: over the six local faces in order."""
+    out: list[tuple[object, object]] = []
+    cell, rot, faces = s.cell_of[module], s.rot_of[module], s.specs[module].faces
+    for local in range(6):
+        w = world_face(rot, local)
+        o = s.occupant.get(tuple(c + v for c, v in zip(cell, FACE_VECTORS[w], strict=True)))
+        if faces[local] != INTERFACE or o is None or o == module:
+            continue
+        theirs = local_face_of(s.rot_of[o], w ^ 1)
+        if s.specs[o].faces[theirs] == INTERFACE:
+            out.append(((module, FACE_NAMES[local]), (o, FACE_NAMES[theirs])))
+    return out
+
+
+def test_touching_interfaces_come_in_local_face_order_for_any_rotation() -> None:
+    s = parse_scenario(exchange_scenario()).state  # a plate with payloads
+    for rot in range(ROTATION_COUNT):
+        s.move_module("M4", s.cell_of["M4"], rot)  # the plate's centre, turned in place
+        for m in s.specs:
+            assert s.touching_interfaces(m) == _touching_by_local_face(s, m)
