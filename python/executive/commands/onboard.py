@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import gc
 import logging
 from pathlib import Path
 
@@ -56,6 +57,12 @@ def run(args: argparse.Namespace) -> int:
         meta = scenario_metadata(args.scenario, scenario.name, kin.arm_file, args.servicer)
         meta |= {"step_timeout": str(args.step_timeout), "restored": "yes" if restored else "no"}
         recorder = OnboardLog(args.record, ns, meta)
+    # Everything made so far (the imported modules, the arm and its workspace model, the
+    # scenario) lives as long as the process, so the cyclic collector need not scan it
+    # again. In a loop of plans, the passes over the oldest generation that now and then
+    # follow a plan took up to 9 ms with it scanned and up to 4 ms without (the plan itself,
+    # the paper's reversed k = 9 stack: about 6 ms): jitter a replan can do without.
+    gc.freeze()
     try:
         run_executive(
             config_from_args(args), ns, core, args.state_db, args.lease_ms / 1000, recorder
