@@ -209,3 +209,9 @@ def test_body_fits_agrees_with_fcl_cell_by_cell(model: kin_core.WorkspaceModel) 
             assert confirmer.body_fits(occupancy, kind, (0, 0, 0)) == want
             answers.add(want)
     assert answers == {True, False}  # both kinds of cell occur
+
+
+def test_reach_cells_covers_the_scene_and_the_body(model: kin_core.WorkspaceModel) -> None:
+    confirmer = kin_core.GraspConfirmer(LWR.model, model)
+    body = max(abs(v) for kind in range(64) for c in confirmer.body_cells(kind) for v in c)
+    assert confirmer.reach_cells == max(int(np.ceil(confirmer.near_cells)), body)

@@ -34,7 +34,7 @@ void init_grasp_confirmer(py::module_& m) {
                             "Which cells hold a module (its number) and which world directions its "
                             "payloads face (bits, +x -x +y -y +z -z): the scene source of confirm_near.")
       .def(py::init<>())
-      .def("occupy", &CellOccupancy::occupy, py::arg("cell"), py::arg("id"), py::arg("payloads") = 0u,
+      .def("occupy", &CellOccupancy::occupy, py::arg("cell"), py::arg("id"), py::arg("payloads") = 0,
            "Puts module id (0 or more) in cell (3,), payload direction bits 0..63.")
       .def(
           "occupy_all",
@@ -58,23 +58,23 @@ void init_grasp_confirmer(py::module_& m) {
             const auto c = cells64.unchecked<2>();
             const auto id = ids64.unchecked<1>();
             const auto bits = payloads64.unchecked<1>();
-            const long long limit = CellOccupancy::kMaxCoordinate;
-            for (py::ssize_t i = 0; i < n; ++i) {  // every row checked before any is stored
-              const std::string row = "[" + std::to_string(i) + "]";
-              for (int k = 0; k < 3; ++k) {
-                if (c(i, k) < -limit || c(i, k) > limit) {
-                  throw InputError("occupy_all: cells" + row + ": coordinates beyond +-" + std::to_string(limit));
+            std::vector<CellOccupancy::Placement> placements(static_cast<std::size_t>(n));
+            for (py::ssize_t i = 0; i < n; ++i) {
+              // What CellOccupancy checks comes as int: a value beyond that is named here.
+              const std::array<long long, 5> row{c(i, 0), c(i, 1), c(i, 2), id(i), bits(i)};
+              for (std::size_t k = 0; k < row.size(); ++k) {
+                if (row[k] < INT_MIN || row[k] > INT_MAX) {
+                  const char* field = k < 3 ? "cells" : k == 3 ? "ids" : "payloads";
+                  throw InputError("occupy_all: " + std::string(field) + "[" + std::to_string(i) +
+                                   "]: coordinates or values beyond the int range");
                 }
               }
-              if (id(i) < 0 || id(i) > INT_MAX) throw InputError("occupy_all: ids" + row + ": expected 0 or more");
-              if (bits(i) < 0 || bits(i) >= (1 << kFaces)) {
-                throw InputError("occupy_all: payloads" + row + ": expected direction bits 0..63");
-              }
+              placements[static_cast<std::size_t>(i)] = {
+                  {static_cast<int>(row[0]), static_cast<int>(row[1]), static_cast<int>(row[2])},
+                  static_cast<int>(row[3]),
+                  static_cast<int>(row[4])};
             }
-            for (py::ssize_t i = 0; i < n; ++i) {
-              o.occupy({static_cast<int>(c(i, 0)), static_cast<int>(c(i, 1)), static_cast<int>(c(i, 2))},
-                       static_cast<int>(id(i)), static_cast<unsigned>(bits(i)));
-            }
+            o.occupy_all(placements);
           },
           py::arg("cells"), py::arg("ids"), py::arg("payloads"),
           "occupy for each row: integer arrays cells (N, 3), ids (N,), payload bits (N,); all or, on bad "
@@ -132,6 +132,9 @@ void init_grasp_confirmer(py::module_& m) {
       .def_property_readonly(
           "near_cells", [](const LockedGraspConfirmer& s) { return s.confirmer.near_cells(); },
           "Radius (cells, from the base cell's centre) within which scene_near takes modules.")
+      .def_property_readonly(
+          "reach_cells", [](const LockedGraspConfirmer& s) { return s.confirmer.reach_cells(); },
+          "How far (cells, on each axis) from a base cell scene_near and body_fits look.")
       .def(
           "body_fits",
           [](LockedGraspConfirmer& s, const CellOccupancy& occupancy, int kind, const Eigen::Vector3i& base_cell) {

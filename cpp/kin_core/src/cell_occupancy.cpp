@@ -11,19 +11,30 @@ CellOccupancy::Cell key(const Eigen::Vector3i& c) { return {c.x(), c.y(), c.z()}
 
 }  // namespace
 
-void CellOccupancy::check(const Eigen::Vector3i& cell, int id, unsigned payloads) {
+void CellOccupancy::check(const Eigen::Vector3i& cell, int id, int payloads) {
   if ((cell.array().abs() > kMaxCoordinate).any()) {
     throw InputError("cell: coordinates beyond +-" + std::to_string(kMaxCoordinate));
   }
   if (id < 0) throw InputError("module id: expected 0 or more, got " + std::to_string(id));
-  if (payloads >= (1u << kFaces)) {
+  if (payloads < 0 || payloads >= (1 << kFaces)) {
     throw InputError("payloads: expected direction bits 0..63, got " + std::to_string(payloads));
   }
 }
 
-void CellOccupancy::occupy(const Eigen::Vector3i& cell, int id, unsigned payloads) {
+void CellOccupancy::occupy(const Eigen::Vector3i& cell, int id, int payloads) {
   check(cell, id, payloads);
   cells_[key(cell)] = Module{id, static_cast<std::uint8_t>(payloads)};
+}
+
+void CellOccupancy::occupy_all(const std::vector<Placement>& placements) {
+  for (std::size_t i = 0; i < placements.size(); ++i) {
+    try {
+      check(placements[i].cell, placements[i].id, placements[i].payloads);
+    } catch (const InputError& e) {
+      throw InputError("placements[" + std::to_string(i) + "]: " + e.what());
+    }
+  }
+  for (const Placement& p : placements) cells_[key(p.cell)] = Module{p.id, static_cast<std::uint8_t>(p.payloads)};
 }
 
 void CellOccupancy::vacate(const Eigen::Vector3i& cell) { cells_.erase(key(cell)); }

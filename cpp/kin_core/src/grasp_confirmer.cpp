@@ -1,5 +1,6 @@
 #include "kin_core/grasp_confirmer.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -69,6 +70,10 @@ GraspConfirmer::GraspConfirmer(std::shared_ptr<const ArmModel> arm, std::shared_
     const auto k = static_cast<std::size_t>(kind);
     bases_[k] = base_transform(ServicerPose{{0, 0, 0}, kind / kOrientations, kind % kOrientations}, model_->edge());
     body_cells_[k] = cells_touched(arm_->description().servicer_body, bases_[k], model_->edge());
+  }
+  reach_cells_ = static_cast<int>(std::ceil(near_cells_));
+  for (const auto& cells : body_cells_) {
+    for (const Eigen::Vector3i& c : cells) reach_cells_ = std::max(reach_cells_, c.cwiseAbs().maxCoeff());
   }
 }
 

@@ -27,7 +27,7 @@ TEST(in_box_is_every_occupied_cell_in_the_box_in_cell_order) {
         occ.vacate(c);
         truth.erase({c.x(), c.y(), c.z()});
       } else {
-        occ.occupy(c, i, static_cast<unsigned>(i % 64));
+        occ.occupy(c, i, i % 64);
         truth[{c.x(), c.y(), c.z()}] = i;
       }
     }
@@ -77,7 +77,10 @@ TEST(bad_input_throws_and_changes_nothing) {
   CHECK_THROWS(occ.occupy({0, 0, 0}, -1, 0));
   CHECK_THROWS(occ.occupy({0, 0, 0}, 1, 64));
   CHECK_THROWS(occ.occupy({CellOccupancy::kMaxCoordinate + 1, 0, 0}, 1, 0));
+  CHECK_THROWS(occ.occupy_all({{{0, 0, 0}, 1, 0}, {{1, 0, 0}, 2, -1}}));  // the second is bad: none
   CHECK(occ.size() == 0);
+  occ.occupy_all({{{0, 0, 0}, 1, 0}, {{1, 0, 0}, 2, 0b10}});
+  CHECK(occ.size() == 2 && occ.at({1, 0, 0})->payloads == 0b10);
 }
 
 TEST_MAIN()

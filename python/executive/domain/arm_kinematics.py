@@ -15,7 +15,6 @@ are not modelled (they move with it; checking that is motion planning, paper sec
 
 from __future__ import annotations
 
-import math
 from collections.abc import Iterator, Sequence
 from functools import lru_cache
 from pathlib import Path
@@ -34,6 +33,8 @@ from kin_core.workspace import offset_vector
 
 Target = tuple[Cell, Face]
 _NO_ROWS: NDArray[np.int32] = np.zeros((0, 5), dtype=np.int32)
+_OFFSETS: tuple[Cell, ...] = tuple(offset_vector(o) for o in range(8))
+_KIND_BASE = {v: 8 * o for o, v in enumerate(_OFFSETS)}  # offset -> 8 * its index
 
 
 class ArmKinematics:
@@ -63,11 +64,6 @@ class ArmKinematics:
         self._reachable = _reachable_targets(model)
         self._relative: dict[tuple[Target, ...], _Answer] = {}
         self._mirror: _Mirror | None = None
-        # How far (cells, on each axis) a confirmation's scene or the servicer body reaches
-        # from a base cell: what the occupancy copy must hold around it.
-        body = max(abs(v) for kind in range(kin_core.POSE_KINDS)
-                   for c in self.confirmer.body_cells(kind) for v in c)  # fmt: skip
-        self._reach = max(math.ceil(self.confirmer.near_cells), body)
 
     # -- the workspace model -------------------------------------------------------------
     def poses_reaching(self, targets: Sequence[Target]) -> Sequence[ServicerPose]:
@@ -131,7 +127,7 @@ class ArmKinematics:
         if mirror is None or mirror.state is not state:
             if mirror is not None:
                 mirror.state.unwatch(mirror)
-            mirror = self._mirror = _Mirror(state, self._reach)
+            mirror = self._mirror = _Mirror(state, self.confirmer.reach_cells)
             state.watch(mirror)
         return mirror
 
@@ -155,7 +151,7 @@ def _reachable_targets(model: kin_core.WorkspaceModel) -> frozenset[tuple[Cell, 
     `reaches` is a set lookup. A fact of the model alone, shared by every ArmKinematics."""
     out = set()
     for kind in range(kin_core.POSE_KINDS):
-        offset = offset_vector(kind // 8)
+        offset = _OFFSETS[kind // 8]
         for d, face, _ in model.faces_reachable((0, 0, 0), kind // 8, kind % 8):
             out.add((offset, kind % 8, (d[0], d[1], d[2]), face))
     return frozenset(out)
@@ -179,9 +175,6 @@ def _face_boxes(model: kin_core.WorkspaceModel) -> tuple[tuple[Cell, Cell], ...]
 def _kind(pose: ServicerPose) -> int:
     """The pose's kind as kin_core numbers it: 8 * offset index + orientation."""
     return _KIND_BASE[pose.offset] + pose.orientation
-
-
-_KIND_BASE = {offset_vector(o): 8 * o for o in range(8)}
 
 
 _COPY_AT_ONCE = 256
@@ -318,30 +311,25 @@ class _LazyPoses(Sequence[ServicerPose]):
             return [self[j] for j in range(*i.indices(len(rows)))]
         if i < 0:
             i += len(rows)
-        made = self._made.get(i)
-        if made is None:
-            if not 0 <= i < len(rows):
-                raise IndexError(i)
-            x, y, z, o, n = rows[i].tolist()
-            c = self._origin
-            made = self._made[i] = _pose((x + c[0], y + c[1], z + c[2]), o, n)
-        return made
+        if not 0 <= i < len(rows):
+            raise IndexError(i)
+        return self._at(rows, i)
 
     def __iter__(self) -> Iterator[ServicerPose]:
-        rows, made, (cx, cy, cz) = self._answer.rows(), self._made, self._origin
+        rows = self._answer.rows()
         for i in range(len(rows)):
-            p = made.get(i)
-            if p is None:
-                x, y, z, o, n = rows[i].tolist()
-                p = made[i] = _pose((x + cx, y + cy, z + cz), o, n)
-            yield p
+            yield self._at(rows, i)
 
-
-_OFFSETS: tuple[Cell, ...] = tuple(offset_vector(o) for o in range(8))
-
-
-def _pose(cell: Cell, offset: int, orientation: int) -> ServicerPose:
-    return ServicerPose.trusted(cell, _OFFSETS[offset], orientation)
+    def _at(self, rows: NDArray[np.int32], i: int) -> ServicerPose:
+        """Row i (in range) as a pose, made once."""
+        made = self._made.get(i)
+        if made is None:
+            x, y, z, o, n = rows[i].tolist()
+            c = self._origin
+            made = self._made[i] = ServicerPose.trusted(
+                (x + c[0], y + c[1], z + c[2]), _OFFSETS[o], n
+            )
+        return made
 
 
 DEFAULT_ARM = Path(__file__).resolve().parents[3] / "data" / "arms" / "lwr4.yaml"

@@ -124,32 +124,33 @@ def get_place_position(
     The module's own goal is handled by the caller (Place Somewhere tries it first).
     """
     avoid = set(busy_cells)
+    grasped = state.grasped_face() or 0
+    gdir = world_face(state.rot_of[module], grasped)  # the grasped face, as held now
     scored: list[tuple[tuple[int, int, int, int, int, Cell], Cell]] = []
     for step, cells in enumerate(_cells_near(state, state.cell_of[module]), start=1):
-        _rate_cells(state, ctx, module, busy_modules, avoid, cells, scored)
+        _rate_cells(state, ctx, module, gdir, busy_modules, avoid, cells, scored)
         if step in _DEPTHS and scored:
             break
     scored.sort()
-    return _ranked_onward(state, ctx, module, scored[: 3 * ctx.max_options])
+    return _ranked_onward(ctx, module, grasped, gdir, scored[: 3 * ctx.max_options])
 
 
 def _ranked_onward(
-    state: WorldState,
     ctx: PlanContext,
     module: str,
+    grasped: int,
+    gdir: int,
     scored: list[tuple[tuple[int, int, int, int, int, Cell], Cell]],
 ) -> list[Cell]:
     """The best `max_options` of `scored` (sorted, onward term still 0) once the onward
     term is filled in. It costs a workspace query per cell, so it is worked out in rank
     order and only until the best are known: within a run of equal (support, reach) terms
     the cells with onward 0 keep their order and come first."""
+    k = ctx.max_options
     goal = ctx.goals.get(module)
     if goal is None:
-        return [c for _, c in scored[: ctx.max_options]]
-    grasped = state.grasped_face() or 0
-    gdir = world_face(state.rot_of[module], grasped)
+        return [c for _, c in scored[:k]]
     to_goal = (goal.cell, world_face(goal.rot, grasped))
-    k = ctx.max_options
     out: list[Cell] = []
     i = 0
     while i < len(scored) and len(out) < k:
@@ -162,23 +163,24 @@ def _ranked_onward(
             i += 1
         # Either the run is used up, or enough onward cells are known for the rest.
         out += onward + others
-    return out[: ctx.max_options]
+    return out[:k]
 
 
 def _rate_cells(
     state: WorldState,
     ctx: PlanContext,
     module: str,
+    gdir: int,
     busy_modules: tuple[str, ...],
     avoid: set[Cell],
     cells: list[Cell],
     scored: list[tuple[tuple[int, int, int, int, int, Cell], Cell]],
 ) -> None:
+    """Rate `cells` (those not in `avoid`, which gains them) as places for the held
+    `module`, whose grasped face points in world direction `gdir`, into `scored`."""
     kin = ctx.kin
     home = state.cell_of[module]
     rot = state.rot_of[module]
-    grasped = state.grasped_face() or 0
-    gdir = world_face(rot, grasped)
     for c in cells:
         if c in avoid:
             continue
@@ -200,7 +202,7 @@ def _rate_cells(
             continue
         moving = 0 if any(ctx.satisfied(state, b) for b in supports) else 1
         reach = 0 if kin.reaches(state.pose, c, gdir) else 1
-        onward = 0  # filled in by get_place_position for the best candidates
+        onward = 0  # filled in by _ranked_onward for the best candidates
         near_busy = sum(1 for o in neighbours if o in busy_modules)
         dist = abs(c[0] - home[0]) + abs(c[1] - home[1]) + abs(c[2] - home[2])
         scored.append(((moving, reach, onward, near_busy, dist, c), c))

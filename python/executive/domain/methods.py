@@ -38,7 +38,6 @@ from executive.world.geometry import (
     FACE_NAMES,
     Cell,
     neighbour,
-    opposite,
     ring,
     world_face,
     world_faces,
@@ -315,15 +314,8 @@ class Methods:
     def _payloads_facing(
         self, state: WorldState, cell: Cell, m: str, around: list[str | None] | None = None
     ) -> tuple[str, ...]:
-        """Modules (other than m) whose payload faces `cell`: they must move first
-        (`around`: `state.around(cell)`, if the caller has it)."""
-        out = []
-        for f, o in enumerate(state.around(cell) if around is None else around):
-            if o is not None and o != m:
-                local = state.face_toward(o, opposite(f))
-                if not state.specs[o].is_interface(local):
-                    out.append(o)
-        return tuple(out)
+        """Modules (other than m) whose payload faces `cell`: they must move first."""
+        return tuple(o for o, _ in state.payloads_toward(cell, m, around))
 
     def _payload_blockers(self, state: WorldState, m: str, cell: Cell, rot: int) -> tuple[str, ...]:
         """Modules standing where m's payloads would face once m is at (cell, rot)."""

@@ -32,6 +32,7 @@ from executive.world.geometry import (
     neighbour,
     ring,
     world_face,
+    world_faces,
 )
 from executive.world.pose import ServicerPose
 
@@ -100,9 +101,8 @@ class WorldState:
         self.specs: dict[str, ModuleSpec] = {k: specs[k] for k in sorted(specs)}
         # Modules with a payload face, sorted (specs never change): what payload checks visit.
         self.payload_modules: tuple[str, ...] = tuple(
-            m for m, s in self.specs.items() if any(f != INTERFACE for f in s.faces)
+            m for m, s in self.specs.items() if s.payload_faces
         )
-        self._with_payload = frozenset(self.payload_modules)
         self._watchers: list[OccupancyWatcher] = []
         self.anchor = anchor
         self.pose = pose
@@ -186,19 +186,30 @@ class WorldState:
                 n += 1
         return n
 
+    def payloads_toward(
+        self, cell: Cell, ignore: str | None = None, around: list[str | None] | None = None
+    ) -> list[tuple[str, Face]]:
+        """(neighbour, its local face) for each neighbour of `cell` but `ignore` whose
+        payload faces `cell`, in face order (`around`: `self.around(cell)`, if the caller
+        has it)."""
+        out = []
+        for f, o in enumerate(self.around(cell) if around is None else around):
+            if o is None or o == ignore or not self.specs[o].payload_faces:
+                continue
+            local = local_faces(self.rot_of[o])[f ^ 1]
+            if self.specs[o].faces[local] != INTERFACE:
+                out.append((o, local))
+        return out
+
     def payload_facing(
         self, cell: Cell, ignore: str | None = None, around: list[str | None] | None = None
     ) -> str | None:
-        """Why `cell` must stay empty because a neighbour's payload faces it, or None
-        (`around`: `self.around(cell)`, if the caller has it)."""
-        for f, o in enumerate(self.around(cell) if around is None else around):
-            if o is None or o == ignore or o not in self._with_payload:
-                continue
-            local = local_faces(self.rot_of[o])[f ^ 1]
-            kind = self.specs[o].faces[local]
-            if kind != INTERFACE:
-                return f"payload {kind!r} of {o} (face {FACE_NAMES[local]}) faces it"
-        return None
+        """Why `cell` must stay empty because a neighbour's payload faces it, or None."""
+        facing = self.payloads_toward(cell, ignore, around)
+        if not facing:
+            return None
+        o, local = facing[0]
+        return f"payload {self.specs[o].faces[local]!r} of {o} (face {FACE_NAMES[local]}) faces it"
 
     def touching_interfaces(
         self,
@@ -218,18 +229,13 @@ class WorldState:
         if around is None:
             around = self.around(cell)
         out: list[tuple[Port, Port]] = []
-        own = local_faces(rot)
-        for w, o in enumerate(around):  # the few occupied neighbours, not all six faces
-            if o is None or o == module:
-                continue
-            local = own[w]
-            if faces[local] != INTERFACE:
+        for local, w in enumerate(world_faces(rot)):
+            o = around[w]
+            if o is None or o == module or faces[local] != INTERFACE:
                 continue
             theirs = local_faces(self.rot_of[o])[w ^ 1]
             if self.specs[o].faces[theirs] == INTERFACE:
                 out.append(((module, FACE_NAMES[local]), (o, FACE_NAMES[theirs])))
-        if len(out) > 1:
-            out.sort(key=lambda pair: FACE_NAMES.index(pair[0][1]))  # local-face order
         return out
 
     def module_locks(self, module: str) -> list[tuple[Port, Port]]:

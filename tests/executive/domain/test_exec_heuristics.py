@@ -27,16 +27,6 @@ class _Onward:
         return [object()] if cell in self.onward else []
 
 
-class _Held:
-    """The state as `_ranked_onward` reads it: the held module's rotation and grasp."""
-
-    def __init__(self) -> None:
-        self.rot_of = {"M": 0}
-
-    def grasped_face(self) -> int:
-        return 0
-
-
 def _plain(scored: list[tuple[Key, tuple[int, int, int]]], onward: set[Any], k: int) -> list[Any]:
     """The ranking as it was first written: fill in the onward term for every cell, sort."""
     rescored = [((key[0], key[1], 0 if c in onward else 1, *key[3:]), c) for key, c in scored]
@@ -61,6 +51,6 @@ def test_lazy_onward_ranks_as_the_plain_sort(
     onward = set(data.draw(st.lists(st.sampled_from(cells), unique=True)) if cells else [])
     kin = _Onward(onward)
     ctx = PlanContext(kin, (Goal("M", (9, 9, 9), 0),), max_options=k)  # type: ignore[arg-type]
-    got = _ranked_onward(_Held(), ctx, "M", scored)  # type: ignore[arg-type]
+    got = _ranked_onward(ctx, "M", 0, 0, scored)  # grasped by local +x, held unturned
     assert got == _plain(scored, onward, k)
     assert len(set(kin.asked)) == len(kin.asked)  # each cell asked about once at most

@@ -30,12 +30,21 @@ class CellOccupancy {
     std::uint8_t payloads = 0;  // bit w: a payload faces world direction w (face order, kFaces bits)
   };
   using Cell = std::array<int, 3>;
+  /// One module where it stands, for `occupy_all`.
+  struct Placement {
+    Eigen::Vector3i cell{0, 0, 0};
+    int id = -1;
+    int payloads = 0;
+  };
 
   /// Puts module `id` in `cell` (replacing what was there); throws InputError on a cell
   /// beyond kMaxCoordinate, a negative id or payload bits beyond kFaces, changing nothing.
-  void occupy(const Eigen::Vector3i& cell, int id, unsigned payloads);
-  /// The same checks as `occupy`, without changing anything.
-  static void check(const Eigen::Vector3i& cell, int id, unsigned payloads);
+  void occupy(const Eigen::Vector3i& cell, int id, int payloads);
+  /// `occupy` for each placement, all or none: every one is checked first, and an InputError
+  /// names the first bad one (`placements[i]: ...`).
+  void occupy_all(const std::vector<Placement>& placements);
+  /// The checks of `occupy`, without changing anything.
+  static void check(const Eigen::Vector3i& cell, int id, int payloads);
   /// Empties `cell` (nothing happens if it is empty).
   void vacate(const Eigen::Vector3i& cell);
   /// The module in `cell`, or nullptr.

@@ -85,6 +85,9 @@ class GraspConfirmer {
 
   /// The radius (cells, from the base cell's centre) within which scene_near takes modules.
   double near_cells() const { return near_cells_; }
+  /// How far (cells, on each axis) from a base cell scene_near and body_fits look: what a
+  /// partial copy of the occupancy must hold around a base cell.
+  int reach_cells() const { return reach_cells_; }
 
   const WorkspaceModel& model() const { return *model_; }
 
@@ -100,6 +103,7 @@ class GraspConfirmer {
   std::array<Eigen::Isometry3d, kPoseKinds> bases_;  // base frame of each kind at cell 0
   std::array<std::vector<Eigen::Vector3i>, kPoseKinds> body_cells_;
   double near_cells_ = 0.0;  // scene_near's radius, in cells
+  int reach_cells_ = 0;
   static constexpr std::size_t kAnswersKept = 1 << 16;  // then confirm_near starts afresh
   std::map<std::vector<int>, std::optional<Eigen::VectorXd>> answers_;  // of confirm_near
 };
