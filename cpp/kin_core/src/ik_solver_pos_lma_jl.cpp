@@ -66,6 +66,11 @@ IkSolverPosLmaJl::IkSolverPosLmaJl(std::shared_ptr<const ArmModel> arm, IkOption
 
 bool IkSolverPosLmaJl::attempt(const KDL::Frame& target, const Eigen::VectorXd& start,
                                Eigen::VectorXd& q, double& pos_err, double& rot_err) {
+  // A start that already meets the tolerances is the answer (a configuration the workspace
+  // model found for this very target): LMA would polish it to its own far tighter eps in
+  // several SVD iterations, which cost most of a confirmation and change nothing that counts.
+  q = start;
+  if (arm_->within_limits(q) && meets_tolerances(target, q, pos_err, rot_err)) return true;
   KDL::JntArray out(static_cast<unsigned int>(arm_->dof()));
   lma_.CartToJnt(to_kdl(start), target, out);
   q = out.data;
@@ -73,6 +78,11 @@ bool IkSolverPosLmaJl::attempt(const KDL::Frame& target, const Eigen::VectorXd& 
     pos_err = rot_err = std::numeric_limits<double>::infinity();
     return false;
   }
+  return meets_tolerances(target, q, pos_err, rot_err);
+}
+
+bool IkSolverPosLmaJl::meets_tolerances(const KDL::Frame& target, const Eigen::VectorXd& q, double& pos_err,
+                                        double& rot_err) const {
   const Eigen::Isometry3d reached = arm_->forward(q);
   const Eigen::Isometry3d goal = to_eigen(target);
   pos_err = (reached.translation() - goal.translation()).norm();

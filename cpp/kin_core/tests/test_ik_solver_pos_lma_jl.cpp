@@ -38,6 +38,38 @@ TEST(seed_at_the_solution_returns_it) {
   CHECK((r.q - q).norm() < 1e-6);
 }
 
+TEST(a_seed_within_the_tolerances_is_returned_untouched) {
+  // The workspace model's configurations already meet the tolerances; LMA is not run on them.
+  auto a = arm();
+  IkSolverPosLmaJl ik(a);
+  Eigen::VectorXd q(7);
+  q << 0.3, -0.5, 0.2, 1.1, -0.4, 0.7, 0.1;
+  Eigen::VectorXd near = q;
+  near(6) += 5e-5;  // the last joint turns the tool about its axis: a rotation error of 5e-5 rad
+  const IkResult kept = ik.solve(a->forward(q), near);
+  CHECK(kept.success);
+  CHECK(kept.q == near);
+  Eigen::VectorXd off = q;
+  off(6) += 5e-4;  // beyond eps_rotation (1e-4): refined
+  const IkResult refined = ik.solve(a->forward(q), off);
+  CHECK(refined.success);
+  CHECK(refined.q != off);
+  CHECK(refined.rotation_error <= 1e-4);
+}
+
+TEST(a_seed_beyond_the_limits_is_never_returned_as_is) {
+  auto a = arm();
+  IkSolverPosLmaJl ik(a);
+  Eigen::VectorXd q(7);
+  q << 0.3, -0.5, 0.2, 1.1, -0.4, 0.7, 0.1;
+  Eigen::VectorXd beyond = q;
+  beyond(0) += 2 * M_PI;  // the same pose, outside joint 0's limits
+  CHECK(!a->within_limits(beyond));
+  const IkResult r = ik.solve(a->forward(q), beyond);
+  CHECK(r.success);
+  CHECK(a->within_limits(r.q));
+}
+
 TEST(far_target_is_unreachable) {
   auto a = arm();
   IkOptions o;

@@ -57,6 +57,8 @@ class IkSolverPosLmaJl {
  private:
   bool attempt(const KDL::Frame& target, const Eigen::VectorXd& start, Eigen::VectorXd& q,
                double& pos_err, double& rot_err);
+  bool meets_tolerances(const KDL::Frame& target, const Eigen::VectorXd& q, double& pos_err,
+                        double& rot_err) const;
 
   std::shared_ptr<const ArmModel> arm_;
   IkOptions options_;
