@@ -4,9 +4,12 @@ A stack of N modules; the k at the far end move to the other end, in the same or
 (Table 1) or the reversed order (Table 2, which forces temporary places). Each cell is the
 median planning time in ms over `--repeats` runs of `plan_goals` with a fresh
 `ArmKinematics` (the KUKA LWR 4+ workspace model, KDL IK and FCL collision of kin_core), so
-no kinematic cache carries over from one run to the next; the workspace model itself is
-loaded (or built) once. The time is wall time around `plan_goals`, kinematics included;
-parsing the scenario and building the adapter are not timed.
+no IK or collision answer carries over from one run to the next. The workspace model is
+loaded (or built) once, and so are the tables derived from it alone, which every
+ArmKinematics over it shares (its reachable set, its answers to pose queries): that is how
+the executive plans and replans. The time is wall time around `plan_goals`, kinematics
+included; parsing the scenario and building the adapter are not timed. One more figure
+shows the first plan over a freshly loaded model, before any of its tables exist.
 
 Beyond the paper: N = 100 and 1000 with k = 9 (ratio to N = 10, which should stay <= 1.5)
 and k = 25, 50 at N = 100 (growth with the number of modules moved). Every plan is checked
@@ -155,6 +158,18 @@ def run_cells(
     return rows
 
 
+def first_plan_ms(arm: kin_core.ArmFile, db: Path) -> tuple[float, float]:
+    """(ms to make the first ArmKinematics over a freshly loaded model, which reads its
+    reachable set; ms of the first plan over it, N = 10, k = 9 reversed): what the shared
+    tables save the later plans."""
+    model, _ = workspace.load_or_build(arm, db)
+    t0 = time.perf_counter()
+    kin = ArmKinematics(arm, model)
+    made_ms = (time.perf_counter() - t0) * 1e3
+    ms, _ = time_plan(stack_scenario(10, 9, True), lambda: kin)
+    return made_ms, ms
+
+
 def _table(title: str, rows: dict[tuple[int, int], dict[str, Any]], paper: Any) -> list[str]:
     head = " | ".join(f"k={k}" for k in MOVES)
     out = [title, "", f"| N | {head} |", "| --- |" + " --- |" * len(MOVES)]
@@ -181,6 +196,7 @@ def main() -> None:
     how, validate = _validator(ArmKinematics(arm, model))
     # Warm up (imports, first C++ calls) on a scenario that is not measured first.
     time_plan(stack_scenario(10, 3, True), lambda: ArmKinematics(arm, model))
+    made_ms, first_ms = first_plan_ms(arm, args.db or workspace.default_db_path())
 
     paper_cells = [(n, k, rev) for rev in (False, True) for n in BLOCKS for k in MOVES]
     extra_cells = [(n, 9, rev) for rev in (False, True) for n in LARGE]
@@ -222,9 +238,13 @@ def main() -> None:
     worst = max(r["median_ms"] for r in results if r["blocks"] in BLOCKS and r["move"] in MOVES)
     print()
     print(f"slowest cell of Tables 1-2: {worst:.2f} ms")
+    print(
+        f"first plan over a freshly loaded model (N=10, k=9 reversed): {first_ms:.2f} ms, "
+        f"after {made_ms:.1f} ms to read its reachable set"
+    )
     if args.json:
         print(json.dumps({"repeats": args.repeats, "cpu_count": os.cpu_count(),
-                          "results": results}))  # fmt: skip
+                          "first_plan_ms": first_ms, "results": results}))  # fmt: skip
 
 
 if __name__ == "__main__":

@@ -62,7 +62,7 @@ class ArmKinematics:
         options.max_restarts = scene_restarts
         self.confirmer = kin_core.GraspConfirmer(self.arm, model, options)
         self._reachable = _reachable_targets(model)
-        self._relative: dict[tuple[Target, ...], _Answer] = {}
+        self._relative = _model_answers(model)
         self._mirror: _Mirror | None = None
 
     # -- the workspace model -------------------------------------------------------------
@@ -71,14 +71,19 @@ class ArmKinematics:
 
         The model is the same at every cell and its ranking (quality, pose kind, cell
         order) is unchanged by a shift, so answers are kept per target set relative to its
-        first cell and shifted back: a plan asks about the same few shapes again and again.
+        first cell and shifted back: plans ask about the same few shapes again and again.
+        Like the model's other derived tables, they are shared by every ArmKinematics over
+        the model (`_model_answers`).
         """
         c0 = targets[0][0]
         rel = tuple(((c[0] - c0[0], c[1] - c0[1], c[2] - c0[2]), f) for c, f in targets)
-        answer = self._relative.get(rel)
+        answers = self._relative
+        answer = answers.get(rel)
         if answer is None:
+            if len(answers) >= _ANSWERS_KEPT:
+                answers.clear()
             empty = len(rel) > 1 and not self._boxes_meet(rel)
-            answer = self._relative[rel] = _Answer(self.model, rel, empty)
+            answer = answers[rel] = _Answer(self.model, rel, empty)
         return _LazyPoses(answer, c0)
 
     def _boxes_meet(self, targets: Sequence[Target]) -> bool:
@@ -112,13 +117,18 @@ class ArmKinematics:
 
         The scene is the modules near the pose's base cell, the held module left out where
         it was (GraspConfirmer.scene_near); the answer is kept per problem, posed relative to
-        the base cell, so two problems that differ by a whole-cell shift are one.
+        the base cell, so two problems that differ by a whole-cell shift are one, and per
+        question until the occupancy next changes (`_Mirror.confirmed`).
         """
         mirror = self._mirror_of(state)
+        key = (pose, cell, face, held)
+        if key in mirror.confirmed:
+            return mirror.confirmed[key]
         exclude = -1 if held is None else mirror.id(held)
         occupancy = mirror.near(pose.cell)
         found = self.confirmer.confirm_near(occupancy, _kind(pose), pose.cell, cell, face, exclude)
-        return None if found is None else tuple(found.tolist())
+        answer = mirror.confirmed[key] = None if found is None else tuple(found.tolist())
+        return answer
 
     def _mirror_of(self, state: WorldState) -> _Mirror:
         """The occupancy of `state`, kept in step with it from the first question about it
@@ -133,8 +143,12 @@ class ArmKinematics:
 
     def servicer_fits(self, state: WorldState, pose: ServicerPose) -> bool:
         """The servicer body at `pose` overlaps no module."""
-        occupancy = self._mirror_of(state).near(pose.cell)
-        return self.confirmer.body_fits(occupancy, _kind(pose), pose.cell)
+        mirror = self._mirror_of(state)
+        fits = mirror.fits.get(pose)
+        if fits is None:
+            occupancy = mirror.near(pose.cell)
+            fits = mirror.fits[pose] = self.confirmer.body_fits(occupancy, _kind(pose), pose.cell)
+        return fits
 
     def body_cells(self, pose: ServicerPose) -> list[Cell]:
         """Cells whose cube the servicer body's bounding box touches, in cell order (what
@@ -157,6 +171,18 @@ def _reachable_targets(model: kin_core.WorkspaceModel) -> frozenset[tuple[Cell, 
     return frozenset(out)
 
 
+_ANSWERS_KEPT = 65536
+"""Workspace queries kept per model (a plan asks a few hundred); past it they start anew."""
+
+
+@lru_cache(maxsize=8)
+def _model_answers(model: kin_core.WorkspaceModel) -> dict[tuple[Target, ...], _Answer]:
+    """The workspace queries asked of `model` so far, by target set relative to its first
+    cell: facts of the model alone (they do not depend on the scene), so every
+    ArmKinematics over the model shares them."""
+    return {}
+
+
 @lru_cache(maxsize=8)
 def _face_boxes(model: kin_core.WorkspaceModel) -> tuple[tuple[Cell, Cell], ...]:
     """Per face, the bounds of the base cells (relative to the module) of the poses reaching
@@ -177,6 +203,9 @@ def _kind(pose: ServicerPose) -> int:
     return _KIND_BASE[pose.offset] + pose.orientation
 
 
+_Question = tuple[ServicerPose, Cell, Face, str | None]
+"""A confirmation asked: pose, target cell and face, held module."""
+
 _COPY_AT_ONCE = 256
 """Clients of up to this many occupied cells are copied whole at the first question (one
 call); larger ones block by block, as questions reach them."""
@@ -189,7 +218,11 @@ class _Mirror:
     cell copies the state's blocks within `reach` cells of it, and from then on every change
     in a copied block is passed on, so the copy costs what the plan looks at, not the size
     of the client. Modules are numbered in the order first seen, payloads are direction
-    bits."""
+    bits.
+
+    It also keeps the answers given about this occupancy (`confirmed`, `fits`) until the
+    next change: a plan asks the same question twice in a row (Get Servicer Position
+    confirms a pose, then the operator on it asks for its joints)."""
 
     def __init__(self, state: WorldState, reach: int) -> None:
         self.state = state
@@ -199,6 +232,8 @@ class _Mirror:
         self._blocks: set[Cell] = set()  # copied
         self._bases: set[Cell] = set()  # base cells whose surroundings are copied
         self._whole = len(state.occupant) <= _COPY_AT_ONCE
+        self.confirmed: dict[_Question, tuple[float, ...] | None] = {}
+        self.fits: dict[ServicerPose, bool] = {}
         if self._whole:
             self._copy(state.occupant)
 
@@ -223,6 +258,10 @@ class _Mirror:
             self._bases.add(base)
         return self.occupancy
 
+    def _forget(self) -> None:
+        self.confirmed.clear()
+        self.fits.clear()
+
     def _copy(self, members: dict[Cell, str]) -> None:
         if not members:
             return
@@ -237,11 +276,13 @@ class _Mirror:
         )
 
     def occupy(self, cell: Cell, module: str, rot: int) -> None:
+        self._forget()
         if self._whole or block_of(cell) in self._blocks:
             bits = _payload_bits(self.state.specs[module].faces, rot)
             self.occupancy.occupy(cell, self.id(module), bits)
 
     def vacate(self, cell: Cell) -> None:
+        self._forget()
         if self._whole or block_of(cell) in self._blocks:
             self.occupancy.vacate(cell)
 

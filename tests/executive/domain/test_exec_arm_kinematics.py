@@ -111,6 +111,88 @@ def test_servicer_body_must_not_overlap_a_module(kin: ArmKinematics) -> None:
     assert not kin.servicer_fits(state, inside)
 
 
+class _CountingConfirmer:
+    """The real GraspConfirmer, counting the questions that reach it."""
+
+    def __init__(self, inner: kin_core.GraspConfirmer) -> None:
+        self.inner = inner
+        self.asked = 0
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self.inner, name)
+
+    def confirm_near(self, *args: Any) -> Any:
+        self.asked += 1
+        return self.inner.confirm_near(*args)
+
+    def body_fits(self, *args: Any) -> Any:
+        self.asked += 1
+        return self.inner.body_fits(*args)
+
+
+def test_an_answer_is_kept_until_the_occupancy_changes(kin: ArmKinematics) -> None:
+    """The same question twice in a row reaches the C++ side once; after a move, and after
+    its undo, it is asked again and answered for the state as it is then."""
+    kin = ArmKinematics(ARM, kin.model)
+    counting = _CountingConfirmer(kin.confirmer)
+    kin.confirmer = counting  # type: ignore[assignment]
+    state = load_scenario(ROOT / "data" / "scenarios" / "stack-10-move-1.yaml").state
+    cell, face = state.cell_of["M9"], 3
+    pose, joints = next((p, j) for p in kin.poses_reaching([(cell, face)])
+                        if (j := kin.confirm(state, p, cell, face, None)) is not None)  # fmt: skip
+    asked = counting.asked
+    assert kin.confirm(state, pose, cell, face, None) == joints
+    assert counting.asked == asked
+    kin.confirm(state, pose, cell, face, "M9")  # another question: M9 held
+    assert counting.asked == asked + 1
+    base = kin_core.base_transform(
+        pose.cell, workspace.offset_index(pose.offset), pose.orientation, 0.4
+    )
+    elbow = base[:3, :3] @ ARM.model.capsules(np.array(joints))[1][1] + base[:3, 3]
+    m = state.mark()
+    state.move_module("M5", tuple(math.floor(v / 0.4 + 0.5) for v in elbow), 0)  # type: ignore[arg-type]
+    blocked = kin.confirm(state, pose, cell, face, None)
+    assert counting.asked == asked + 2
+    assert blocked != joints
+    state.undo_to(m)
+    assert kin.confirm(state, pose, cell, face, None) == joints
+    assert counting.asked == asked + 3
+
+
+def test_a_body_fit_is_kept_until_the_occupancy_changes(kin: ArmKinematics) -> None:
+    kin = ArmKinematics(ARM, kin.model)
+    counting = _CountingConfirmer(kin.confirmer)
+    kin.confirmer = counting  # type: ignore[assignment]
+    state = load_scenario(ROOT / "data" / "scenarios" / "stack-10-move-1.yaml").state
+    pose = state.pose
+    assert kin.servicer_fits(state, pose) and kin.servicer_fits(state, pose)
+    assert counting.asked == 1
+    m = state.mark()
+    state.move_module("M9", pose.cell, 0)  # into the body
+    assert not kin.servicer_fits(state, pose)
+    state.undo_to(m)
+    assert kin.servicer_fits(state, pose)
+    assert counting.asked == 3
+
+
+def test_model_answers_are_shared_by_every_arm_kinematics_over_the_model(
+    kin: ArmKinematics,
+) -> None:
+    """What one ArmKinematics asked of the workspace model serves another (shifted to its
+    cells), and is what the model itself answers."""
+    targets = [((3, 0, 0), 2), ((4, 0, 0), 2)]
+    first = list(kin.poses_reaching(targets))
+    other = ArmKinematics(ARM, kin.model)
+    assert other._relative is kin._relative
+    shifted = [((c[0] + 7, c[1] - 2, c[2]), f) for c, f in targets]
+    got = list(other.poses_reaching(shifted))
+    assert got == [ServicerPose((p.cell[0] + 7, p.cell[1] - 2, p.cell[2]), p.offset,
+                                p.orientation) for p in first]  # fmt: skip
+    rows = kin.model.poses_reaching_all([((0, 0, 0), 2), ((1, 0, 0), 2)])[0]
+    assert len(got) == len(rows) > 0
+    assert got[0].cell == (int(rows[0][0]) + 10, int(rows[0][1]) - 2, int(rows[0][2]))
+
+
 def test_arm_path_resolves_or_names_the_field(tmp_path: Path) -> None:
     import yaml
 
