@@ -1,6 +1,9 @@
 #include "kin_core/elbow_swivel_check.hpp"
 
+#include <algorithm>
+#include <array>
 #include <cmath>
+#include <utility>
 
 #include "kin_core/kdl_eigen.hpp"
 #include "kin_core/random.hpp"
@@ -43,25 +46,64 @@ bool ElbowSwivelCheck::inside(const LineCapsule& c) {
 
 namespace {
 
-// True when a sphere of radius `r` somewhere on the segment a-b overlaps a box (other than
-// boxes tagged `skip`): every such sphere lies inside the capsule a-b of radius >= r, so this
-// proves the capsule overlaps the box.
-bool spheres_hit(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double r,
-                 const std::vector<CollisionScene::Bounds>& boxes, int skip) {
+// True when the capsule a-b of radius `r` overlaps a box (other than boxes tagged `skip`) by
+// more than kMargin: some point of the axis lies within r - kMargin of the box, so the
+// sphere of that radius there, which the capsule holds, overlaps it.
+bool capsule_hits(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double r,
+                  const std::vector<CollisionScene::Bounds>& boxes, int skip) {
   const double reach = r - kMargin;
   if (reach <= 0.0) return false;
-  const int steps = 1 + static_cast<int>(std::ceil((b - a).norm() / reach));
-  for (int k = 0; k <= steps; ++k) {
-    const Eigen::Vector3d p = a + (b - a) * (static_cast<double>(k) / steps);
-    for (const CollisionScene::Bounds& box : boxes) {
-      if (skip != kNoTag && box.tag == skip) continue;
-      if (box.box.squaredExteriorDistance(p) < reach * reach) return true;
-    }
+  Eigen::AlignedBox3d near(a.cwiseMin(b), a.cwiseMax(b));
+  near.min().array() -= reach;
+  near.max().array() += reach;
+  for (const CollisionScene::Bounds& box : boxes) {
+    if (skip != kNoTag && box.tag == skip) continue;
+    if (!near.intersects(box.box)) continue;
+    if (segment_box_distance2(a, b, box.box) < reach * reach) return true;
   }
   return false;
 }
 
 }  // namespace
+
+// Along the segment the distance to a box is convex and quadratic between the points where a
+// coordinate crosses one of the box's face planes, so the least is at one of those points, an
+// end, or the vertex of a piece.
+double segment_box_distance2(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::AlignedBox3d& box) {
+  const Eigen::Vector3d d = b - a;
+  std::array<double, 8> cuts{0.0, 1.0};
+  std::size_t n = 2;
+  for (int i = 0; i < 3; ++i) {
+    if (d(i) == 0.0) continue;
+    for (const double plane : {box.min()(i), box.max()(i)}) {
+      const double t = (plane - a(i)) / d(i);
+      if (t > 0.0 && t < 1.0) cuts[n++] = t;
+    }
+  }
+  for (std::size_t i = 1; i < n; ++i) {  // at most eight: an insertion sort
+    for (std::size_t j = i; j > 0 && cuts[j] < cuts[j - 1]; --j) std::swap(cuts[j], cuts[j - 1]);
+  }
+  double best = box.squaredExteriorDistance(a);
+  for (std::size_t k = 0; k + 1 < n; ++k) {
+    // On this piece each coordinate stays below, inside or above the box: the distance is
+    // the sum of (c + e t)^2 over the axes outside, least at t = -sum(c e) / sum(e e).
+    const Eigen::Vector3d mid = a + d * (0.5 * (cuts[k] + cuts[k + 1]));
+    double ce = 0.0;
+    double ee = 0.0;
+    for (int i = 0; i < 3; ++i) {
+      if (mid(i) < box.min()(i)) {
+        ce += (a(i) - box.min()(i)) * d(i);
+        ee += d(i) * d(i);
+      } else if (mid(i) > box.max()(i)) {
+        ce += (a(i) - box.max()(i)) * d(i);
+        ee += d(i) * d(i);
+      }
+    }
+    const double t = ee > 0.0 ? std::clamp(-ce / ee, cuts[k], cuts[k + 1]) : cuts[k];
+    best = std::min({best, box.squaredExteriorDistance(a + d * t), box.squaredExteriorDistance(a + d * cuts[k + 1])});
+  }
+  return best;
+}
 
 ElbowSwivelCheck::ElbowSwivelCheck(std::shared_ptr<const ArmModel> arm, int samples)
     : arm_(std::move(arm)), samples_(std::max(8, samples)) {
@@ -138,10 +180,10 @@ bool ElbowSwivelCheck::always_collides(const CollisionScene& scene, const Eigen:
   if (boxes.empty()) return false;
   const Eigen::Isometry3d gripper = base * target;
   for (const FixedCapsule& c : on_base_) {
-    if (spheres_hit(base * c.a, base * c.b, c.radius, boxes, c.is_tool ? grasped_tag : kNoTag)) return true;
+    if (capsule_hits(base * c.a, base * c.b, c.radius, boxes, c.is_tool ? grasped_tag : kNoTag)) return true;
   }
   for (const FixedCapsule& c : on_gripper_) {
-    if (spheres_hit(gripper * c.a, gripper * c.b, c.radius, boxes, c.is_tool ? grasped_tag : kNoTag)) return true;
+    if (capsule_hits(gripper * c.a, gripper * c.b, c.radius, boxes, c.is_tool ? grasped_tag : kNoTag)) return true;
   }
   // The swivel circle: the elbow lies upper_length_ from the shoulder and fore_length_ from
   // the wrist, so on the circle where those two spheres meet.
@@ -166,10 +208,10 @@ bool ElbowSwivelCheck::always_collides(const CollisionScene& scene, const Eigen:
     const Eigen::Vector3d e = centre + rho * (std::cos(phi) * v + std::sin(phi) * v2);
     bool hit = false;
     for (const LineCapsule& c : upper_) {
-      hit = hit || spheres_hit(s + c.t0 * (e - s), s + c.t1 * (e - s), c.radius - slack, boxes, kNoTag);
+      hit = hit || capsule_hits(s + c.t0 * (e - s), s + c.t1 * (e - s), c.radius - slack, boxes, kNoTag);
     }
     for (const LineCapsule& c : fore_) {
-      hit = hit || spheres_hit(e + c.t0 * (w - e), e + c.t1 * (w - e), c.radius - slack, boxes, kNoTag);
+      hit = hit || capsule_hits(e + c.t0 * (w - e), e + c.t1 * (w - e), c.radius - slack, boxes, kNoTag);
     }
     if (!hit) return false;  // this elbow position may be free: IK must decide
   }

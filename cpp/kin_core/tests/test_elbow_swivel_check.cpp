@@ -1,5 +1,7 @@
 // ElbowSwivelCheck: it never calls a reachable, collision-free target blocked; it does prove
 // real blocked targets; it stands aside for arms of another shape.
+#include <limits>
+
 #include "check.hpp"
 #include "kin_core/elbow_swivel_check.hpp"
 #include "kin_core/ik_solver_pos_lma_jl.hpp"
@@ -52,6 +54,62 @@ TEST(never_blocks_a_configuration_that_is_collision_free) {
     }
   }
   CHECK(free > 1000);  // the loop really tested the claim
+}
+
+TEST(segment_box_distance_is_the_least_over_the_segment) {
+  // Against a dense walk along the segment: never more than the walk's least (the walk only
+  // looks at some points), and less by at most the walk's step.
+  SplitMix64 rng(12);
+  int touching = 0;
+  for (int n = 0; n < 2000; ++n) {
+    const Eigen::Vector3d lo(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1));
+    const Eigen::AlignedBox3d box(lo, lo + Eigen::Vector3d(rng.uniform(0.01, 0.8), rng.uniform(0.01, 0.8),
+                                                           rng.uniform(0.01, 0.8)));
+    const Eigen::Vector3d a(rng.uniform(-2, 2), rng.uniform(-2, 2), rng.uniform(-2, 2));
+    Eigen::Vector3d b(rng.uniform(-2, 2), rng.uniform(-2, 2), rng.uniform(-2, 2));
+    if (n % 4 == 0) b(n % 3) = a(n % 3);  // parallel to a face plane
+    if (n % 4 == 1) b = 2 * box.center() - a;  // through the box
+    const int steps = 4000;
+    double walked = std::numeric_limits<double>::infinity();
+    for (int k = 0; k <= steps; ++k) walked = std::min(walked, box.squaredExteriorDistance(a + (b - a) * (double(k) / steps)));
+    const double exact = segment_box_distance2(a, b, box);
+    CHECK(exact <= walked + 1e-12);
+    CHECK(std::sqrt(walked) - std::sqrt(exact) <= (b - a).norm() / steps + 1e-12);
+    touching += exact == 0.0;
+  }
+  CHECK(touching > 100);  // segments through the box were among them
+}
+
+TEST(never_blocks_a_configuration_that_boxes_only_just_miss) {
+  // Boxes set a few millimetres off a link, beside it, at its end or across a corner: the
+  // configuration is free (FCL says so), so the check, which measures each link against each
+  // box exactly, must not call the target blocked.
+  auto a = arm();
+  ElbowSwivelCheck swivel(a);
+  SplitMix64 rng(33);
+  int free = 0;
+  for (int n = 0; n < 3000; ++n) {
+    const Eigen::VectorXd q = random_q(*a, rng);
+    const std::vector<LinkCapsule> links = a->capsules(q);
+    const LinkCapsule& link = links[static_cast<std::size_t>(rng.uniform(0, static_cast<double>(links.size())))];
+    const Eigen::Vector3d axis = link.b - link.a;
+    const Eigen::Vector3d along = link.a + rng.uniform(-0.2, 1.2) * axis;  // past the ends too
+    Eigen::Vector3d out(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1));
+    if (axis.norm() > 1e-9) out -= out.dot(axis) / axis.squaredNorm() * axis;
+    if (out.norm() < 1e-3) continue;
+    out.normalize();
+    const double gap = rng.uniform(0.0005, 0.005);
+    const double side = rng.uniform(0.02, 0.4);
+    // The box's nearest corner region lies `gap` beyond the link's surface along `out`.
+    const Eigen::Vector3d corner = along + (link.radius + gap) * out;
+    const Eigen::Vector3d centre = corner + 0.5 * side * out.cwiseSign();
+    CollisionScene scene(a);
+    scene.add_box(centre, Eigen::Vector3d::Constant(side), 0);
+    if (!scene.is_collision_free(kBase, q)) continue;
+    ++free;
+    CHECK(!swivel.always_collides(scene, kBase, a->forward(q)));
+  }
+  CHECK(free > 500);
 }
 
 TEST(proves_real_blocked_targets_and_ik_agrees) {

@@ -19,13 +19,17 @@
 
 namespace kin_core {
 
+/// Squared distance between the segment a-b and `box` (0 where they meet), exact: how the
+/// check measures a link's capsule against a module's box.
+double segment_box_distance2(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::AlignedBox3d& box);
+
 class ElbowSwivelCheck {
  public:
   /// Works out where each link capsule sits (fixed on the base, along the upper arm or the
   /// forearm, or fixed to the gripper). `samples` elbow positions are looked at round the
   /// circle; the capsules are thinned by the most a link can move between two samples, so
   /// the check stays a proof.
-  explicit ElbowSwivelCheck(std::shared_ptr<const ArmModel> arm, int samples = 64);
+  explicit ElbowSwivelCheck(std::shared_ptr<const ArmModel> arm, int samples = 128);
 
   /// False for an arm of another shape: then always_collides() always says false.
   bool applies() const { return applies_; }
