@@ -77,9 +77,6 @@ def servicer_positions(
             return
 
 
-_DEPTHS = (5, 10, 20)
-
-
 def _cells_near(state: WorldState, start: Cell) -> Iterator[list[Cell]]:
     """Empty cells next to modules reachable from `start` through occupied cells, one list
     per face-step of that search (the cells next to the modules it reaches at that step,
@@ -115,21 +112,22 @@ def get_place_position(
 
     A candidate is empty, placeable (three empty neighbours, gripper and payload rules),
     has one to three neighbours of which one it can lock to that is not busy, and is no
-    pending goal cell and no reserved cell. Ranking: a support that stays (no unmet goal
-    of its own) first, then reachable from the current pose, then a pose exists that
-    reaches both it and the module's goal (so the transfer to the goal is possible), then
-    not next to a busy module, then closeness, then cell order. Cells are searched near
-    the module first (within 5 face-steps through the client, then 10, 20) and through the
-    whole client only if nothing is found, so the cost grows with the client only then.
-    The module's own goal is handled by the caller (Place Somewhere tries it first).
+    pending goal cell and no reserved cell. Cells are searched outward from the module,
+    one face-step through the client at a time, and the candidates come from the nearest
+    step that has any, so the cost grows with the client only when nothing is near.
+    Ranking among them: a support that stays (no unmet goal of its own) first, then
+    reachable from the current pose, then a pose exists that reaches both it and the
+    module's goal (so the transfer to the goal is possible), then not next to a busy
+    module, then closeness, then cell order. The module's own goal is handled by the
+    caller (Place Somewhere tries it first).
     """
     avoid = set(busy_cells)
     grasped = state.grasped_face() or 0
     gdir = world_face(state.rot_of[module], grasped)  # the grasped face, as held now
     scored: list[tuple[tuple[int, int, int, int, int, Cell], Cell]] = []
-    for step, cells in enumerate(_cells_near(state, state.cell_of[module]), start=1):
+    for cells in _cells_near(state, state.cell_of[module]):
         _rate_cells(state, ctx, module, gdir, busy_modules, avoid, cells, scored)
-        if step in _DEPTHS and scored:
+        if scored:
             break
     scored.sort()
     return _ranked_onward(ctx, module, grasped, gdir, scored[: 3 * ctx.max_options])
