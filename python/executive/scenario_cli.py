@@ -71,7 +71,7 @@ def plan_command(
     except ScenarioError as e:
         print(f"oos plan: {e}", file=err)
         return ExitCode.BAD_INPUT
-    outcome = plan_scenario(scenario, kinematics(scenario), limits)
+    outcome = plan_scenario(scenario, kinematics(scenario), limits, explain)
     tree_to = err if json_out else out
     if not outcome.ok:
         print(f"oos plan: no plan for {scenario.name}: {outcome.failure}", file=err)

@@ -27,7 +27,8 @@ and make DFS try other goal orders before it digs deep obstacle chains."""
 
 @dataclass
 class PlanOutcome:
-    """A plan (`steps`, JSON-ready dicts) or `failure`; effort and the decomposition tree."""
+    """A plan (`steps`, JSON-ready dicts) or `failure`; effort, and the decomposition tree
+    if it was asked for."""
 
     steps: list[dict[str, Any]] | None
     time_ms: float
@@ -67,8 +68,10 @@ def plan_goals(
     kin: Kinematics,
     limits: Limits | None = None,
     max_options: int = 4,
+    explain: bool = False,
 ) -> PlanOutcome:
-    """Plan from `state` (left at the plan's final state on success) to `goals`.
+    """Plan from `state` (left at the plan's final state on success) to `goals`; with
+    `explain`, the outcome keeps the decomposition tree (`oos plan --explain`).
 
     Goals no plan can reach (the anchor moved, a goal cell in front of a payload, two goals
     in one cell) give a failure at once, with the same reason the scenario loader gives;
@@ -93,9 +96,8 @@ def plan_goals(
                 max(1, limits.max_expansions - spent),
                 max(0.001, limits.max_seconds - elapsed / 1e3),
             )
-            result = find_plan(
-                build_domain(ctx), state, [("process_goal",), ("restore", ())], budget
-            )
+            tasks = [("process_goal",), ("restore", ())]
+            result = find_plan(build_domain(ctx), state, tasks, budget, keep_tree=explain)
             spent += result.expansions
             elapsed += result.time_ms
             if result.plan is not None or result.stopped:
@@ -107,9 +109,11 @@ def plan_goals(
     return PlanOutcome(steps, elapsed, spent, None, [], result.tree)
 
 
-def plan_scenario(scenario: Scenario, kin: Kinematics, limits: Limits | None = None) -> PlanOutcome:
+def plan_scenario(
+    scenario: Scenario, kin: Kinematics, limits: Limits | None = None, explain: bool = False
+) -> PlanOutcome:
     """`plan_goals` on a loaded scenario (its state is advanced to the plan's end)."""
-    return plan_goals(scenario.state, scenario.goals, kin, limits)
+    return plan_goals(scenario.state, scenario.goals, kin, limits, explain=explain)
 
 
 def plan_document(scenario_name: str, outcome: PlanOutcome) -> dict[str, Any]:

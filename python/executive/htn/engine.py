@@ -19,7 +19,11 @@ Why it is built this way:
 - No state copies: the state must offer `mark() -> int` and `undo_to(int)`; the engine
   marks before each choice and each operator and undoes on backtracking.
 - Explanations: operators and methods fail with a `Failure(reason)`; the engine keeps the
-  failure that happened furthest into the plan, with the chain of tasks above it.
+  failure that happened furthest into the plan, with the chain of tasks above it. The whole
+  decomposition tree is kept only when asked for (`keep_tree`, for `oos plan --explain`):
+  a node and its children refer to each other, so a kept tree is work for Python's cyclic
+  collector once the search ends (about 5 % of a plan), while nodes that know only their
+  parent are freed as soon as the search lets go of them.
 - Deterministic: no sets, no clocks in decisions (the time limit only stops the search).
 """
 
@@ -87,11 +91,12 @@ class Step:
 
 @dataclass(slots=True)
 class TreeNode:
-    """A node of the decomposition tree: the task, the method that expanded it, children."""
+    """A node of the decomposition tree: the task, the method that expanded it, its parent
+    and, when the search keeps its tree, its children."""
 
     task: Task
     choice: tuple[str, int | None] | None = None  # (method name, option index), unformatted
-    children: list[TreeNode] = field(default_factory=list)
+    children: Sequence[TreeNode] = ()
     parent: TreeNode | None = None
 
     @property
@@ -130,12 +135,13 @@ class Limits:
 
 @dataclass
 class PlanResult:
-    """Outcome of `find_plan`: the plan or None, effort spent, tree, and why it failed."""
+    """Outcome of `find_plan`: the plan or None, effort spent, the decomposition tree (if
+    kept), and why it failed."""
 
     plan: list[Step] | None
     expansions: int
     time_ms: float
-    tree: TreeNode
+    tree: TreeNode | None
     failure: str | None = None
     failure_path: list[Task] = field(default_factory=list)
     stopped: bool = False
@@ -182,9 +188,10 @@ class _Choice:
 
 
 class _Search:
-    def __init__(self, domain: Domain, state: Undoable) -> None:
+    def __init__(self, domain: Domain, state: Undoable, keep_tree: bool) -> None:
         self.domain = domain
         self.state = state
+        self.keep_tree = keep_tree
         self.expansions = 0
         self.best_failure: tuple[int, str, list[Task]] | None = None
         self.plan: list[tuple[Step, TreeNode]] = []
@@ -224,10 +231,10 @@ def collector_paused() -> Iterator[None]:
     A search makes hundreds of thousands of short-lived objects (agenda tuples, undo
     closures) that reference counting frees at once; the passes the collector would make
     every few hundred allocations find almost nothing and cost 3-5 % of a plan. What it
-    would find waits until the search ends: the decomposition subtrees dropped on
-    backtracking (a node and its children refer to each other), bounded by the search's
-    expansion limit. The switch is process-wide: two searches on two threads still plan
-    correctly, but the first to finish turns the collector back on for the other.
+    would find waits until the search ends: with `keep_tree`, the decomposition subtrees
+    dropped on backtracking (a node and its children refer to each other), bounded by the
+    search's expansion limit. The switch is process-wide: two searches on two threads still
+    plan correctly, but the first to finish turns the collector back on for the other.
     """
     was_enabled = gc.isenabled()
     gc.disable()
@@ -239,23 +246,25 @@ def collector_paused() -> Iterator[None]:
 
 
 def find_plan(
-    domain: Domain, state: Undoable, tasks: Sequence[Task], limits: Limits | None = None
+    domain: Domain,
+    state: Undoable,
+    tasks: Sequence[Task],
+    limits: Limits | None = None,
+    keep_tree: bool = False,
 ) -> PlanResult:
     """Plan `tasks` from `state`; on success the state is left at the plan's end state.
 
     On failure the state is restored to where it started. `PlanResult.failure` says which
-    task failed last and why, `failure_path` the tasks above it.
+    task failed last and why, `failure_path` the tasks above it. With `keep_tree`,
+    `PlanResult.tree` is the decomposition tree (the last tried, for a failure).
     """
     limits = limits or Limits()
     t0 = time.perf_counter()
     deadline = t0 + limits.max_seconds
     root = TreeNode(())
-    s = _Search(domain, state)
+    s = _Search(domain, state, keep_tree)
     start = state.mark()
-    agenda: _Agenda = None
-    root.children = [TreeNode(t, parent=root) for t in tasks]
-    for child in reversed(root.children):
-        agenda = ((child.task, child), agenda)
+    agenda = _expanded(root, None, list(tasks), None, keep_tree)
     stack: list[_Choice] = []
     stopped: str | None = None
     found = True
@@ -287,13 +296,14 @@ def find_plan(
         if not found:
             break
     elapsed = (time.perf_counter() - t0) * 1000.0
+    tree = root if keep_tree else None
     if found and stopped is None:
-        return PlanResult([st for st, _ in s.plan], s.expansions, elapsed, root)
+        return PlanResult([st for st, _ in s.plan], s.expansions, elapsed, tree)
     state.undo_to(start)
     depth_reason = s.best_failure or (0, "no method applies", [])
     reason = stopped + f"; last failure: {depth_reason[1]}" if stopped else depth_reason[1]
     return PlanResult(
-        None, s.expansions, elapsed, root, reason, depth_reason[2], stopped=stopped is not None
+        None, s.expansions, elapsed, tree, reason, depth_reason[2], stopped=stopped is not None
     )
 
 
@@ -308,10 +318,24 @@ def _advance(stack: list[_Choice], s: _Search, state: Undoable) -> tuple[bool, _
             stack.pop()
             continue
         name, subtasks = nxt
-        c.node.choice = name
-        c.node.children = [TreeNode(t, parent=c.node) for t in subtasks]
-        agenda = c.rest
-        for child in reversed(c.node.children):
-            agenda = ((child.task, child), agenda)
-        return True, agenda
+        return True, _expanded(c.node, name, subtasks, c.rest, s.keep_tree)
     return False, None
+
+
+def _expanded(
+    node: TreeNode,
+    choice: tuple[str, int | None] | None,
+    subtasks: list[Task],
+    rest: _Agenda,
+    keep_tree: bool,
+) -> _Agenda:
+    """`node` expanded by `choice` into `subtasks` (its children only if the tree is
+    kept): the agenda with them before `rest`."""
+    node.choice = choice
+    children = [TreeNode(t, parent=node) for t in subtasks]
+    if keep_tree:
+        node.children = children
+    agenda = rest
+    for child in reversed(children):
+        agenda = ((child.task, child), agenda)
+    return agenda

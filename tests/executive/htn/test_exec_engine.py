@@ -70,8 +70,9 @@ def test_backtracks_over_options_and_undoes_effects() -> None:
 
 
 def test_methods_tried_in_declaration_order() -> None:
-    r = find_plan(_domain(), Counter(), [("two",)])
-    assert r.plan is not None and r.tree.children[0].method == "m_second"
+    r = find_plan(_domain(), Counter(), [("two",)], keep_tree=True)
+    assert r.plan is not None and r.tree is not None
+    assert r.tree.children[0].method == "m_second"
 
 
 def test_failure_explains_deepest_reason_and_restores_state() -> None:
@@ -98,10 +99,33 @@ def test_expansion_limit_stops_search() -> None:
 
 
 def test_tree_lines_show_decomposition() -> None:
-    r = find_plan(_domain(), Counter(), [("pick_odd", (3,))])
+    r = find_plan(_domain(), Counter(), [("pick_odd", (3,))], keep_tree=True)
+    assert r.tree is not None
     text = "\n".join(r.tree.lines())
     assert "pick_odd((3,))   [m_pick_odd#0]" in text
     assert "  push(3)" in text
+
+
+def test_the_tree_is_kept_only_when_asked_and_failure_paths_need_none() -> None:
+    """Without keep_tree no node keeps children (nothing for the cyclic collector to
+    chase), the plan is the same, and a failure still names the chain of tasks above it."""
+    import gc
+
+    kept = find_plan(_domain(), Counter(), [("pick_odd", (2, 4, 5))], keep_tree=True)
+    lean = find_plan(_domain(), Counter(), [("pick_odd", (2, 4, 5))])
+    assert lean.tree is None and kept.tree is not None
+    assert lean.plan == kept.plan
+    failed = find_plan(_domain(), Counter(), [("push", 3), ("pick_odd", (2, 4))])
+    assert failed.failure_path == [("pick_odd", (2, 4)), ("odd", 2)]
+    gc.collect()
+    was = gc.isenabled()
+    gc.disable()
+    try:
+        find_plan(_domain(), Counter(), [("chain", 200)])
+        assert gc.collect() == 0  # the search left no reference cycles behind
+    finally:
+        if was:
+            gc.enable()
 
 
 def test_unknown_task_is_an_error() -> None:
