@@ -192,23 +192,30 @@ def test_the_servicer_body_fits_unless_a_module_overlaps_it(model: kin_core.Work
         assert not confirmer.body_fits(occupancy, kind, base)
 
 
-def test_body_fits_agrees_with_fcl_cell_by_cell(model: kin_core.WorkspaceModel) -> None:
-    """A module in one body cell: body_fits is what FCL says of the body and that cube (the
-    body may fill a cell only in part)."""
+def test_body_cells_hold_every_cube_the_body_overlaps(model: kin_core.WorkspaceModel) -> None:
+    """For every pose kind: a cube FCL finds overlapping the body box is one of its
+    body_cells (never too few); a module in any of them, and only there, makes the body
+    not fit; an axis-aligned body's cells are exactly the cubes FCL finds (a cube the body
+    is flush with is not one)."""
     confirmer = kin_core.GraspConfirmer(LWR.model, model)
     edge = model.edge
-    answers = set()
-    for kind in (0, 21, 42):
+    near = [(i, j, k) for i in range(-3, 4) for j in range(-3, 4) for k in range(-3, 4)]
+    for kind in range(kin_core.POSE_KINDS):
         base = np.asarray(kin_core.base_transform((0, 0, 0), kind // 8, kind % 8, edge))
-        for cell in confirmer.body_cells(kind):
-            occupancy = kin_core.CellOccupancy()
-            occupancy.occupy(cell, 0)
+        cells = {tuple(c) for c in confirmer.body_cells(kind)}
+        for cell in near:
             scene = kin_core.CollisionScene(LWR.model)
             scene.add_box([edge * v for v in cell], [edge] * 3, 0)
-            want = not scene.body_collides(base)
-            assert confirmer.body_fits(occupancy, kind, (0, 0, 0)) == want
-            answers.add(want)
-    assert answers == {True, False}  # both kinds of cell occur
+            overlaps = scene.body_collides(base)
+            assert not overlaps or cell in cells, (kind, cell)
+            if kind % 8 == 0:
+                assert overlaps == (cell in cells), (kind, cell)
+            occupancy = kin_core.CellOccupancy()
+            occupancy.occupy(cell, 0)
+            assert confirmer.body_fits(occupancy, kind, (0, 0, 0)) == (cell not in cells)
+    # A pose of the reversed stacks whose body is flush under the cube above it.
+    cells = {tuple(c) for c in confirmer.body_cells(8 * 7)}  # offset (1, 1, 1), not turned
+    assert (0, 1, 1) not in cells and (0, 1, 0) in cells
 
 
 def test_reach_cells_covers_the_scene_and_the_body(model: kin_core.WorkspaceModel) -> None:

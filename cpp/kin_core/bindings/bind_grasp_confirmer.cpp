@@ -138,12 +138,13 @@ void init_grasp_confirmer(py::module_& m) {
       .def(
           "body_fits",
           [](LockedGraspConfirmer& s, const CellOccupancy& occupancy, int kind, const Eigen::Vector3i& base_cell) {
-            // Microseconds (FCL only when a module stands in a body cell): the GIL stays held.
+            // A few lookups: the GIL stays held.
             std::lock_guard<std::mutex> lock(s.mutex);
             return s.confirmer.body_fits(occupancy, kind, base_cell);
           },
           py::arg("occupancy"), py::arg("kind"), py::arg("base_cell"),
-          "True when the servicer body of pose kind 0..63 at base_cell (3,) overlaps no module of occupancy.")
+          "True when no module of occupancy stands in a cell (body_cells) that the servicer body of pose kind "
+          "0..63 at base_cell (3,) occupies.")
       .def(
           "body_cells",
           [](const LockedGraspConfirmer& s, int kind) {
@@ -152,7 +153,8 @@ void init_grasp_confirmer(py::module_& m) {
             return rows;
           },
           py::arg("kind"),
-          "Cells (relative to the base cell) that the servicer body of pose kind 0..63 reaches into, in cell order.")
+          "Cells (relative to the base cell) that the servicer body of pose kind 0..63 occupies (its bounding box "
+          "reaches into them by more than the contact tolerance), in cell order.")
       .def(
           "scene_near",
           [](const LockedGraspConfirmer& s, const CellOccupancy& occupancy, const Eigen::Vector3i& base_cell,

@@ -26,9 +26,10 @@ void check_cell(const Eigen::Vector3i& cell, const char* what) {
 }
 
 // Cells (of edge `edge`, cell c centred at edge * c) that the box `body` (base frame) mounted
-// at `base` touches: those its axis-aligned bounds in the client frame reach into.
-std::vector<Eigen::Vector3i> cells_touched(const BoxDescription& body, const Eigen::Isometry3d& base,
-                                           double edge) {
+// at `base` occupies: those its axis-aligned bounds in the client frame reach into by more
+// than kContactTolerance.
+std::vector<Eigen::Vector3i> cells_occupied(const BoxDescription& body, const Eigen::Isometry3d& base,
+                                            double edge) {
   Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
   Eigen::Vector3d hi = -lo;
   for (int corner = 0; corner < 8; ++corner) {
@@ -37,8 +38,9 @@ std::vector<Eigen::Vector3i> cells_touched(const BoxDescription& body, const Eig
     lo = lo.cwiseMin(p);
     hi = hi.cwiseMax(p);
   }
-  const Eigen::Vector3i a = (lo / edge).array().unaryExpr([](double v) { return std::floor(v + 0.5); }).cast<int>();
-  const Eigen::Vector3i b = (hi / edge).array().unaryExpr([](double v) { return std::floor(v + 0.5); }).cast<int>();
+  const auto cell_of = [edge](double v) { return static_cast<int>(std::floor(v / edge + 0.5)); };
+  const Eigen::Vector3i a = (lo.array() + kContactTolerance).unaryExpr(cell_of);
+  const Eigen::Vector3i b = (hi.array() - kContactTolerance).unaryExpr(cell_of);
   std::vector<Eigen::Vector3i> out;
   for (int i = a.x(); i <= b.x(); ++i)
     for (int j = a.y(); j <= b.y(); ++j)
@@ -69,7 +71,7 @@ GraspConfirmer::GraspConfirmer(std::shared_ptr<const ArmModel> arm, std::shared_
   for (int kind = 0; kind < kPoseKinds; ++kind) {
     const auto k = static_cast<std::size_t>(kind);
     bases_[k] = base_transform(ServicerPose{{0, 0, 0}, kind / kOrientations, kind % kOrientations}, model_->edge());
-    body_cells_[k] = cells_touched(arm_->description().servicer_body, bases_[k], model_->edge());
+    body_cells_[k] = cells_occupied(arm_->description().servicer_body, bases_[k], model_->edge());
   }
   reach_cells_ = static_cast<int>(std::ceil(near_cells_));
   for (const auto& cells : body_cells_) {
@@ -121,15 +123,11 @@ const std::vector<Eigen::Vector3i>& GraspConfirmer::body_cells(int kind) const {
   return body_cells_[static_cast<std::size_t>(kind)];
 }
 
-bool GraspConfirmer::body_fits(const CellOccupancy& occupancy, int kind, const Eigen::Vector3i& base_cell) {
+bool GraspConfirmer::body_fits(const CellOccupancy& occupancy, int kind, const Eigen::Vector3i& base_cell) const {
   check_cell(base_cell, "base_cell");
-  std::vector<SceneCell> overlapped;
-  for (const Eigen::Vector3i& d : body_cells(kind)) {
-    if (occupancy.at(base_cell + d) != nullptr) overlapped.push_back({d, kModuleTag});
-  }
-  if (overlapped.empty()) return true;
-  fill_scene(overlapped);
-  return !scene_.body_collides(bases_[static_cast<std::size_t>(kind)]);
+  const std::vector<Eigen::Vector3i>& cells = body_cells(kind);
+  return std::none_of(cells.begin(), cells.end(),
+                      [&](const Eigen::Vector3i& d) { return occupancy.at(base_cell + d) != nullptr; });
 }
 
 std::vector<SceneCell> GraspConfirmer::scene_near(const CellOccupancy& occupancy, const Eigen::Vector3i& base_cell,

@@ -142,7 +142,8 @@ class ArmKinematics:
         return mirror
 
     def servicer_fits(self, state: WorldState, pose: ServicerPose) -> bool:
-        """The servicer body at `pose` overlaps no module."""
+        """No module stands in a cell the servicer body at `pose` occupies (`body_cells`:
+        invariant 1 of DESIGN.md as the plan validators check it)."""
         mirror = self._mirror_of(state)
         fits = mirror.fits.get(pose)
         if fits is None:
@@ -151,7 +152,8 @@ class ArmKinematics:
         return fits
 
     def body_cells(self, pose: ServicerPose) -> list[Cell]:
-        """Cells whose cube the servicer body's bounding box touches, in cell order (what
+        """Cells the servicer body occupies: those whose cube its bounding box reaches into by
+        more than the contact tolerance (flush is not inside), in cell order (what
         `servicer_fits` checks; plan validators ask it too)."""
         c = pose.cell
         offsets = self.confirmer.body_cells(_kind(pose))

@@ -77,6 +77,11 @@ def servicer_positions(
             return
 
 
+_NEAR = 20
+"""Face-steps within which Get Place Position takes the nearest step that has candidates;
+past them it rates the whole client (a far place is chosen on its merits, not its distance)."""
+
+
 def _cells_near(state: WorldState, start: Cell) -> Iterator[list[Cell]]:
     """Empty cells next to modules reachable from `start` through occupied cells, one list
     per face-step of that search (the cells next to the modules it reaches at that step,
@@ -114,7 +119,8 @@ def get_place_position(
     has one to three neighbours of which one it can lock to that is not busy, and is no
     pending goal cell and no reserved cell. Cells are searched outward from the module,
     one face-step through the client at a time, and the candidates come from the nearest
-    step that has any, so the cost grows with the client only when nothing is near.
+    step that has any, if one does within `_NEAR` steps, else from the whole client: the
+    cost grows with the client only when nothing is near.
     Ranking among them: a support that stays (no unmet goal of its own) first, then
     reachable from the current pose, then a pose exists that reaches both it and the
     module's goal (so the transfer to the goal is possible), then not next to a busy
@@ -125,9 +131,9 @@ def get_place_position(
     grasped = state.grasped_face() or 0
     gdir = world_face(state.rot_of[module], grasped)  # the grasped face, as held now
     scored: list[tuple[tuple[int, int, int, int, int, Cell], Cell]] = []
-    for cells in _cells_near(state, state.cell_of[module]):
+    for step, cells in enumerate(_cells_near(state, state.cell_of[module]), start=1):
         _rate_cells(state, ctx, module, gdir, busy_modules, avoid, cells, scored)
-        if scored:
+        if scored and step <= _NEAR:
             break
     scored.sort()
     return _ranked_onward(ctx, module, grasped, gdir, scored[: 3 * ctx.max_options])

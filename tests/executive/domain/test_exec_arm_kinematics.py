@@ -8,8 +8,11 @@ from typing import Any
 
 import numpy as np
 import pytest
+from exec_helpers import validator_kinematics
+from plan_validator import validate_plan
 
 import kin_core
+from executive.domain import plan_goals
 from executive.domain.arm_kinematics import ArmKinematics
 from executive.scenario import parse_scenario, stack_scenario
 from executive.scenario.loader import load_scenario
@@ -111,6 +114,15 @@ def test_servicer_body_must_not_overlap_a_module(kin: ArmKinematics) -> None:
     assert not kin.servicer_fits(state, inside)
 
 
+def test_the_body_fits_where_no_module_stands_in_its_cells(kin: ArmKinematics) -> None:
+    state = load_scenario(ROOT / "data" / "scenarios" / "stack-10-move-1.yaml").state
+    for kind in range(0, kin_core.POSE_KINDS, 3):
+        for x in range(-2, 12):
+            pose = ServicerPose((x, -1, -1), workspace.offset_vector(kind // 8), kind % 8)
+            free = all(c not in state.occupant for c in kin.body_cells(pose))
+            assert kin.servicer_fits(state, pose) == free
+
+
 class _CountingConfirmer:
     """The real GraspConfirmer, counting the questions that reach it."""
 
@@ -191,6 +203,28 @@ def test_model_answers_are_shared_by_every_arm_kinematics_over_the_model(
     rows = kin.model.poses_reaching_all([((0, 0, 0), 2), ((1, 0, 0), 2)])[0]
     assert len(got) == len(rows) > 0
     assert got[0].cell == (int(rows[0][0]) + 10, int(rows[0][1]) - 2, int(rows[0][2]))
+
+
+_BENCH_CELLS = [
+    (n, k, r) for r in (False, True) for n in (10, 12, 14, 16, 20) for k in (1, 3, 6, 9)
+] + [(100, 9, True), (1000, 9, True), (100, 25, True), (100, 50, True)]
+
+
+@pytest.mark.parametrize(("blocks", "move", "reverse"), _BENCH_CELLS)
+def test_the_bench_scenarios_plan_and_validate_with_the_real_kinematics(
+    kin: ArmKinematics, blocks: int, move: int, reverse: bool
+) -> None:
+    """Every scenario bench/paper_tables.py times has a plan with the real arm, as few picks
+    as any plan can have, that the independent validator accepts (workspace reach and the
+    servicer body's cells as the kinematics gives them)."""
+    doc = stack_scenario(blocks, move, reverse)
+    fresh = ArmKinematics(ARM, kin.model)
+    outcome = plan_goals(parse_scenario(doc).state, parse_scenario(doc).goals, fresh)
+    assert outcome.steps is not None, outcome.failure
+    picks = sum(1 for s in outcome.steps if s["op"] == "pick")
+    assert picks == (2 * move - 1 if reverse else move)
+    errors = validate_plan(doc, outcome.steps, **validator_kinematics(fresh, fresh.body_cells))
+    assert errors == []
 
 
 def test_arm_path_resolves_or_names_the_field(tmp_path: Path) -> None:

@@ -75,13 +75,15 @@ class GraspConfirmer {
   std::optional<Eigen::VectorXd> confirm_memoised(int kind, const Eigen::Vector3i& d, int face,
                                                   const std::vector<SceneCell>& cells);
 
-  /// Cells (relative to the base cell) whose cube the bounding box of the servicer body of a
-  /// pose of kind `kind` touches, in cell order: where a module may overlap the body.
+  /// The cells the servicer body of a pose of kind `kind` occupies (invariant 1 of
+  /// DESIGN.md), relative to the base cell, in cell order: those whose cube the body's
+  /// bounding box reaches into by more than kContactTolerance (a body flush with a cube's
+  /// face touches it and does not occupy it, as for CollisionScene's boxes).
   const std::vector<Eigen::Vector3i>& body_cells(int kind) const;
 
-  /// True when the servicer body of a pose of kind `kind` at `base_cell` overlaps no module
-  /// of `occupancy` (FCL, only if a module stands in one of its `body_cells`).
-  bool body_fits(const CellOccupancy& occupancy, int kind, const Eigen::Vector3i& base_cell);
+  /// True when no module of `occupancy` stands in a cell the servicer body of a pose of
+  /// kind `kind` at `base_cell` occupies (`body_cells`).
+  bool body_fits(const CellOccupancy& occupancy, int kind, const Eigen::Vector3i& base_cell) const;
 
   /// The radius (cells, from the base cell's centre) within which scene_near takes modules.
   double near_cells() const { return near_cells_; }
