@@ -76,7 +76,8 @@ class ArmKinematics:
         the model (`_model_answers`).
         """
         c0 = targets[0][0]
-        rel = tuple(((c[0] - c0[0], c[1] - c0[1], c[2] - c0[2]), f) for c, f in targets)
+        x, y, z = c0
+        rel = tuple([((c[0] - x, c[1] - y, c[2] - z), f) for c, f in targets])
         answers = self._relative
         answer = answers.get(rel)
         if answer is None:

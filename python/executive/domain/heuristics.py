@@ -193,20 +193,27 @@ def _rate_cells(
         owner = ctx.goal_cells.get(c)
         if owner is not None and owner != module:
             continue
+        # (Plain loops, not comprehensions: this runs for every cell searched.)
         around = state.around(c)
-        neighbours = [o for o in around if o is not None and o != module]
-        if not 1 <= len(neighbours) <= 3 or place_problem(state, module, c, rot, around):
+        neighbours = 0
+        near_busy = 0
+        for o in around:
+            if o is not None and o != module:
+                neighbours += 1
+                near_busy += o in busy_modules
+        if not 1 <= neighbours <= 3 or place_problem(state, module, c, rot, around):
             continue
-        supports = [
-            b[0]
-            for _, b in state.touching_interfaces(module, c, rot, around)
-            if b[0] not in busy_modules
-        ]
-        if not supports:
+        supported = False
+        moving = 1
+        for _, (b, _face) in state.touching_interfaces(module, c, rot, around):
+            if b not in busy_modules:
+                supported = True
+                if ctx.satisfied(state, b):
+                    moving = 0
+                    break
+        if not supported:
             continue
-        moving = 0 if any(ctx.satisfied(state, b) for b in supports) else 1
         reach = 0 if kin.reaches(state.pose, c, gdir) else 1
         onward = 0  # filled in by _ranked_onward for the best candidates
-        near_busy = sum(1 for o in neighbours if o in busy_modules)
         dist = abs(c[0] - home[0]) + abs(c[1] - home[1]) + abs(c[2] - home[2])
         scored.append(((moving, reach, onward, near_busy, dist, c), c))

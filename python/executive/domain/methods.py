@@ -97,19 +97,29 @@ class Methods:
         pending_modules = {g.module for g in pending}
 
         def group(g: Goal) -> tuple[bool, ...]:
+            # (Plain loops rather than any(...): this runs for every pending goal each time.)
             m, cell, rot = g.module, g.cell, g.rot
             occupants = state.around(cell)
             supports = {b[0] for _, b in state.touching_interfaces(m, cell, rot, occupants)}
+            stays = False
+            for o in supports:
+                if self.ctx.satisfied(state, o):
+                    stays = True
+                    break
+            pending_near = pending_modules.intersection(occupants)
+            pending_near.discard(m)
+            walls_in = False
+            for c in ring(cell):
+                if c in pending_cells and state.empty_neighbours(c, ignore=m) <= 3:
+                    walls_in = True
+                    break
             return (
                 not supports
                 or bool(self._payload_blockers(state, m, cell, rot))
                 or bool(self._payloads_facing(state, cell, m, occupants)),
-                not any(self.ctx.satisfied(state, o) for o in supports),
-                any(o is not None and o != m and o in pending_modules for o in occupants),
-                any(
-                    c in pending_cells and state.empty_neighbours(c, ignore=m) <= 3
-                    for c in ring(cell)
-                ),
+                not stays,
+                bool(pending_near),
+                walls_in,
             )
 
         def pickable_later(g: Goal) -> bool:  # the last flag; its cost grows with what hangs
@@ -292,7 +302,9 @@ class Methods:
             free_end = next((d for d in deps if not state.has_dependents(d)), None)
             if free_end is not None:
                 rest = tuple(d for d in deps if d != free_end)
-                rings = tuple(c for d in rest for c in ring(state.cell_of[d]))
+                rings: tuple[Cell, ...] = ()
+                for d in rest:
+                    rings += ring(state.cell_of[d])
                 return self._clear(
                     (free_end,), (*busy_m, *rest), (*busy_c, *rings), state,
                     f"{deps} hang from {m}", depth,
@@ -315,7 +327,7 @@ class Methods:
         self, state: WorldState, cell: Cell, m: str, around: list[str | None] | None = None
     ) -> tuple[str, ...]:
         """Modules (other than m) whose payload faces `cell`: they must move first."""
-        return tuple(o for o, _ in state.payloads_toward(cell, m, around))
+        return tuple([o for o, _ in state.payloads_toward(cell, m, around)])
 
     def _payload_blockers(self, state: WorldState, m: str, cell: Cell, rot: int) -> tuple[str, ...]:
         """Modules standing where m's payloads would face once m is at (cell, rot)."""

@@ -45,21 +45,28 @@ class PlanOutcome:
 
 def step_json(step: Step) -> dict[str, Any]:
     """One plan step in the section 8 form (`pick`/`place` carry `joints`)."""
-    name, *args = step.task
-    data = dict(step.data)
+    task = step.task
+    name = task[0]
     if name == "position_servicer":
-        return {"op": name, "pose": args[0].to_json()}
+        return {"op": name, "pose": task[1].to_json()}
     if name == "pick":
-        arm, module, face = args
+        _, arm, module, face = task
         return {"op": name, "arm": arm, "module": module, "face": face,
-                "joints": [round(float(q), 6) for q in data["joints"]]}  # fmt: skip
+                "joints": _joints(step)}  # fmt: skip
     if name == "place":
-        arm, module, cell, rot = args
+        _, arm, module, cell, rot = task
         return {"op": name, "arm": arm, "module": module, "cell": list(cell),
-                "orientation": list(rpy_of(rot)),
-                "joints": [round(float(q), 6) for q in data["joints"]]}  # fmt: skip
-    a, b = args
+                "orientation": list(rpy_of(rot)), "joints": _joints(step)}  # fmt: skip
+    _, a, b = task
     return {"op": name, "a": list(a), "b": list(b)}
+
+
+def _joints(step: Step) -> list[float]:
+    """The step's joint configuration (its `joints` data), radians to 6 decimals."""
+    for key, joints in step.data:
+        if key == "joints":
+            return [round(q, 6) for q in joints]
+    raise ValueError(f"{task_text(step.task)}: the step carries no joints")
 
 
 def plan_goals(

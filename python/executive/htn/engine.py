@@ -332,10 +332,12 @@ def _expanded(
     """`node` expanded by `choice` into `subtasks` (its children only if the tree is
     kept): the agenda with them before `rest`."""
     node.choice = choice
-    children = [TreeNode(t, parent=node) for t in subtasks]
-    if keep_tree:
-        node.children = children
     agenda = rest
-    for child in reversed(children):
-        agenda = ((child.task, child), agenda)
+    if keep_tree:
+        node.children = [TreeNode(t, parent=node) for t in subtasks]
+        for child in reversed(node.children):
+            agenda = ((child.task, child), agenda)
+    else:
+        for t in reversed(subtasks):
+            agenda = ((t, TreeNode(t, parent=node)), agenda)
     return agenda

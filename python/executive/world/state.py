@@ -173,7 +173,8 @@ class WorldState:
         """The module in each of the six neighbour cells of `cell` (None where empty), in
         face order: what the checks below read, for a caller that asks several of them."""
         get = self.occupant.get
-        return [get(c) for c in ring(cell)]
+        r = ring(cell)  # (written out: a comprehension costs a frame, and this runs hot)
+        return [get(r[0]), get(r[1]), get(r[2]), get(r[3]), get(r[4]), get(r[5])]
 
     def empty_neighbours(
         self, cell: Cell, ignore: str | None = None, around: list[str | None] | None = None
@@ -318,13 +319,13 @@ class WorldState:
             return []
         below = self._subtree(module)[1:]
         inside = set(below)
-        supported: set[str] = set()
-        stack = [
-            x
-            for x in below
-            if any(y not in inside and y != module for y in self.graph_neighbours(x))
-        ]
-        supported.update(stack)
+        stack = []  # those held from outside the part below, not through `module`
+        for x in below:
+            for y in self.graph_neighbours(x):
+                if y not in inside and y != module:
+                    stack.append(x)
+                    break
+        supported = set(stack)
         while stack:
             x = stack.pop()
             for y in self.graph_neighbours(x):
