@@ -121,6 +121,7 @@ class WorldState:
             if cell not in self.occupant:
                 self._occupy(cell, mid)
         self.partner: dict[Port, Port] = {}
+        self._links: dict[str, tuple[str, ...]] = {}  # graph_neighbours' answers
         # Locks the arm reported jammed: they stay closed, and no plan may open them.
         self.jammed: set[frozenset[Port]] = set()
         for a, b in locks:
@@ -253,8 +254,15 @@ class WorldState:
         """Lock-graph node of a port: the module, or SERVICER for the gripper."""
         return SERVICER if port == WORKER_TOOL else port[0]
 
-    def graph_neighbours(self, node: str) -> Iterator[str]:
-        """Nodes joined to `node` by a lock, the anchor edge or the grasp, in fixed order."""
+    def graph_neighbours(self, node: str) -> tuple[str, ...]:
+        """Nodes joined to `node` by a lock, the anchor edge or the grasp, in fixed order
+        (kept until the locks next change: the support-tree searches ask again and again)."""
+        got = self._links.get(node)
+        if got is None:
+            got = self._links[node] = tuple(self._lock_neighbours(node))
+        return got
+
+    def _lock_neighbours(self, node: str) -> Iterator[str]:
         if node == SERVICER:
             yield self.anchor
             held = self.taken()
@@ -413,14 +421,8 @@ class WorldState:
 
         A new lock never changes the support tree: both ends are already supported.
         """
-        self.partner[a] = b
-        self.partner[b] = a
-
-        def undo() -> None:
-            del self.partner[a]
-            del self.partner[b]
-
-        self._log.append(undo)
+        self._join(a, b)
+        self._log.append(lambda: self._part(a, b))
 
     def remove_lock(self, a: Port, b: Port) -> bool:
         """Open the lock a-b unless that leaves a module floating; True if it was opened.
@@ -444,20 +446,27 @@ class WorldState:
                     break
             if hang is None:
                 return False
-        del self.partner[a]
-        del self.partner[b]
-
-        def undo() -> None:
-            self.partner[a] = b
-            self.partner[b] = a
-
-        self._log.append(undo)
+        self._part(a, b)
+        self._log.append(lambda: self._join(a, b))
         if hang is not None:
             path, outside = hang
             for i in range(len(path) - 1, 0, -1):
                 self._set_parent(path[i], path[i - 1])
             self._set_parent(path[0], outside)
         return True
+
+    def _join(self, a: Port, b: Port) -> None:
+        """Ports `a` and `b` now locked (every change of the locks goes through here or
+        `_part`, which keeps `graph_neighbours`' answers only while the locks stay)."""
+        self.partner[a] = b
+        self.partner[b] = a
+        self._links.clear()
+
+    def _part(self, a: Port, b: Port) -> None:
+        """The lock `a`-`b` now open."""
+        del self.partner[a]
+        del self.partner[b]
+        self._links.clear()
 
     def _path_up(self, x: str, top: str) -> list[str]:
         path = [x]

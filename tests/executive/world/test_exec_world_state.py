@@ -19,7 +19,7 @@ from executive.world import (
     world_face,
 )
 from executive.world.geometry import FACE_VECTORS, ROTATIONS, local_face_of
-from executive.world.state import INTERFACE, block_of
+from executive.world.state import INTERFACE, SERVICER, block_of
 
 
 def test_24_rotations_and_canonical_rpy_round_trip() -> None:
@@ -119,6 +119,43 @@ def test_a_watcher_stays_in_step_through_moves_turns_and_undo() -> None:
     s.unwatch(late)
     s.move_module("M3", (3, 3, 3), 0)
     assert early.cells == _truth(s) != late.cells
+
+
+def _links_from_partner(s: WorldState, node: str) -> tuple[str, ...]:
+    """The lock-graph neighbours of `node` worked out afresh from the locks."""
+    if node == SERVICER:
+        held = s.partner.get(WORKER_TOOL)
+        return (s.anchor,) if held is None else (s.anchor, held[0])
+    out = [SERVICER] if node == s.anchor else []
+    for face in ("+x", "-x", "+y", "-y", "+z", "-z"):
+        p = s.partner.get((node, face))
+        if p is not None:
+            out.append(SERVICER if p == WORKER_TOOL else p[0])
+    return tuple(out)
+
+
+def test_lock_graph_neighbours_follow_every_lock_change_and_undo() -> None:
+    s = _stack()
+    nodes = [SERVICER, *s.specs]
+
+    def same() -> None:
+        for n in nodes:
+            assert s.graph_neighbours(n) == _links_from_partner(s, n), n
+
+    same()  # (asked once, so a kept answer could go stale below)
+    m = s.mark()
+    s.add_lock(WORKER_TOOL, ("M3", "+y"))
+    same()
+    assert s.remove_lock(("M3", "-x"), ("M2", "+x"))
+    same()
+    inner = s.mark()
+    s.move_module("M3", (-1, 0, 0), 0)
+    s.add_lock(("M3", "+x"), ("M0", "-x"))
+    same()
+    s.undo_to(inner)
+    same()
+    s.undo_to(m)
+    same()
 
 
 def test_unlock_refuses_to_leave_modules_floating() -> None:
