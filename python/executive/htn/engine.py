@@ -194,7 +194,7 @@ class _Search:
         self.keep_tree = keep_tree
         self.expansions = 0
         self.best_failure: tuple[int, str, list[Task]] | None = None
-        self.plan: list[tuple[Step, TreeNode]] = []
+        self.plan: list[Step] = []
 
     def fail(self, node: TreeNode, reason: str) -> None:
         depth = len(self.plan)
@@ -202,26 +202,32 @@ class _Search:
             self.best_failure = (depth, reason, node.path())
 
     def alternatives(
-        self, task: Task, node: TreeNode
+        self, task: Task, node: TreeNode, methods: Sequence[Method]
     ) -> Iterator[tuple[tuple[str, int | None], list[Task]]]:
-        """Lazily evaluate each method in the state current when the iterator advances."""
-        for m in self.domain.methods[task[0]]:
+        """Lazily evaluate each of `methods` in the state current when the iterator
+        advances."""
+        for m in methods:
             self.expansions += 1
-            got = m(self.state, *task[1:])
-            if isinstance(got, Failure):
-                self.fail(node, got.reason)
-            elif isinstance(got, Options):
-                i = -1
-                for i, sub in enumerate(got.choices):
+            yield from self.answers(m, m(self.state, *task[1:]), node)
+
+    def answers(
+        self, m: Method, got: list[Task] | Options | Failure, node: TreeNode
+    ) -> Iterator[tuple[tuple[str, int | None], list[Task]]]:
+        """The decompositions of method `m`'s answer `got`, as `alternatives` yields them."""
+        if isinstance(got, Failure):
+            self.fail(node, got.reason)
+        elif isinstance(got, Options):
+            i = -1
+            for i, sub in enumerate(got.choices):
+                yield (m.__name__, i), sub
+            if got.more is not None:
+                for sub in got.more():
+                    i += 1
                     yield (m.__name__, i), sub
-                if got.more is not None:
-                    for sub in got.more():
-                        i += 1
-                        yield (m.__name__, i), sub
-                if i < 0:
-                    self.fail(node, f"{m.__name__}: no alternatives")
-            else:
-                yield (m.__name__, None), got
+            if i < 0:
+                self.fail(node, f"{m.__name__}: no alternatives")
+        else:
+            yield (m.__name__, None), got
 
 
 @contextmanager
@@ -269,6 +275,7 @@ def find_plan(
     stopped: str | None = None
     found = True
     steps = 0
+    operators = domain.operators
     while agenda is not None:
         steps += 1
         if s.expansions > limits.max_expansions:
@@ -278,18 +285,31 @@ def find_plan(
             stopped = f"search stopped after {limits.max_seconds} s"
             break
         (task, node), rest = agenda
-        if task[0] in domain.operators:
+        op = operators.get(task[0])
+        if op is not None:
             s.expansions += 1
             mark = state.mark()
-            got = domain.operators[task[0]](state, *task[1:])
+            got = op(state, *task[1:])
             if isinstance(got, Success):  # (an operator's node keeps no choice, no children)
-                s.plan.append((Step(task, got.data), node))
+                s.plan.append(Step(task, got.data))
                 agenda = rest
                 continue
             state.undo_to(mark)
             s.fail(node, got.reason)
         elif task[0] in domain.methods:
-            stack.append(_Choice(state.mark(), len(s.plan), rest, node, s.alternatives(task, node)))
+            methods = domain.methods[task[0]]
+            if len(methods) == 1:
+                # A task's only method is asked at once: if it gives one decomposition,
+                # there is nothing to come back to, so no choice point is kept.
+                s.expansions += 1
+                answer = methods[0](state, *task[1:])
+                if isinstance(answer, list):
+                    agenda = _expanded(node, (methods[0].__name__, None), answer, rest, keep_tree)
+                    continue
+                alternatives = s.answers(methods[0], answer, node)
+            else:
+                alternatives = s.alternatives(task, node, methods)
+            stack.append(_Choice(state.mark(), len(s.plan), rest, node, alternatives))
         else:
             raise ValueError(f"unknown task {task[0]!r} (neither operator nor method)")
         found, agenda = _advance(stack, s, state)
@@ -298,7 +318,7 @@ def find_plan(
     elapsed = (time.perf_counter() - t0) * 1000.0
     tree = root if keep_tree else None
     if found and stopped is None:
-        return PlanResult([st for st, _ in s.plan], s.expansions, elapsed, tree)
+        return PlanResult(s.plan, s.expansions, elapsed, tree)
     state.undo_to(start)
     depth_reason = s.best_failure or (0, "no method applies", [])
     reason = stopped + f"; last failure: {depth_reason[1]}" if stopped else depth_reason[1]
