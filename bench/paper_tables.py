@@ -68,16 +68,17 @@ Validator = Callable[[dict[str, Any], list[dict[str, Any]]], list[str]]
 
 
 def _validator(kin: ArmKinematics) -> tuple[str, Validator]:
-    """The independent validator over the workspace model, else a replay with apply_step."""
+    """The independent validator (workspace-model reach, and the servicer body's cells of
+    its own from the arm file), else a replay with apply_step."""
     sys.path.insert(0, str(ROOT / "tests" / "executive"))
     try:
-        from exec_helpers import validator_kinematics  # type: ignore[import-not-found]
+        from exec_helpers import arm_validator_kinematics  # type: ignore[import-not-found]
         from plan_validator import validate_plan  # type: ignore[import-not-found]
     except ImportError:
         return "apply_step replay", replay_symbolic
     finally:
         sys.path.pop(0)
-    callables = validator_kinematics(kin, kin.body_cells)
+    callables = arm_validator_kinematics(kin, kin.arm_file)
 
     def check(doc: dict[str, Any], steps: list[dict[str, Any]]) -> list[str]:
         errors: list[str] = validate_plan(doc, steps, **callables)
@@ -90,7 +91,8 @@ Cell = tuple[int, int, bool]
 
 
 KinFactory = Callable[[], Kinematics]
-"""A fresh kinematics object per run, so no kinematic cache carries over."""
+"""A fresh kinematics object per run, so no IK or collision answer carries over (the
+workspace model's own tables are shared, as in the executive)."""
 
 
 def time_plan(doc: dict[str, Any], kin: KinFactory) -> tuple[float, PlanOutcome]:
@@ -115,7 +117,6 @@ def timed_rounds(
         for c in cells:
             ms, out = time_plan(stack_scenario(*c), kin)
             times[c].append(ms)
-            out.tree = None  # keep the heap small: the collector scans what the bench keeps
             if c not in first:
                 first[c] = out
             elif out.steps != first[c].steps:

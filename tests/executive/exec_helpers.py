@@ -6,7 +6,7 @@ from collections.abc import Callable, Sequence
 from typing import Any
 
 from fake_kinematics import FakeKinematics, body_cells
-from plan_validator import FACES, validate_plan
+from plan_validator import FACES, servicer_body_cells, validate_plan
 
 from executive.domain import PlanOutcome, plan_scenario
 from executive.htn import Limits
@@ -21,11 +21,22 @@ def validator_kinematics(
     kin: Any, body: Callable[[ServicerPose], Sequence[Cell]] = body_cells
 ) -> dict[str, Any]:
     """The `reaches` / `body_cells` callables `validate_plan` wants, over a kinematics
-    object (the fake's body cells by default; bench/paper_tables.py passes the real ones)."""
+    object (the fake's body cells by default)."""
     pose = ServicerPose.from_json
     return {
         "reaches": lambda p, cell, d: kin.reaches(pose(p), cell, _FACE_OF[d]),
         "body_cells": lambda p: body(pose(p)),
+    }
+
+
+def arm_validator_kinematics(kin: Any, arm: Any) -> dict[str, Any]:
+    """`validate_plan`'s callables for the real arm: reach from the kinematics, but the
+    servicer body's cells worked out by the validator itself from the arm file's body box
+    (so a fault in the planner's own body cells cannot pass unseen)."""
+    body = arm.model.description.servicer_body
+    return {
+        "reaches": validator_kinematics(kin)["reaches"],
+        "body_cells": servicer_body_cells(tuple(body.center), tuple(body.size), kin.edge),
     }
 
 

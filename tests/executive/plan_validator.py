@@ -8,7 +8,8 @@ a bug in the planner's bookkeeping cannot hide itself here.
     errors = validate_plan(scenario_doc, steps, reaches=kin_reaches, body_cells=cells_of)
 
 `scenario_doc` is the parsed scenario YAML, `steps` the plan's JSON steps. `reaches(pose_json,
-cell, world_dir_vector)` and `body_cells(pose_json)` are optional kinematic checks.
+cell, world_dir_vector)` and `body_cells(pose_json)` are optional kinematic checks; for the
+real arm, `servicer_body_cells` works the body's cells out here, from the arm file's body box.
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ from typing import Any
 import numpy as np
 
 Vec = tuple[int, int, int]
+Vec3f = tuple[float, float, float]
 FACES: dict[str, Vec] = {
     "+x": (1, 0, 0),
     "-x": (-1, 0, 0),
@@ -28,6 +30,33 @@ FACES: dict[str, Vec] = {
     "-z": (0, 0, -1),
 }
 TOOL = ("worker", "tool")
+
+
+CONTACT = 1e-3
+"""Metres a body must reach into a cell's cube to occupy it (touching is not occupying)."""
+
+
+def servicer_body_cells(
+    center: Vec3f, size: Vec3f, edge: float
+) -> Callable[[dict[str, Any]], list[Vec]]:
+    """The cells a servicer body box (`center`, `size`: metres, arm base frame) occupies at
+    a pose (JSON form), worked out here from the pose definition of docs/servicer_poses.md:
+    base at `edge * (cell + offset / 2)`, turned `orientation * 45` degrees about x. A cell is
+    occupied when the box's bounds reach into its cube by more than CONTACT."""
+    signs = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)])
+    corners = np.asarray(center) + 0.5 * signs * np.asarray(size)
+
+    def cells(pose: dict[str, Any]) -> list[Vec]:
+        a = np.deg2rad(45 * pose["orientation"])
+        turn = np.array([[1, 0, 0], [0, np.cos(a), -np.sin(a)], [0, np.sin(a), np.cos(a)]])
+        base = edge * (np.asarray(pose["cell"]) + 0.5 * np.asarray(pose.get("offset", (0, 0, 0))))
+        world = corners @ turn.T + base
+        lo = np.floor((world.min(axis=0) + CONTACT) / edge + 0.5).astype(int)
+        hi = np.ceil((world.max(axis=0) - CONTACT) / edge + 0.5).astype(int) - 1
+        return [(int(i), int(j), int(k)) for i in range(lo[0], hi[0] + 1)
+                for j in range(lo[1], hi[1] + 1) for k in range(lo[2], hi[2] + 1)]  # fmt: skip
+
+    return cells
 
 
 def rotation(rpy: list[int]) -> np.ndarray:

@@ -195,8 +195,8 @@ def test_the_servicer_body_fits_unless_a_module_overlaps_it(model: kin_core.Work
 def test_body_cells_hold_every_cube_the_body_overlaps(model: kin_core.WorkspaceModel) -> None:
     """For every pose kind: a cube FCL finds overlapping the body box is one of its
     body_cells (never too few); a module in any of them, and only there, makes the body
-    not fit; an axis-aligned body's cells are exactly the cubes FCL finds (a cube the body
-    is flush with is not one)."""
+    not fit; a grid-aligned body's cells are exactly the cubes FCL finds (a cube the body is
+    flush with is not one)."""
     confirmer = kin_core.GraspConfirmer(LWR.model, model)
     edge = model.edge
     near = [(i, j, k) for i in range(-3, 4) for j in range(-3, 4) for k in range(-3, 4)]
@@ -208,7 +208,7 @@ def test_body_cells_hold_every_cube_the_body_overlaps(model: kin_core.WorkspaceM
             scene.add_box([edge * v for v in cell], [edge] * 3, 0)
             overlaps = scene.body_collides(base)
             assert not overlaps or cell in cells, (kind, cell)
-            if kind % 8 == 0:
+            if kind % 2 == 0:  # a grid-aligned body (even orientations): its box is its bounds
                 assert overlaps == (cell in cells), (kind, cell)
             occupancy = kin_core.CellOccupancy()
             occupancy.occupy(cell, 0)

@@ -137,9 +137,8 @@ void init_grasp_confirmer(py::module_& m) {
           "How far (cells, on each axis) from a base cell scene_near and body_fits look.")
       .def(
           "body_fits",
-          [](LockedGraspConfirmer& s, const CellOccupancy& occupancy, int kind, const Eigen::Vector3i& base_cell) {
-            // A few lookups: the GIL stays held.
-            std::lock_guard<std::mutex> lock(s.mutex);
+          [](const LockedGraspConfirmer& s, const CellOccupancy& occupancy, int kind, const Eigen::Vector3i& base_cell) {
+            // A few lookups in tables fixed at construction: no lock, and the GIL stays held.
             return s.confirmer.body_fits(occupancy, kind, base_cell);
           },
           py::arg("occupancy"), py::arg("kind"), py::arg("base_cell"),

@@ -38,9 +38,12 @@ std::vector<Eigen::Vector3i> cells_occupied(const BoxDescription& body, const Ei
     lo = lo.cwiseMin(p);
     hi = hi.cwiseMax(p);
   }
-  const auto cell_of = [edge](double v) { return static_cast<int>(std::floor(v / edge + 0.5)); };
-  const Eigen::Vector3i a = (lo.array() + kContactTolerance).unaryExpr(cell_of);
-  const Eigen::Vector3i b = (hi.array() - kContactTolerance).unaryExpr(cell_of);
+  // Cell c spans [edge * (c - 1/2), edge * (c + 1/2)]: the first cell the box reaches into by
+  // more than the tolerance, and the last (both ends alike: exactly the tolerance is not more).
+  const auto first = [edge](double v) { return static_cast<int>(std::floor((v + kContactTolerance) / edge + 0.5)); };
+  const auto last = [edge](double v) { return static_cast<int>(std::ceil((v - kContactTolerance) / edge + 0.5)) - 1; };
+  const Eigen::Vector3i a = lo.array().unaryExpr(first);
+  const Eigen::Vector3i b = hi.array().unaryExpr(last);
   std::vector<Eigen::Vector3i> out;
   for (int i = a.x(); i <= b.x(); ++i)
     for (int j = a.y(); j <= b.y(); ++j)

@@ -100,8 +100,9 @@ TEST(never_blocks_a_configuration_that_boxes_only_just_miss) {
     out.normalize();
     const double gap = rng.uniform(0.0005, 0.005);
     const double side = rng.uniform(0.02, 0.4);
-    // The box's nearest corner region lies `gap` beyond the link's surface along `out`.
-    const Eigen::Vector3d corner = along + (link.radius + gap) * out;
+    // The box's nearest corner region lies `gap` beyond the link's surface along `out`, once
+    // the scene has shrunk it by kContactTolerance (the box the check and FCL both see).
+    const Eigen::Vector3d corner = along + (link.radius + gap) * out - kContactTolerance * out.cwiseSign();
     const Eigen::Vector3d centre = corner + 0.5 * side * out.cwiseSign();
     CollisionScene scene(a);
     scene.add_box(centre, Eigen::Vector3d::Constant(side), 0);

@@ -41,7 +41,10 @@ class ArmKinematics:
     """`Kinematics` over kin_core for one arm and one workspace model (deterministic).
 
     For one thread: it keeps a copy of the occupancy of the last state it was asked about,
-    which that state's moves update (a planner on another thread needs its own)."""
+    which that state's moves update (a planner on another thread needs its own). The tables
+    derived from the workspace model alone are shared by every instance over the model, on
+    any thread: the reachable set is made once and only read; pose-query answers are filled
+    in lazily, where two threads can at worst ask the model the same question twice."""
 
     memoises_model_queries = True
     """poses_reaching keeps its answers (per relative shape) and reaches is a lookup in the
@@ -174,8 +177,9 @@ def _reachable_targets(model: kin_core.WorkspaceModel) -> frozenset[tuple[Cell, 
     return frozenset(out)
 
 
-_ANSWERS_KEPT = 65536
-"""Workspace queries kept per model (a plan asks a few hundred); past it they start anew."""
+_ANSWERS_KEPT = 4096
+"""Workspace queries kept per model (a plan asks about a hundred shapes; an answer holds at
+most the poses reaching one face, some 25 kB): past it they start anew."""
 
 
 @lru_cache(maxsize=8)

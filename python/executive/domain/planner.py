@@ -65,7 +65,7 @@ def _joints(step: Step) -> list[float]:
     """The step's joint configuration (its `joints` data), radians to 6 decimals."""
     for key, joints in step.data:
         if key == "joints":
-            return [round(q, 6) for q in joints]
+            return [round(float(q), 6) for q in joints]
     raise ValueError(f"{task_text(step.task)}: the step carries no joints")
 
 

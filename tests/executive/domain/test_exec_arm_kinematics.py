@@ -8,8 +8,8 @@ from typing import Any
 
 import numpy as np
 import pytest
-from exec_helpers import validator_kinematics
-from plan_validator import validate_plan
+from exec_helpers import arm_validator_kinematics
+from plan_validator import servicer_body_cells, validate_plan
 
 import kin_core
 from executive.domain import plan_goals
@@ -114,13 +114,20 @@ def test_servicer_body_must_not_overlap_a_module(kin: ArmKinematics) -> None:
     assert not kin.servicer_fits(state, inside)
 
 
-def test_the_body_fits_where_no_module_stands_in_its_cells(kin: ArmKinematics) -> None:
+def test_the_body_cells_are_those_the_validator_works_out_itself(kin: ArmKinematics) -> None:
+    """The planner's body cells (C++, from the pose kinds' base frames) and the plan
+    validator's (numpy, from the pose definition and the arm file's body box) agree for
+    every pose kind at cells on both sides of zero, and the body fits exactly where no
+    module stands in them."""
+    body = ARM.model.description.servicer_body
+    validator = servicer_body_cells(tuple(body.center), tuple(body.size), kin.edge)
     state = load_scenario(ROOT / "data" / "scenarios" / "stack-10-move-1.yaml").state
-    for kind in range(0, kin_core.POSE_KINDS, 3):
-        for x in range(-2, 12):
+    for kind in range(kin_core.POSE_KINDS):
+        for x in (-2, 0, 3, 9, 11):
             pose = ServicerPose((x, -1, -1), workspace.offset_vector(kind // 8), kind % 8)
-            free = all(c not in state.occupant for c in kin.body_cells(pose))
-            assert kin.servicer_fits(state, pose) == free
+            cells = kin.body_cells(pose)
+            assert cells == validator(pose.to_json()), pose
+            assert kin.servicer_fits(state, pose) == all(c not in state.occupant for c in cells)
 
 
 class _CountingConfirmer:
@@ -215,15 +222,15 @@ def test_the_bench_scenarios_plan_and_validate_with_the_real_kinematics(
     kin: ArmKinematics, blocks: int, move: int, reverse: bool
 ) -> None:
     """Every scenario bench/paper_tables.py times has a plan with the real arm, as few picks
-    as any plan can have, that the independent validator accepts (workspace reach and the
-    servicer body's cells as the kinematics gives them)."""
+    as any plan can have, that the independent validator accepts (workspace reach, and the
+    servicer body's cells as the validator works them out)."""
     doc = stack_scenario(blocks, move, reverse)
     fresh = ArmKinematics(ARM, kin.model)
     outcome = plan_goals(parse_scenario(doc).state, parse_scenario(doc).goals, fresh)
     assert outcome.steps is not None, outcome.failure
     picks = sum(1 for s in outcome.steps if s["op"] == "pick")
     assert picks == (2 * move - 1 if reverse else move)
-    errors = validate_plan(doc, outcome.steps, **validator_kinematics(fresh, fresh.body_cells))
+    errors = validate_plan(doc, outcome.steps, **arm_validator_kinematics(fresh, ARM))
     assert errors == []
 
 

@@ -54,3 +54,45 @@ def test_lazy_onward_ranks_as_the_plain_sort(
     got = _ranked_onward(ctx, "M", 0, 0, scored)  # grasped by local +x, held unturned
     assert got == _plain(scored, onward, k)
     assert len(set(kin.asked)) == len(kin.asked)  # each cell asked about once at most
+
+
+def _line_of_60(x0: int, servicer_x: int) -> tuple[Any, PlanContext, tuple[Any, ...]]:
+    """A stack of 60 modules along x; every empty cell next to a module at x >= x0 reserved,
+    so that Get Place Position's first candidates come at face-step 60 - x0 + 1; the servicer
+    at x = `servicer_x`, from where it reaches (with the +x face, M59's grasped face as it
+    stands) the cells 2 to 4 before it."""
+    from fake_kinematics import FakeKinematics
+
+    from executive.scenario import parse_scenario, stack_scenario
+    from executive.world.geometry import ring
+    from executive.world.pose import ServicerPose
+
+    sc = parse_scenario(stack_scenario(60, 1))
+    state = sc.state
+    state.set_pose(ServicerPose((servicer_x, -1, 0)))
+    busy = tuple(
+        sorted({c for x in range(x0, 60) for c in ring((x, 0, 0)) if c not in state.occupant})
+    )
+    return state, PlanContext(FakeKinematics(), sc.goals), busy
+
+
+def test_get_place_position_takes_the_nearest_step_with_candidates_within_20() -> None:
+    """Candidates first appear 11 steps from the module (next to x = 49): they are taken,
+    though cells the servicer reaches from where it stands lie 7 steps farther."""
+    from executive.domain.heuristics import get_place_position
+
+    state, ctx, busy = _line_of_60(50, servicer_x=44)
+    assert ctx.kin.reaches(state.pose, (41, -1, 0), 0)
+    cells = get_place_position(state, ctx, "M59", (), busy)
+    assert cells and all(c[0] == 49 for c in cells)
+
+
+def test_get_place_position_rates_the_whole_client_past_20_steps() -> None:
+    """Candidates first appear 35 steps from the module: the whole client is rated, and the
+    cells the servicer reaches from where it stands come first."""
+    from executive.domain.heuristics import get_place_position
+
+    state, ctx, busy = _line_of_60(25, servicer_x=7)
+    cells = get_place_position(state, ctx, "M59", (), busy)
+    assert cells and cells[0][0] < 25  # far past the nearest candidates (next to x = 25)
+    assert ctx.kin.reaches(state.pose, cells[0], 0)

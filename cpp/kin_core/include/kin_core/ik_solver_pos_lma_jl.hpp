@@ -27,7 +27,7 @@ struct IkOptions {
 struct IkResult {
   bool success = false;
   Eigen::VectorXd q;
-  int attempts = 0;               ///< LMA runs made (1 + restarts)
+  int attempts = 0;               ///< attempts made (1 + restarts); one whose start already met the tolerances ran no LMA
   double position_error = 0.0;    ///< metres, of the returned q (or the best failed try)
   double rotation_error = 0.0;    ///< radians
 };
