@@ -34,7 +34,7 @@ import time
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, field
-from typing import Any, Protocol
+from typing import Any, NamedTuple, Protocol
 
 Task = tuple[Any, ...]
 """A task: `(name, *args)`; args must be immutable (they are shared between choices)."""
@@ -57,15 +57,16 @@ class Failure:
         return False
 
 
-@dataclass(frozen=True)
-class Success:
-    """An operator applied; `data` is extra plan-step content (e.g. joint angles)."""
+class Success(NamedTuple):
+    """An operator applied; `data` is extra plan-step content (e.g. joint angles).
+
+    `Success`, `Options` and `Step` are made by the hundred per plan: as immutable named
+    tuples they cost a fraction of a frozen dataclass."""
 
     data: tuple[tuple[str, Any], ...] = ()
 
 
-@dataclass(frozen=True)
-class Options:
+class Options(NamedTuple):
     """Alternative decompositions of one task, best first.
 
     `more`, if given, produces further alternatives after `choices`, only when the engine
@@ -81,8 +82,7 @@ Operator = Callable[..., Success | Failure]
 Method = Callable[..., "list[Task] | Options | Failure"]
 
 
-@dataclass(frozen=True)
-class Step:
+class Step(NamedTuple):
     """One operator application in a plan."""
 
     task: Task
@@ -357,7 +357,7 @@ def _expanded(
         node.children = [TreeNode(t, parent=node) for t in subtasks]
         for child in reversed(node.children):
             agenda = ((child.task, child), agenda)
-    else:
+    else:  # (positional: task, choice, children, parent; keywords cost 1 % of a plan here)
         for t in reversed(subtasks):
-            agenda = ((t, TreeNode(t, parent=node)), agenda)
+            agenda = ((t, TreeNode(t, None, (), node)), agenda)
     return agenda
