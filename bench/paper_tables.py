@@ -8,8 +8,10 @@ no IK or collision answer carries over from one run to the next. The workspace m
 loaded (or built) once, and so are the tables derived from it alone, which every
 ArmKinematics over it shares (its reachable set, its answers to pose queries): that is how
 the executive plans and replans. The time is wall time around `plan_goals`, kinematics
-included; parsing the scenario and building the adapter are not timed. One more figure
-shows the first plan over a freshly loaded model, before any of its tables exist.
+included; parsing the scenario and building the adapter are not timed. As in `oos exec`,
+what is loaded before the timed runs is frozen for the cyclic collector (`gc.freeze`). One
+more figure shows the first plan over a freshly loaded model, before any of its tables
+exist.
 
 Beyond the paper: N = 100 and 1000 with k = 9 (ratio to N = 10, which should stay <= 1.5)
 and k = 25, 50 at N = 100 (growth with the number of modules moved). Every plan is checked
@@ -23,6 +25,7 @@ Run: .venv/bin/python bench/paper_tables.py [--json] [--repeats R] [--db PATH]
 from __future__ import annotations
 
 import argparse
+import gc
 import json
 import os
 import platform
@@ -198,6 +201,9 @@ def main() -> None:
     # Warm up (imports, first C++ calls) on a scenario that is not measured first.
     time_plan(stack_scenario(10, 3, True), lambda: ArmKinematics(arm, model))
     made_ms, first_ms = first_plan_ms(arm, args.db or workspace.default_db_path())
+    # As `oos exec` does once it has loaded: what is loaded is kept out of the collector's
+    # passes over the oldest generation (they would otherwise scan it after some plans).
+    gc.freeze()
 
     paper_cells = [(n, k, rev) for rev in (False, True) for n in BLOCKS for k in MOVES]
     extra_cells = [(n, 9, rev) for rev in (False, True) for n in LARGE]
