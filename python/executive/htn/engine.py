@@ -22,7 +22,7 @@ Why it is built this way:
   failure that happened furthest into the plan, with the chain of tasks above it. The whole
   decomposition tree is kept only when asked for (`keep_tree`, for `oos plan --explain`):
   a node and its children refer to each other, so a kept tree is work for Python's cyclic
-  collector once the search ends (about 5 % of a plan), while nodes that know only their
+  collector once the search ends (a few per cent of a plan), while nodes that know only their
   parent are freed as soon as the search lets go of them.
 - Deterministic: no sets, no clocks in decisions (the time limit only stops the search).
 """
