@@ -11,10 +11,14 @@ CellOccupancy::Cell key(const Eigen::Vector3i& c) { return {c.x(), c.y(), c.z()}
 
 }  // namespace
 
-void CellOccupancy::check(const Eigen::Vector3i& cell, int id, int payloads) {
+void CellOccupancy::check_cell(const Eigen::Vector3i& cell, const char* what) {
   if ((cell.array().abs() > kMaxCoordinate).any()) {
-    throw InputError("cell: coordinates beyond +-" + std::to_string(kMaxCoordinate));
+    throw InputError(std::string(what) + ": coordinates beyond +-" + std::to_string(kMaxCoordinate));
   }
+}
+
+void CellOccupancy::check(const Eigen::Vector3i& cell, int id, int payloads) {
+  check_cell(cell, "cell");
   if (id < 0) throw InputError("module id: expected 0 or more, got " + std::to_string(id));
   if (payloads < 0 || payloads >= (1 << kFaces)) {
     throw InputError("payloads: expected direction bits 0..63, got " + std::to_string(payloads));

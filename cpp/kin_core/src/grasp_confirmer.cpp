@@ -18,13 +18,6 @@ Eigen::Isometry3d with_roll_of(const Eigen::Isometry3d& target, const Eigen::Iso
   return target * Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitZ());
 }
 
-// Cells far beyond any client would overflow the boxes around them.
-void check_cell(const Eigen::Vector3i& cell, const char* what) {
-  if ((cell.array().abs() > CellOccupancy::kMaxCoordinate).any()) {
-    throw InputError(std::string(what) + ": coordinates beyond +-" + std::to_string(CellOccupancy::kMaxCoordinate));
-  }
-}
-
 // Cells (of edge `edge`, cell c centred at edge * c) that the box `body` (base frame) mounted
 // at `base` occupies: those its axis-aligned bounds in the client frame reach into by more
 // than kContactTolerance.
@@ -127,7 +120,7 @@ const std::vector<Eigen::Vector3i>& GraspConfirmer::body_cells(int kind) const {
 }
 
 bool GraspConfirmer::body_fits(const CellOccupancy& occupancy, int kind, const Eigen::Vector3i& base_cell) const {
-  check_cell(base_cell, "base_cell");
+  CellOccupancy::check_cell(base_cell, "base_cell");  // far cells would overflow the boxes
   const std::vector<Eigen::Vector3i>& cells = body_cells(kind);
   return std::none_of(cells.begin(), cells.end(),
                       [&](const Eigen::Vector3i& d) { return occupancy.at(base_cell + d) != nullptr; });
@@ -135,8 +128,8 @@ bool GraspConfirmer::body_fits(const CellOccupancy& occupancy, int kind, const E
 
 std::vector<SceneCell> GraspConfirmer::scene_near(const CellOccupancy& occupancy, const Eigen::Vector3i& base_cell,
                                                   const Eigen::Vector3i& target_cell, int exclude) const {
-  check_cell(base_cell, "base_cell");
-  check_cell(target_cell, "target_cell");
+  CellOccupancy::check_cell(base_cell, "base_cell");  // far cells would overflow the boxes
+  CellOccupancy::check_cell(target_cell, "target_cell");
   const int n = static_cast<int>(std::ceil(near_cells_));
   const double r2 = near_cells_ * near_cells_;
   const Eigen::Vector3i target = target_cell - base_cell;

@@ -77,6 +77,9 @@ def servicer_positions(
             return
 
 
+_Scored = list[tuple[tuple[int, int, int, int, int, Cell], Cell]]
+"""Rated cells: ((moving, reach, onward, near_busy, dist, cell), cell), best first once sorted."""
+
 _NEAR = 20
 """Face-steps within which Get Place Position takes the nearest step that has candidates;
 past them it rates the whole client (a far place is chosen on its merits, not its distance)."""
@@ -130,7 +133,7 @@ def get_place_position(
     avoid = set(busy_cells)
     grasped = state.grasped_face() or 0
     gdir = world_face(state.rot_of[module], grasped)  # the grasped face, as held now
-    scored: list[tuple[tuple[int, int, int, int, int, Cell], Cell]] = []
+    scored: _Scored = []
     for step, cells in enumerate(_cells_near(state, state.cell_of[module]), start=1):
         _rate_cells(state, ctx, module, gdir, busy_modules, avoid, cells, scored)
         if scored and step <= _NEAR:
@@ -144,7 +147,7 @@ def _ranked_onward(
     module: str,
     grasped: int,
     gdir: int,
-    scored: list[tuple[tuple[int, int, int, int, int, Cell], Cell]],
+    scored: _Scored,
 ) -> list[Cell]:
     """The best `max_options` of `scored` (sorted, onward term still 0) once the onward
     term is filled in. It costs a workspace query per cell, so it is worked out in rank
@@ -178,7 +181,7 @@ def _rate_cells(
     busy_modules: tuple[str, ...],
     avoid: set[Cell],
     cells: list[Cell],
-    scored: list[tuple[tuple[int, int, int, int, int, Cell], Cell]],
+    scored: _Scored,
 ) -> None:
     """Rate `cells` (those not in `avoid`, which gains them) as places for the held
     `module`, whose grasped face points in world direction `gdir`, into `scored`."""

@@ -348,12 +348,15 @@ class Methods:
         faces = state.specs[m].faces
         now = world_faces(state.rot_of[m])
         here = state.around(state.cell_of[m])
-        there = state.around(target[0]) if target is not None else None
+        there: list[str | None] | None = None  # the target's neighbours, m's faces there
+        then = now
+        if target is not None:
+            there, then = state.around(target[0]), world_faces(target[1])
         for local in range(6):
             if faces[local] != INTERFACE or here[now[local]] is not None:
                 continue
-            if target is not None and there is not None:
-                o = there[world_face(target[1], local)]
+            if there is not None:
+                o = there[then[local]]
                 if o is not None and o != m:
                     continue
             out.append(local)
@@ -517,6 +520,11 @@ class Methods:
 
 
 def _then(first: Options | Failure, task: Task) -> Decomposition:
+    """Each alternative of `first` (those it would work out later too), then `task`."""
     if isinstance(first, Failure):
         return first
-    return Options(tuple([*c, task] for c in first.choices))
+    choices = tuple([*c, task] for c in first.choices)
+    more = first.more
+    if more is None:
+        return Options(choices)
+    return Options(choices, lambda: ([*c, task] for c in more()))

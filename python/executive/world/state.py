@@ -125,8 +125,7 @@ class WorldState:
         # Locks the arm reported jammed: they stay closed, and no plan may open them.
         self.jammed: set[frozenset[Port]] = set()
         for a, b in locks:
-            self.partner[a] = b
-            self.partner[b] = a
+            self._join(a, b)
         self._log: list[Callable[[], None]] = []
         self.parent: dict[str, str] = {}
         self.children: dict[str, dict[str, None]] = {SERVICER: {}}

@@ -198,3 +198,19 @@ def test_symbolic_replay_accepts_a_plan_and_names_the_first_broken_step() -> Non
     broken = [s for s in out.steps if s["op"] != "unlock"]  # never open a lock
     assert replay_symbolic(doc, broken)[0].startswith("step ")
     assert replay_symbolic(doc, out.steps[:-3]) != []  # stops short of the goals
+
+
+def test_a_task_after_ranked_alternatives_follows_the_later_ones_too() -> None:
+    """`_then` (clear an obstacle, then go on) keeps the alternatives an Options works out
+    only on backtracking, each followed by the task."""
+    from executive.domain.methods import _then
+    from executive.htn.engine import Failure, Options
+
+    first = Options(([("a",)],), lambda: iter([[("b",)], [("c",)]]))
+    got = _then(first, ("go",))
+    assert isinstance(got, Options)
+    assert got.choices == ([("a",), ("go",)],)
+    assert got.more is not None
+    assert list(got.more()) == [[("b",), ("go",)], [("c",), ("go",)]]
+    assert _then(Options(([("a",)],)), ("go",)) == Options(([("a",), ("go",)],))
+    assert _then(Failure("no"), ("go",)) == Failure("no")

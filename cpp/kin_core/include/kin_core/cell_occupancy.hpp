@@ -45,6 +45,9 @@ class CellOccupancy {
   void occupy_all(const std::vector<Placement>& placements);
   /// The checks of `occupy`, without changing anything.
   static void check(const Eigen::Vector3i& cell, int id, int payloads);
+  /// Throws InputError naming `what` if `cell` lies beyond kMaxCoordinate on some axis
+  /// (also for the cells a query is about, such as a base cell).
+  static void check_cell(const Eigen::Vector3i& cell, const char* what);
   /// Empties `cell` (nothing happens if it is empty).
   void vacate(const Eigen::Vector3i& cell);
   /// The module in `cell`, or nullptr.
