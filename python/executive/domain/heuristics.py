@@ -85,17 +85,17 @@ _NEAR = 20
 past them it rates the whole client (a far place is chosen on its merits, not its distance)."""
 
 
-def _cells_near(state: WorldState, start: Cell) -> Iterator[list[Cell]]:
+def _cells_near(state: WorldState, start: Cell, avoid: set[Cell]) -> Iterator[list[Cell]]:
     """Empty cells next to modules reachable from `start` through occupied cells, one list
     per face-step of that search (the cells next to the modules it reaches at that step,
-    sorted; a cell may come again in a later list): local candidates first, farther ones
-    only if asked for."""
+    sorted; empty if they are all in `avoid`): local candidates first, farther ones only if
+    asked for. Each cell comes once: those it yields join `avoid`."""
     seen = {start}
     frontier = [start]
     occupant = state.occupant
     while frontier:
         nxt = []
-        empty: set[Cell] = set()
+        empty: list[Cell] = []
         for c in frontier:
             for n in ring(c):
                 if n in seen:
@@ -103,9 +103,11 @@ def _cells_near(state: WorldState, start: Cell) -> Iterator[list[Cell]]:
                 if n in occupant:
                     seen.add(n)
                     nxt.append(n)
-                else:
-                    empty.add(n)
-        yield sorted(empty)
+                elif n not in avoid:
+                    avoid.add(n)
+                    empty.append(n)
+        empty.sort()
+        yield empty
         frontier = nxt
 
 
@@ -134,8 +136,9 @@ def get_place_position(
     grasped = state.grasped_face() or 0
     gdir = world_face(state.rot_of[module], grasped)  # the grasped face, as held now
     scored: _Scored = []
-    for step, cells in enumerate(_cells_near(state, state.cell_of[module]), start=1):
-        _rate_cells(state, ctx, module, gdir, busy_modules, avoid, cells, scored)
+    for step, cells in enumerate(_cells_near(state, state.cell_of[module], avoid), start=1):
+        if cells:
+            _rate_cells(state, ctx, module, gdir, busy_modules, cells, scored)
         if scored and step <= _NEAR:
             break
     scored.sort()
@@ -179,20 +182,15 @@ def _rate_cells(
     module: str,
     gdir: int,
     busy_modules: tuple[str, ...],
-    avoid: set[Cell],
     cells: list[Cell],
     scored: _Scored,
 ) -> None:
-    """Rate `cells` (those not in `avoid`, which gains them) as places for the held
-    `module`, whose grasped face points in world direction `gdir`, into `scored`."""
+    """Rate `cells` as places for the held `module`, whose grasped face points in world
+    direction `gdir`, into `scored`."""
     kin = ctx.kin
     home = state.cell_of[module]
     rot = state.rot_of[module]
     for c in cells:
-        if c in avoid:
-            continue
-        # A cell is rated once, however many modules it is next to.
-        avoid.add(c)
         owner = ctx.goal_cells.get(c)
         if owner is not None and owner != module:
             continue

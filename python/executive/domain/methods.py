@@ -299,7 +299,8 @@ class Methods:
             # A dependent with none of its own first: clearing a chain from its free end
             # keeps Move Somewhere one level deep, however long the chain.
             # The rest of the chain moves too: the cleared module must not lean on it.
-            free_end = next((d for d in deps if not state.has_dependents(d)), None)
+            carriers = state.carriers(m, deps)
+            free_end = next((d for d in deps if d not in carriers), None)
             if free_end is not None:
                 rest = tuple(d for d in deps if d != free_end)
                 rings: tuple[Cell, ...] = ()

@@ -4,7 +4,9 @@ Why it looks like this:
 - Occupancy is a dict keyed by cell, so `Occupied` and every precondition are O(1) whatever
   the size of the client; nothing here iterates over all modules except the invariant check.
 - Every mutation appends its inverse to an undo log. The HTN engine takes `mark()` before an
-  operator and `undo_to(mark)` when it backtracks, so it never copies the world.
+  operator and `undo_to(mark)` when it backtracks, so it never copies the world. A record is
+  a tuple `(method, *args)`, not a closure: most are never undone, and a tuple costs a
+  fraction of a closure to make and to keep.
 - "Nothing floats" (invariant 2) is kept with a support tree: a spanning tree of the lock
   graph rooted at the servicer. Removing a lock that is not a tree edge is free; removing a
   tree edge searches only the part hanging below it for another lock to hang from. So an
@@ -18,10 +20,10 @@ nodes are module ids plus `SERVICER`; the anchor is joined to `SERVICER` by `ANC
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterator, Mapping
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 from functools import cached_property
-from typing import Protocol
+from typing import Any, Protocol
 
 from executive.world.geometry import (
     FACE_NAMES,
@@ -63,6 +65,9 @@ class ModuleSpec:
         """The local faces that carry a payload (most modules have none)."""
         return tuple(f for f, kind in enumerate(self.faces) if kind != INTERFACE)
 
+
+_Undo = tuple[Any, ...]
+"""An undo-log record: `(method, *args)`, undone by `method(state, *args)`."""
 
 BLOCK = 8
 """Edge, in cells, of the coarse blocks `WorldState.blocks` groups occupied cells by."""
@@ -126,7 +131,7 @@ class WorldState:
         self.jammed: set[frozenset[Port]] = set()
         for a, b in locks:
             self._join(a, b)
-        self._log: list[Callable[[], None]] = []
+        self._log: list[_Undo] = []
         self.parent: dict[str, str] = {}
         self.children: dict[str, dict[str, None]] = {SERVICER: {}}
         self._build_support_tree()
@@ -299,16 +304,14 @@ class WorldState:
 
     def _set_parent(self, node: str, new: str) -> None:
         old = self.parent[node]
+        self._hang(node, old, new)
+        self._log.append((WorldState._hang, node, new, old))
+
+    def _hang(self, node: str, old: str, new: str) -> None:
+        """Move `node` in the support tree from under `old` to under `new`."""
         del self.children[old][node]
         self.children.setdefault(new, {})[node] = None
         self.parent[node] = new
-
-        def undo() -> None:
-            del self.children[new][node]
-            self.children[old][node] = None
-            self.parent[node] = old
-
-        self._log.append(undo)
 
     def has_dependents(self, module: str) -> bool:
         """`bool(dependents(module))`, at once when nothing hangs below `module`."""
@@ -341,6 +344,47 @@ class WorldState:
                     stack.append(y)
         return sorted(inside - supported)
 
+    def carriers(self, module: str, deps: list[str]) -> set[str]:
+        """The modules of `deps` (= `dependents(module)`) that have dependents of their own:
+        `{d for d in deps if has_dependents(d)}`, in one pass over what hangs from `module`
+        instead of one per dependent.
+
+        The dependents lock only to each other and to `module` (a lock to anything else
+        would hold them up without it), and anything else stays held up without any one of
+        them. So a dependent carries others exactly when taking it out cuts some of them off
+        from `module`: the cut vertices of the lock graph on `module` and its dependents,
+        which one depth-first search from `module` finds (Hopcroft-Tarjan; two modules
+        share at most one lock).
+        """
+        members = set(deps)
+        members.add(module)
+        order = {module: 0}  # discovery order
+        low = {module: 0}  # the earliest discovered node each subtree has a lock to
+        above: dict[str, str | None] = {module: None}
+        out: set[str] = set()
+        stack = [(module, iter(self.graph_neighbours(module)))]
+        while stack:
+            x, links = stack[-1]
+            for y in links:
+                if y not in members:
+                    continue
+                if y not in order:
+                    order[y] = low[y] = len(order)
+                    above[y] = x
+                    stack.append((y, iter(self.graph_neighbours(y))))
+                    break
+                if y != above[x] and order[y] < low[x]:
+                    low[x] = order[y]
+            else:
+                stack.pop()
+                p = above[x]
+                if p is not None:
+                    if low[x] < low[p]:
+                        low[p] = low[x]
+                    if p != module and low[x] >= order[p]:
+                        out.add(p)
+        return out
+
     # ------------------------------------------------------------------------- mutations
     def mark(self) -> int:
         """A point in the undo log to return to with `undo_to`."""
@@ -350,7 +394,8 @@ class WorldState:
         """Revert every mutation made after `mark()` returned `mark`, newest first."""
         log = self._log
         while len(log) > mark:
-            log.pop()()
+            undo = log.pop()
+            undo[0](self, *undo[1:])
 
     def move_module(self, module: str, cell: Cell, rot: int) -> None:
         """Put `module` at `cell` with rotation `rot` (the place effect); logged.
@@ -366,16 +411,16 @@ class WorldState:
         self._occupy(cell, module)
         first_move = module not in self.moved
         self.moved[module] = None
+        self._log.append((WorldState._unmove, module, old_cell, old_rot, first_move))
 
-        def undo() -> None:
-            if first_move:
-                del self.moved[module]
-            self._vacate(cell)
-            self.cell_of[module] = old_cell
-            self.rot_of[module] = old_rot
-            self._occupy(old_cell, module)
-
-        self._log.append(undo)
+    def _unmove(self, module: str, old_cell: Cell, old_rot: int, first_move: bool) -> None:
+        """Undo `move_module`: `module` back at `old_cell` with `old_rot`."""
+        if first_move:
+            del self.moved[module]
+        self._vacate(self.cell_of[module])
+        self.cell_of[module] = old_cell
+        self.rot_of[module] = old_rot
+        self._occupy(old_cell, module)
 
     def watch(self, watcher: OccupancyWatcher) -> None:
         """Tell `watcher` of every change from now on. It reads where modules stand now
@@ -407,13 +452,11 @@ class WorldState:
 
     def set_pose(self, pose: ServicerPose) -> None:
         """Move the servicer (the position_servicer effect); logged."""
-        old = self.pose
+        self._log.append((WorldState._put_pose, self.pose))
         self.pose = pose
 
-        def undo() -> None:
-            self.pose = old
-
-        self._log.append(undo)
+    def _put_pose(self, pose: ServicerPose) -> None:
+        self.pose = pose
 
     def add_lock(self, a: Port, b: Port) -> None:
         """Lock ports `a` and `b` (lock, or the gripper closing in pick); logged.
@@ -421,7 +464,7 @@ class WorldState:
         A new lock never changes the support tree: both ends are already supported.
         """
         self._join(a, b)
-        self._log.append(lambda: self._part(a, b))
+        self._log.append((WorldState._part, a, b))
 
     def remove_lock(self, a: Port, b: Port) -> bool:
         """Open the lock a-b unless that leaves a module floating; True if it was opened.
@@ -446,7 +489,7 @@ class WorldState:
             if hang is None:
                 return False
         self._part(a, b)
-        self._log.append(lambda: self._join(a, b))
+        self._log.append((WorldState._join, a, b))
         if hang is not None:
             path, outside = hang
             for i in range(len(path) - 1, 0, -1):
@@ -456,16 +499,22 @@ class WorldState:
 
     def _join(self, a: Port, b: Port) -> None:
         """Ports `a` and `b` now locked (every change of the locks goes through here or
-        `_part`, which keeps `graph_neighbours`' answers only while the locks stay)."""
+        `_part`, which drop the `graph_neighbours` answers of the two nodes it joins)."""
         self.partner[a] = b
         self.partner[b] = a
-        self._links.clear()
+        self._relinked(a, b)
 
     def _part(self, a: Port, b: Port) -> None:
         """The lock `a`-`b` now open."""
         del self.partner[a]
         del self.partner[b]
-        self._links.clear()
+        self._relinked(a, b)
+
+    def _relinked(self, a: Port, b: Port) -> None:
+        """The lock a-b changed: only the neighbours of its two nodes did (the gripper's
+        node is SERVICER, whose neighbours are the anchor and the held module)."""
+        self._links.pop(self.node_of(a), None)
+        self._links.pop(self.node_of(b), None)
 
     def _path_up(self, x: str, top: str) -> list[str]:
         path = [x]

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import itertools
+import random
 
 import pytest
 
@@ -18,7 +19,7 @@ from executive.world import (
     rpy_of,
     world_face,
 )
-from executive.world.geometry import FACE_VECTORS, ROTATIONS, local_face_of
+from executive.world.geometry import FACE_VECTORS, ROTATIONS, local_face_of, ring
 from executive.world.state import INTERFACE, SERVICER, block_of
 
 
@@ -172,6 +173,44 @@ def test_dependents_are_what_hangs_from_a_module() -> None:
     s = _stack(5)
     assert s.dependents("M4") == []
     assert s.dependents("M2") == ["M3", "M4"]
+
+
+def _random_client(rng: random.Random, n: int) -> WorldState:
+    """A connected client of n modules grown cell by cell, every touching pair locked,
+    then some locks opened at random (those that leave nothing floating), so the lock
+    graph has cycles, bridges and branches."""
+    cells = [(0, 0, 0)]
+    for _ in range(1, n):
+        frontier = sorted({n for c in cells for n in ring(c)} - set(cells))
+        cells.append(rng.choice(frontier))
+    doc = {
+        "name": "random",
+        "modules": [{"id": f"M{i}", "cell": list(c)} for i, c in enumerate(cells)],
+        "locks": "all",
+        "anchor": "M0",
+        "servicer": {"cell": [0, 0, 40]},
+        "goal": [],
+    }
+    s = parse_scenario(doc).state
+    pairs = sorted((a, b) for a, b in s.partner.items() if a < b)
+    for a, b in rng.sample(pairs, len(pairs) // 3):
+        s.remove_lock(a, b)
+    return s
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_carriers_are_the_dependents_with_dependents_of_their_own(seed: int) -> None:
+    rng = random.Random(seed)
+    s = _random_client(rng, rng.randint(3, 40))
+    for m in s.specs:
+        deps = s.dependents(m)
+        assert s.carriers(m, deps) == {d for d in deps if s.has_dependents(d)}
+
+
+def test_carriers_of_a_chain_are_all_but_its_free_end() -> None:
+    s = _stack(6)
+    assert s.carriers("M1", s.dependents("M1")) == {"M2", "M3", "M4"}
+    assert s.carriers("M4", s.dependents("M4")) == set()
 
 
 def test_check_invariants_reports_each_kind() -> None:
