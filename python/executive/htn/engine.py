@@ -174,8 +174,9 @@ class Domain:
         self.methods.setdefault(name, []).extend(methods)
 
 
-# Agenda: persistent linked list of (task, tree node) so choice points share tails.
-_Agenda = tuple[tuple[Task, TreeNode], "_Agenda"] | None
+# Agenda: persistent linked list of (task, its tree node, the rest) so choice points share
+# tails.
+_Agenda = tuple[Task, TreeNode, "_Agenda"] | None
 
 
 @dataclass
@@ -284,7 +285,7 @@ def find_plan(
         if steps % 64 == 0 and time.perf_counter() > deadline:
             stopped = f"search stopped after {limits.max_seconds} s"
             break
-        (task, node), rest = agenda
+        task, node, rest = agenda
         op = operators.get(task[0])
         if op is not None:
             s.expansions += 1
@@ -309,7 +310,13 @@ def find_plan(
                 alternatives = s.answers(methods[0], answer, node)
             else:
                 alternatives = s.alternatives(task, node, methods)
-            stack.append(_Choice(state.mark(), len(s.plan), rest, node, alternatives))
+            # The first alternative at once (methods change no state); the choice point
+            # keeps the others for backtracking.
+            first = next(alternatives, None)
+            if first is not None:
+                stack.append(_Choice(state.mark(), len(s.plan), rest, node, alternatives))
+                agenda = _expanded(node, first[0], first[1], rest, keep_tree)
+                continue
         else:
             raise ValueError(f"unknown task {task[0]!r} (neither operator nor method)")
         found, agenda = _advance(stack, s, state)
@@ -356,8 +363,8 @@ def _expanded(
     if keep_tree:
         node.children = [TreeNode(t, parent=node) for t in subtasks]
         for child in reversed(node.children):
-            agenda = ((child.task, child), agenda)
+            agenda = (child.task, child, agenda)
     else:  # (positional: task, choice, children, parent; keywords cost 1 % of a plan here)
         for t in reversed(subtasks):
-            agenda = ((t, TreeNode(t, None, (), node)), agenda)
+            agenda = (t, TreeNode(t, None, (), node), agenda)
     return agenda

@@ -11,7 +11,7 @@ directions; `world_face(rot, local)` maps one to the other.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from itertools import product
 from typing import Final
 
@@ -60,25 +60,28 @@ def neighbour(cell: Cell, face: Face) -> Cell:
 
 
 Ring = tuple[Cell, Cell, Cell, Cell, Cell, Cell]
-_RINGS: dict[Cell, Ring] = {}
 _RINGS_KEPT = 1 << 16
 
 
-def ring(cell: Cell) -> Ring:
-    """The six neighbour cells of `cell`, in face order (`ring(c)[f] == neighbour(c, f)`).
+class _Rings(dict[Cell, Ring]):
+    """The rings asked for so far, made on first use; emptied past `_RINGS_KEPT` cells."""
 
-    Kept per cell (the planner asks about the same few cells thousands of times per plan);
-    the store is emptied when it holds more than `_RINGS_KEPT` cells.
-    """
-    got = _RINGS.get(cell)
-    if got is None:
-        if len(_RINGS) >= _RINGS_KEPT:
-            _RINGS.clear()
+    def __missing__(self, cell: Cell) -> Ring:
+        if len(self) >= _RINGS_KEPT:
+            self.clear()
         x, y, z = cell
-        got = _RINGS[cell] = (
+        got = self[cell] = (
             (x + 1, y, z), (x - 1, y, z), (x, y + 1, z), (x, y - 1, z), (x, y, z + 1), (x, y, z - 1)
         )  # fmt: skip
-    return got
+        return got
+
+
+_RINGS = _Rings()
+ring: Callable[[Cell], Ring] = _RINGS.__getitem__
+"""`ring(cell)`: the six neighbour cells of `cell`, in face order (`ring(c)[f] ==
+neighbour(c, f)`). Kept per cell: the planner asks about the same few cells thousands of
+times per plan. (This and the table lookups below are the tables' own `__getitem__`: a
+call costs no Python frame, a tenth of a plan's time in all at these call counts.)"""
 
 
 def _matmul(a: Matrix, b: Matrix) -> Matrix:
@@ -151,9 +154,9 @@ def rot_from_rpy(rpy: tuple[int, int, int] | list[int]) -> int:
     return _INDEX_OF_MATRIX[_matrix_of_rpy(rpy[0], rpy[1], rpy[2])]
 
 
-def rpy_of(rot: int) -> tuple[int, int, int]:
-    """Canonical `[roll, pitch, yaw]` degrees (each in 0..270) of rotation index `rot`."""
-    return _CANONICAL_RPY[rot]
+rpy_of: Callable[[int], tuple[int, int, int]] = _CANONICAL_RPY.__getitem__
+"""`rpy_of(rot)`: canonical `[roll, pitch, yaw]` degrees (each in 0..270) of rotation
+index `rot`."""
 
 
 def world_face(rot: int, local: Face) -> Face:
@@ -161,14 +164,12 @@ def world_face(rot: int, local: Face) -> Face:
     return _WORLD_FACE[rot][local]
 
 
-def world_faces(rot: int) -> tuple[Face, ...]:
-    """`world_face(rot, f)` for f = 0..5, as one tuple (for loops over all six faces)."""
-    return _WORLD_FACE[rot]
+world_faces: Callable[[int], tuple[Face, ...]] = _WORLD_FACE.__getitem__
+"""`world_faces(rot)`: `world_face(rot, f)` for f = 0..5, as one tuple (for loops over all
+six faces)."""
 
-
-def local_faces(rot: int) -> tuple[Face, ...]:
-    """`local_face_of(rot, w)` for w = 0..5, as one tuple."""
-    return _LOCAL_FACE[rot]
+local_faces: Callable[[int], tuple[Face, ...]] = _LOCAL_FACE.__getitem__
+"""`local_faces(rot)`: `local_face_of(rot, w)` for w = 0..5, as one tuple."""
 
 
 def local_face_of(rot: int, world: Face) -> Face:

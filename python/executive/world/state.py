@@ -513,8 +513,9 @@ class WorldState:
     def _relinked(self, a: Port, b: Port) -> None:
         """The lock a-b changed: only the neighbours of its two nodes did (the gripper's
         node is SERVICER, whose neighbours are the anchor and the held module)."""
-        self._links.pop(self.node_of(a), None)
-        self._links.pop(self.node_of(b), None)
+        links = self._links
+        links.pop(SERVICER if a == WORKER_TOOL else a[0], None)  # (node_of, written out)
+        links.pop(SERVICER if b == WORKER_TOOL else b[0], None)
 
     def _path_up(self, x: str, top: str) -> list[str]:
         path = [x]
