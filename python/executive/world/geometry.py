@@ -81,7 +81,7 @@ ring: Callable[[Cell], Ring] = _RINGS.__getitem__
 """`ring(cell)`: the six neighbour cells of `cell`, in face order (`ring(c)[f] ==
 neighbour(c, f)`). Kept per cell: the planner asks about the same few cells thousands of
 times per plan. (This and the table lookups below are the tables' own `__getitem__`: a
-call costs no Python frame, a tenth of a plan's time in all at these call counts.)"""
+call costs no Python frame, and a plan makes about a thousand of them.)"""
 
 
 def _matmul(a: Matrix, b: Matrix) -> Matrix:
