@@ -328,16 +328,16 @@ class Methods:
         self, state: WorldState, cell: Cell, m: str, around: list[str | None] | None = None
     ) -> tuple[str, ...]:
         """Modules (other than m) whose payload faces `cell`: they must move first."""
-        return tuple([o for o, _ in state.payloads_toward(cell, m, around)])
+        facing = state.payloads_toward(cell, m, around)
+        return tuple([o for o, _ in facing]) if facing else ()
 
     def _payload_blockers(self, state: WorldState, m: str, cell: Cell, rot: int) -> tuple[str, ...]:
         """Modules standing where m's payloads would face once m is at (cell, rot)."""
         out = []
-        for local, kind in enumerate(state.specs[m].faces):
-            if kind != INTERFACE:
-                o = state.occupant.get(neighbour(cell, world_face(rot, local)))
-                if o is not None and o != m:
-                    out.append(o)
+        for local in state.specs[m].payload_faces:
+            o = state.occupant.get(neighbour(cell, world_face(rot, local)))
+            if o is not None and o != m:
+                out.append(o)
         return tuple(out)
 
     def _graspable(self, state: WorldState, m: str, target: tuple[Cell, int] | None) -> bool:

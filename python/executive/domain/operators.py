@@ -105,7 +105,7 @@ class Operators:
         for p in (a, b):
             if p in state.partner:
                 return Failure(f"{what()}: {list(p)} is already locked to {list(state.partner[p])}")
-        if (a, b) not in state.touching_interfaces(a[0]):
+        if not state.touching(a, b):
             return Failure(f"{what()}: the faces are not touching interfaces")
         state.add_lock(a, b)
         return Success()

@@ -198,7 +198,9 @@ class WorldState:
         """(neighbour, its local face) for each neighbour of `cell` but `ignore` whose
         payload faces `cell`, in face order (`around`: `self.around(cell)`, if the caller
         has it)."""
-        out = []
+        out: list[tuple[str, Face]] = []
+        if not self.payload_modules:  # (most clients: no payload anywhere)
+            return out
         for f, o in enumerate(self.around(cell) if around is None else around):
             if o is None or o == ignore or not self.specs[o].payload_faces:
                 continue
@@ -243,6 +245,21 @@ class WorldState:
             if self.specs[o].faces[theirs] == INTERFACE:
                 out.append(((module, FACE_NAMES[local]), (o, FACE_NAMES[theirs])))
         return out
+
+    def touching(self, a: Port, b: Port) -> bool:
+        """Ports `a` and `b` are interface faces of neighbours that face each other: the pair
+        is one of `touching_interfaces(a[0])`, checked without listing them all."""
+        ma, mb = a[0], b[0]
+        if a[1] not in FACE_NAMES or b[1] not in FACE_NAMES or ma == mb:
+            return False
+        fa, fb = FACE_NAMES.index(a[1]), FACE_NAMES.index(b[1])
+        w = world_face(self.rot_of[ma], fa)
+        return (
+            self.occupant.get(neighbour(self.cell_of[ma], w)) == mb
+            and world_face(self.rot_of[mb], fb) == w ^ 1
+            and self.specs[ma].faces[fa] == INTERFACE
+            and self.specs[mb].faces[fb] == INTERFACE
+        )
 
     def module_locks(self, module: str) -> list[tuple[Port, Port]]:
         """Module-module locks of `module` (not the gripper), in local-face order."""
@@ -314,9 +331,7 @@ class WorldState:
         self.parent[node] = new
 
     def has_dependents(self, module: str) -> bool:
-        """`bool(dependents(module))`, at once when nothing hangs below `module`."""
-        if not self.children.get(module):
-            return False
+        """`bool(dependents(module))`."""
         return bool(self.dependents(module))
 
     def dependents(self, module: str) -> list[str]:
@@ -325,7 +340,7 @@ class WorldState:
         Only the part of the support tree below `module` can lose support, so the cost is
         the size of that part.
         """
-        if module not in self.parent:
+        if module not in self.parent or not self.children.get(module):
             return []
         below = self._subtree(module)[1:]
         inside = set(below)

@@ -275,3 +275,16 @@ def test_touching_interfaces_come_in_local_face_order_for_any_rotation() -> None
         s.move_module("M4", s.cell_of["M4"], rot)  # the plate's centre, turned in place
         for m in s.specs:
             assert s.touching_interfaces(m) == _touching_by_local_face(s, m)
+
+
+def test_touching_is_membership_of_touching_interfaces() -> None:
+    s = parse_scenario(exchange_scenario()).state  # a plate with payloads
+    ports = [(m, f) for m in s.specs for f in FACE_NAMES]
+    for rot in (0, 5, 13, 22):
+        s.move_module("M4", s.cell_of["M4"], rot)
+        pairs = {p for m in s.specs for p in s.touching_interfaces(m)}
+        assert pairs  # (the plate's modules touch)
+        for a in ports:
+            for b in ports:
+                assert s.touching(a, b) == ((a, b) in pairs), (a, b)
+    assert not s.touching(("M4", "+q"), ("M1", "-x"))
