@@ -19,6 +19,11 @@ by the independent validator of tests/executive/plan_validator.py (workspace-mod
 and servicer body included) or, if that is not importable, replayed with `apply_step`; the
 repeats of one cell must give the same plan (determinism).
 
+The machine's speed is printed too, before and after the timed runs: the best of three
+runs of a fixed pure-Python loop (`speed_probe_ms`). On a shared host it drifts (up to a
+third within minutes has been seen here), and the planning times drift with it, so two
+runs of this bench compare only beside their probes.
+
 Run: .venv/bin/python bench/paper_tables.py [--json] [--repeats R] [--db PATH]
 """
 
@@ -162,6 +167,19 @@ def run_cells(
     return rows
 
 
+def speed_probe_ms() -> float:
+    """Best of three runs of a fixed pure-Python loop, ms: how fast this machine runs
+    interpreted code right now (planning is mostly that)."""
+    best = float("inf")
+    for _ in range(3):
+        t0 = time.perf_counter()
+        total = 0
+        for i in range(1_000_000):
+            total += i & 7
+        best = min(best, (time.perf_counter() - t0) * 1e3)
+    return best
+
+
 def first_plan_ms(arm: kin_core.ArmFile, db: Path) -> tuple[float, float]:
     """(ms to make the first ArmKinematics over a freshly loaded model, which reads its
     reachable set; ms of the first plan over it, N = 10, k = 9 reversed): what the shared
@@ -205,10 +223,12 @@ def main() -> None:
     # passes over the oldest generation (they would otherwise scan it after some plans).
     gc.freeze()
 
+    probe_before = speed_probe_ms()
     paper_cells = [(n, k, rev) for rev in (False, True) for n in BLOCKS for k in MOVES]
     extra_cells = [(n, 9, rev) for rev in (False, True) for n in LARGE]
     extra_cells += [(100, k, rev) for rev in (False, True) for k in MANY_MOVES]
     rows = run_cells(arm, model, paper_cells + extra_cells, args.repeats, validate)
+    probe_after = speed_probe_ms()
     table: dict[bool, dict[tuple[int, int], dict[str, Any]]] = {False: {}, True: {}}
     for n, k, rev in paper_cells:
         table[rev][(n, k)] = rows[(n, k, rev)]
@@ -226,6 +246,10 @@ def main() -> None:
         f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
         f"Python {platform.python_version()}; workspace model {info.reason} in {load_s:.1f} s; "
         f"plans checked by {how}"
+    )
+    print(
+        f"machine speed (a fixed pure-Python loop, best of 3): {probe_before:.1f} ms before "
+        f"the timed runs, {probe_after:.1f} ms after"
     )
     print()
     for line in _table("Table 1: same order", table[False], PAPER[False]):
@@ -251,6 +275,7 @@ def main() -> None:
     )
     if args.json:
         print(json.dumps({"repeats": args.repeats, "cpu_count": os.cpu_count(),
+                          "speed_probe_ms": [probe_before, probe_after],
                           "first_plan_ms": first_ms, "results": results}))  # fmt: skip
 
 

@@ -124,7 +124,9 @@ class ArmKinematics:
         the base cell, so two problems that differ by a whole-cell shift are one, and per
         question until the occupancy next changes (`_Mirror.confirmed`).
         """
-        mirror = self._mirror_of(state)
+        mirror = self._mirror
+        if mirror is None or mirror.state is not state:  # (written out: it runs hot)
+            mirror = self._mirror_of(state)
         key = (pose, cell, face, held)
         if key in mirror.confirmed:
             return mirror.confirmed[key]
@@ -148,7 +150,9 @@ class ArmKinematics:
     def servicer_fits(self, state: WorldState, pose: ServicerPose) -> bool:
         """No module stands in a cell the servicer body at `pose` occupies (`body_cells`:
         invariant 1 of DESIGN.md as the plan validators check it)."""
-        mirror = self._mirror_of(state)
+        mirror = self._mirror
+        if mirror is None or mirror.state is not state:
+            mirror = self._mirror_of(state)
         fits = mirror.fits.get(pose)
         if fits is None:
             occupancy = mirror.near(pose.cell)

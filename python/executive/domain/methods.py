@@ -313,9 +313,12 @@ class Methods:
             lockmates = [b[0] for _, b in state.module_locks(m) if b[0] in deps]
             first = lockmates[:1] or deps[:1]
             return self._clear(tuple(first), busy_m, busy_c, state, f"{deps} hang from {m}", depth)
-        here = state.cell_of[m]
-        around = [n for c in ring(here) if (n := state.occupant.get(c))]
-        if state.empty_neighbours(here) < 3 or not self._graspable(state, m, target):
+        cell = state.cell_of[m]
+        near = state.around(cell)
+        if state.empty_neighbours(cell, around=near) < 3 or not self._grasp_faces(
+            state, m, target, near
+        ):
+            around = [n for n in near if n is not None]
             ranked = self._rank(state, around, target[0] if target else None)
             return self._clear(ranked, busy_m, busy_c, state, f"{m} blocked", depth)
         if target is not None and state.empty_neighbours(target[0], ignore=m) < 3:
@@ -340,15 +343,20 @@ class Methods:
                 out.append(o)
         return tuple(out)
 
-    def _graspable(self, state: WorldState, m: str, target: tuple[Cell, int] | None) -> bool:
-        return bool(self._grasp_faces(state, m, target))
-
-    def _grasp_faces(self, state: WorldState, m: str, target: tuple[Cell, int] | None) -> list[int]:
-        """Interface faces of m with an empty front now (and at the target, if known)."""
+    def _grasp_faces(
+        self,
+        state: WorldState,
+        m: str,
+        target: tuple[Cell, int] | None,
+        here: list[str | None] | None = None,
+    ) -> list[int]:
+        """Interface faces of m with an empty front now (and at the target, if known);
+        `here`: `state.around(m's cell)`, if the caller has it."""
         out = []
         faces = state.specs[m].faces
         now = world_faces(state.rot_of[m])
-        here = state.around(state.cell_of[m])
+        if here is None:
+            here = state.around(state.cell_of[m])
         there: list[str | None] | None = None  # the target's neighbours, m's faces there
         then = now
         if target is not None:
