@@ -42,7 +42,7 @@ from executive.world.geometry import (
     world_face,
     world_faces,
 )
-from executive.world.state import INTERFACE, WORKER_TOOL, WorldState
+from executive.world.state import INTERFACE, WORKER_TOOL, Neighbours, WorldState
 
 Decomposition = list[Task] | Options | Failure
 
@@ -328,7 +328,7 @@ class Methods:
         return None
 
     def _payloads_facing(
-        self, state: WorldState, cell: Cell, m: str, around: list[str | None] | None = None
+        self, state: WorldState, cell: Cell, m: str, around: Neighbours | None = None
     ) -> tuple[str, ...]:
         """Modules (other than m) whose payload faces `cell`: they must move first."""
         facing = state.payloads_toward(cell, m, around)
@@ -348,7 +348,7 @@ class Methods:
         state: WorldState,
         m: str,
         target: tuple[Cell, int] | None,
-        here: list[str | None] | None = None,
+        here: Neighbours | None = None,
     ) -> list[int]:
         """Interface faces of m with an empty front now (and at the target, if known);
         `here`: `state.around(m's cell)`, if the caller has it."""
@@ -357,7 +357,7 @@ class Methods:
         now = world_faces(state.rot_of[m])
         if here is None:
             here = state.around(state.cell_of[m])
-        there: list[str | None] | None = None  # the target's neighbours, m's faces there
+        there: Neighbours | None = None  # the target's neighbours, m's faces there
         then = now
         if target is not None:
             there, then = state.around(target[0]), world_faces(target[1])

@@ -20,7 +20,7 @@ from executive.domain.kinematics import Kinematics
 from executive.htn.engine import Failure, Success
 from executive.world.geometry import FACE_NAMES, Cell, neighbour, rpy_of, world_face
 from executive.world.pose import ServicerPose
-from executive.world.state import WORKER_TOOL, Port, WorldState
+from executive.world.state import WORKER_TOOL, Neighbours, Port, WorldState
 
 ARM = "worker"
 
@@ -140,7 +140,7 @@ class Operators:
 
 
 def place_problem(
-    state: WorldState, module: str, cell: Cell, rot: int, around: list[str | None] | None = None
+    state: WorldState, module: str, cell: Cell, rot: int, around: Neighbours | None = None
 ) -> str | None:
     """Why the held `module` cannot be placed at `cell` with rotation `rot` by the symbolic
     rules (target empty with three empty neighbours, gripper cell empty, no payload facing

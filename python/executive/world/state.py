@@ -20,7 +20,7 @@ nodes are module ids plus `SERVICER`; the anchor is joined to `SERVICER` by `ANC
 
 from __future__ import annotations
 
-from collections.abc import Iterator, Mapping
+from collections.abc import Mapping
 from dataclasses import dataclass
 from functools import cached_property
 from typing import Any, Protocol
@@ -69,6 +69,9 @@ class ModuleSpec:
 _Undo = tuple[Any, ...]
 """An undo-log record: `(method, *args)`, undone by `method(state, *args)`."""
 
+Neighbours = tuple[str | None, ...]
+"""The module in each of a cell's six neighbour cells (None where empty), in face order."""
+
 BLOCK = 8
 """Edge, in cells, of the coarse blocks `WorldState.blocks` groups occupied cells by."""
 
@@ -114,6 +117,7 @@ class WorldState:
         self.cell_of: dict[str, Cell] = {}
         self.rot_of: dict[str, int] = {}
         self.occupant: dict[Cell, str] = {}
+        self._around: dict[Cell, Neighbours] = {}  # around's answers
         # The occupied cells again, by coarse block: what is near a cell is found by looking
         # at a few blocks, not at the whole client.
         self.blocks: dict[Cell, dict[Cell, str]] = {}
@@ -174,15 +178,24 @@ class WorldState:
             return None
         return neighbour(self.cell_of[m], self.world_dir(m, self.grasped_face() or 0))
 
-    def around(self, cell: Cell) -> list[str | None]:
+    def around(self, cell: Cell) -> Neighbours:
         """The module in each of the six neighbour cells of `cell` (None where empty), in
-        face order: what the checks below read, for a caller that asks several of them."""
-        get = self.occupant.get
-        r = ring(cell)  # (written out: a comprehension costs a frame, and this runs hot)
-        return [get(r[0]), get(r[1]), get(r[2]), get(r[3]), get(r[4]), get(r[5])]
+        face order: what the checks below read, for a caller that asks several of them.
+
+        Kept per cell until a neighbour cell's occupant changes (`_occupy`/`_vacate` drop
+        it): a plan asks about the same cells again and again between two moves (four
+        times in five, in the paper's stacks)."""
+        got = self._around.get(cell)
+        if got is None:
+            get = self.occupant.get
+            r = ring(cell)  # (written out: a comprehension costs a frame, and this runs hot)
+            got = self._around[cell] = (
+                get(r[0]), get(r[1]), get(r[2]), get(r[3]), get(r[4]), get(r[5])
+            )  # fmt: skip
+        return got
 
     def empty_neighbours(
-        self, cell: Cell, ignore: str | None = None, around: list[str | None] | None = None
+        self, cell: Cell, ignore: str | None = None, around: Neighbours | None = None
     ) -> int:
         """How many of the six neighbour cells hold no module (`ignore` counts as absent;
         `around`: `self.around(cell)`, if the caller has it)."""
@@ -193,7 +206,7 @@ class WorldState:
         return n
 
     def payloads_toward(
-        self, cell: Cell, ignore: str | None = None, around: list[str | None] | None = None
+        self, cell: Cell, ignore: str | None = None, around: Neighbours | None = None
     ) -> list[tuple[str, Face]]:
         """(neighbour, its local face) for each neighbour of `cell` but `ignore` whose
         payload faces `cell`, in face order (`around`: `self.around(cell)`, if the caller
@@ -210,7 +223,7 @@ class WorldState:
         return out
 
     def payload_facing(
-        self, cell: Cell, ignore: str | None = None, around: list[str | None] | None = None
+        self, cell: Cell, ignore: str | None = None, around: Neighbours | None = None
     ) -> str | None:
         """Why `cell` must stay empty because a neighbour's payload faces it, or None."""
         facing = self.payloads_toward(cell, ignore, around)
@@ -224,7 +237,7 @@ class WorldState:
         module: str,
         cell: Cell | None = None,
         rot: int | None = None,
-        around: list[str | None] | None = None,
+        around: Neighbours | None = None,
     ) -> list[tuple[Port, Port]]:
         """Pairs (own port, neighbour port) of touching interface faces, in local-face order.
 
@@ -280,22 +293,20 @@ class WorldState:
         (kept until the locks next change: the support-tree searches ask again and again)."""
         got = self._links.get(node)
         if got is None:
-            got = self._links[node] = tuple(self._lock_neighbours(node))
+            got = self._links[node] = self._lock_neighbours(node)
         return got
 
-    def _lock_neighbours(self, node: str) -> Iterator[str]:
+    def _lock_neighbours(self, node: str) -> tuple[str, ...]:
         if node == SERVICER:
-            yield self.anchor
             held = self.taken()
-            if held is not None:
-                yield held
-            return
-        if node == self.anchor:
-            yield SERVICER
+            return (self.anchor,) if held is None else (self.anchor, held)
+        out = [SERVICER] if node == self.anchor else []
+        get = self.partner.get
         for name in FACE_NAMES:
-            p = self.partner.get((node, name))
+            p = get((node, name))
             if p is not None:
-                yield self.node_of(p)
+                out.append(SERVICER if p == WORKER_TOOL else p[0])  # (node_of, written out)
+        return tuple(out)
 
     def _build_support_tree(self) -> None:
         """Breadth-first spanning tree from SERVICER; floating modules stay outside it."""
@@ -451,12 +462,14 @@ class WorldState:
     def _occupy(self, cell: Cell, module: str) -> None:
         """`module` (its `rot_of` already set) now stands in `cell`."""
         self.occupant[cell] = module
+        self._forget_around(cell)
         self.blocks.setdefault(block_of(cell), {})[cell] = module
         for w in self._watchers:
             w.occupy(cell, module, self.rot_of[module])
 
     def _vacate(self, cell: Cell) -> None:
         del self.occupant[cell]
+        self._forget_around(cell)
         block = block_of(cell)
         members = self.blocks[block]
         del members[cell]
@@ -464,6 +477,12 @@ class WorldState:
             del self.blocks[block]
         for w in self._watchers:
             w.vacate(cell)
+
+    def _forget_around(self, cell: Cell) -> None:
+        """The occupant of `cell` changed: so did `around` of each of its neighbours."""
+        drop = self._around.pop
+        for c in ring(cell):
+            drop(c, None)
 
     def set_pose(self, pose: ServicerPose) -> None:
         """Move the servicer (the position_servicer effect); logged."""

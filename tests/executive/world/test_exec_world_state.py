@@ -288,3 +288,25 @@ def test_touching_is_membership_of_touching_interfaces() -> None:
             for b in ports:
                 assert s.touching(a, b) == ((a, b) in pairs), (a, b)
     assert not s.touching(("M4", "+q"), ("M1", "-x"))
+
+
+def test_around_follows_every_move_and_undo() -> None:
+    rng = random.Random(7)
+    s = _random_client(rng, 25)
+    cells = sorted({n for c in s.occupant for n in (c, *ring(c))})
+
+    def same() -> None:
+        for c in cells:  # (asked each time, so a kept answer could go stale)
+            assert s.around(c) == tuple(s.occupant.get(n) for n in ring(c)), c
+
+    same()
+    for _ in range(30):
+        m = s.mark()
+        module = rng.choice(sorted(s.specs))
+        target = rng.choice(cells)
+        if target not in s.occupant:
+            s.move_module(module, target, rng.randrange(ROTATION_COUNT))
+            same()
+        if rng.random() < 0.5:
+            s.undo_to(m)
+            same()
