@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import random
 
 import pytest
 from exec_helpers import assert_valid_plan, ops, plan_doc
@@ -10,8 +11,10 @@ from fake_kinematics import FakeKinematics
 from plan_validator import wasted_work
 
 from executive.domain import PLAN_SCHEMA, plan_document, plan_goals
+from executive.domain.planner import step_json, steps_json
+from executive.htn.engine import Step
 from executive.scenario import Goal, exchange_scenario, parse_scenario, stack_scenario
-from executive.world import check_invariants
+from executive.world import ServicerPose, check_invariants
 
 
 @pytest.mark.parametrize("n", [10, 12, 14, 16, 20])
@@ -214,3 +217,25 @@ def test_a_task_after_ranked_alternatives_follows_the_later_ones_too() -> None:
     assert list(got.more()) == [[("b",), ("go",)], [("c",), ("go",)]]
     assert _then(Options(([("a",)],)), ("go",)) == Options(([("a",), ("go",)],))
     assert _then(Failure("no"), ("go",)) == Failure("no")
+
+
+def test_a_plan_rounds_its_joints_as_each_step_would() -> None:
+    rng = random.Random(3)
+
+    def joints() -> tuple[float, ...]:
+        return tuple(rng.uniform(-3.2, 3.2) for _ in range(7))
+
+    plan = [
+        Step(("position_servicer", ServicerPose((1, 2, 3), (0, 1, 0), 2))),
+        Step(("pick", "worker", "M1", "+x"), (("joints", joints()),)),
+        Step(("unlock", ("M1", "-x"), ("M0", "+x"))),
+        Step(("place", "worker", "M1", (4, 0, 0), 5), (("joints", joints()),)),
+        Step(("lock", ("M1", "-x"), ("M3", "+x"))),
+    ]
+    one_by_one = [step_json(s) for s in plan]
+    assert steps_json(plan) == one_by_one
+    assert one_by_one[1]["joints"] == [round(q, 6) for q in plan[1].data[0][1]]
+    # Joints of different lengths (two arms) are rounded step by step.
+    ragged = [*plan, Step(("pick", "worker", "M2", "+y"), (("joints", (0.1234567,)),))]
+    assert steps_json(ragged) == [*one_by_one, step_json(ragged[-1])]
+    assert steps_json(ragged)[-1]["joints"] == [0.123457]
