@@ -276,49 +276,55 @@ def find_plan(
     stopped: str | None = None
     found = True
     steps = 0
-    operators = domain.operators
+    # (Looked up once: the loop below runs for every task of the search.)
+    operators, methods_of, plan = domain.operators, domain.methods, s.plan
+    max_expansions = limits.max_expansions
+    only = {
+        name: (ms[0], (ms[0].__name__, None)) for name, ms in methods_of.items() if len(ms) == 1
+    }
     while agenda is not None:
         steps += 1
-        if s.expansions > limits.max_expansions:
+        if s.expansions > max_expansions:
             stopped = f"search stopped after {limits.max_expansions} expansions"
             break
         if steps % 64 == 0 and time.perf_counter() > deadline:
             stopped = f"search stopped after {limits.max_seconds} s"
             break
         task, node, rest = agenda
-        op = operators.get(task[0])
+        name = task[0]
+        op = operators.get(name)
         if op is not None:
             s.expansions += 1
             mark = state.mark()
             got = op(state, *task[1:])
             if isinstance(got, Success):  # (an operator's node keeps no choice, no children)
-                s.plan.append(Step(task, got.data))
+                plan.append(Step(task, got.data))
                 agenda = rest
                 continue
             state.undo_to(mark)
             s.fail(node, got.reason)
-        elif task[0] in domain.methods:
-            methods = domain.methods[task[0]]
-            if len(methods) == 1:
+        elif name in methods_of:
+            if name in only:
                 # A task's only method is asked at once: if it gives one decomposition,
                 # there is nothing to come back to, so no choice point is kept.
+                method, label = only[name]
                 s.expansions += 1
-                answer = methods[0](state, *task[1:])
+                answer = method(state, *task[1:])
                 if isinstance(answer, list):
-                    agenda = _expanded(node, (methods[0].__name__, None), answer, rest, keep_tree)
+                    agenda = _expanded(node, label, answer, rest, keep_tree)
                     continue
-                alternatives = s.answers(methods[0], answer, node)
+                alternatives = s.answers(method, answer, node)
             else:
-                alternatives = s.alternatives(task, node, methods)
+                alternatives = s.alternatives(task, node, methods_of[name])
             # The first alternative at once (methods change no state); the choice point
             # keeps the others for backtracking.
             first = next(alternatives, None)
             if first is not None:
-                stack.append(_Choice(state.mark(), len(s.plan), rest, node, alternatives))
+                stack.append(_Choice(state.mark(), len(plan), rest, node, alternatives))
                 agenda = _expanded(node, first[0], first[1], rest, keep_tree)
                 continue
         else:
-            raise ValueError(f"unknown task {task[0]!r} (neither operator nor method)")
+            raise ValueError(f"unknown task {name!r} (neither operator nor method)")
         found, agenda = _advance(stack, s, state)
         if not found:
             break
