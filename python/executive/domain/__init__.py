@@ -8,6 +8,7 @@ from executive.domain.planner import (
     plan_goals,
     plan_scenario,
     step_json,
+    steps_json,
 )
 
 __all__ = [
@@ -21,4 +22,5 @@ __all__ = [
     "plan_goals",
     "plan_scenario",
     "step_json",
+    "steps_json",
 ]

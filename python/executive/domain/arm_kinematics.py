@@ -125,7 +125,7 @@ class ArmKinematics:
         question until the occupancy next changes (`_Mirror.confirmed`).
         """
         mirror = self._mirror
-        if mirror is None or mirror.state is not state:  # (written out: it runs hot)
+        if mirror is None or mirror.state is not state:  # (_mirror_of's test, written out)
             mirror = self._mirror_of(state)
         key = (pose, cell, face, held)
         if key in mirror.confirmed:
@@ -151,7 +151,7 @@ class ArmKinematics:
         """No module stands in a cell the servicer body at `pose` occupies (`body_cells`:
         invariant 1 of DESIGN.md as the plan validators check it)."""
         mirror = self._mirror
-        if mirror is None or mirror.state is not state:
+        if mirror is None or mirror.state is not state:  # (as in confirm)
             mirror = self._mirror_of(state)
         fits = mirror.fits.get(pose)
         if fits is None:

@@ -136,6 +136,7 @@ def get_place_position(
     grasped = state.grasped_face() or 0
     gdir = world_face(state.rot_of[module], grasped)  # the grasped face, as held now
     scored: _Scored = []
+    # (`avoid` gains every cell the search yields, so none is rated twice.)
     for step, cells in enumerate(_cells_near(state, state.cell_of[module], avoid), start=1):
         if cells:
             _rate_cells(state, ctx, module, gdir, busy_modules, cells, scored)

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from executive.domain.heuristics import PlanContext
 from executive.domain.kinematics import Kinematics, memoised
@@ -71,13 +72,27 @@ def step_json(step: Step, joints: list[float] | None = None) -> dict[str, Any]:
 
 def steps_json(plan: Sequence[Step]) -> list[dict[str, Any]]:
     """`step_json` of every step of a plan, the joints of all its picks and places rounded
-    in one numpy call (one `round` per joint was a thirtieth of a plan's time); numpy's
-    rounding to 6 decimals gave Python's `round` on 2 million random joint values."""
+    together (one `round` per joint was a thirtieth of a plan's time): `_round6`."""
     raw = [_joints(s) for s in plan if s.task[0] in _WITH_JOINTS]
     if not raw or len({len(q) for q in raw}) != 1:
         return [step_json(s) for s in plan]
-    rounded = iter(np.round(np.array(raw, dtype=float), 6).tolist())
+    rounded = iter(_round6(np.array(raw, dtype=float)))
     return [step_json(s, next(rounded) if s.task[0] in _WITH_JOINTS else None) for s in plan]
+
+
+def _round6(q: NDArray[np.float64]) -> list[list[float]]:
+    """`round(x, 6)` of every entry of a 2-D array, as lists, in a few numpy calls.
+
+    numpy rounds `x * 1e6` and divides; `round` rounds the exact decimal. The two differ
+    only where `x * 1e6` lies within its rounding error (under 1e-9 for joint angles) of a
+    half, so entries within 1e-6 of a half are rounded by `round` itself: the result is
+    `round`'s everywhere."""
+    scaled = q * 1e6
+    out = np.round(q, 6)
+    for i, j in zip(*np.nonzero(np.abs(scaled - np.floor(scaled) - 0.5) < 1e-6), strict=True):
+        out[i, j] = round(float(q[i, j]), 6)
+    rows: list[list[float]] = out.tolist()
+    return rows
 
 
 def _joints(step: Step) -> Sequence[float]:

@@ -235,8 +235,8 @@ class _Search:
 def collector_paused() -> Iterator[None]:
     """Python's cyclic garbage collector paused for a search, and restored after.
 
-    A search makes hundreds of thousands of short-lived objects (agenda tuples, undo
-    closures) that reference counting frees at once; the passes the collector would make
+    A search makes hundreds of thousands of short-lived objects (agenda tuples, tree
+    nodes, undo records) that reference counting frees at once; the passes the collector would make
     every few hundred allocations find almost nothing and cost 3-5 % of a plan. What it
     would find waits until the search ends: with `keep_tree`, the decomposition subtrees
     dropped on backtracking (a node and its children refer to each other), bounded by the
@@ -316,11 +316,12 @@ def find_plan(
                 alternatives = s.answers(method, answer, node)
             else:
                 alternatives = s.alternatives(task, node, methods_of[name])
-            # The first alternative at once (methods change no state); the choice point
-            # keeps the others for backtracking.
+            # The first alternative at once; the choice point keeps the others for
+            # backtracking, which returns to the state from before the first was asked for.
+            mark = state.mark()
             first = next(alternatives, None)
             if first is not None:
-                stack.append(_Choice(state.mark(), len(plan), rest, node, alternatives))
+                stack.append(_Choice(mark, len(plan), rest, node, alternatives))
                 agenda = _expanded(node, first[0], first[1], rest, keep_tree)
                 continue
         else:

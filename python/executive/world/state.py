@@ -261,7 +261,8 @@ class WorldState:
 
     def touching(self, a: Port, b: Port) -> bool:
         """Ports `a` and `b` are interface faces of neighbours that face each other: the pair
-        is one of `touching_interfaces(a[0])`, checked without listing them all."""
+        is one of `touching_interfaces(a[0])`, checked without listing them all (a port
+        with an unknown face name, or two ports of one module, touch nothing)."""
         ma, mb = a[0], b[0]
         if a[1] not in FACE_NAMES or b[1] not in FACE_NAMES or ma == mb:
             return False
@@ -290,7 +291,8 @@ class WorldState:
 
     def graph_neighbours(self, node: str) -> tuple[str, ...]:
         """Nodes joined to `node` by a lock, the anchor edge or the grasp, in fixed order
-        (kept until the locks next change: the support-tree searches ask again and again)."""
+        (kept until a lock of `node` changes: the support-tree searches ask again and
+        again)."""
         got = self._links.get(node)
         if got is None:
             got = self._links[node] = self._lock_neighbours(node)
@@ -379,8 +381,8 @@ class WorldState:
         would hold them up without it), and anything else stays held up without any one of
         them. So a dependent carries others exactly when taking it out cuts some of them off
         from `module`: the cut vertices of the lock graph on `module` and its dependents,
-        which one depth-first search from `module` finds (Hopcroft-Tarjan; two modules
-        share at most one lock).
+        which one depth-first search from `module` finds (Hopcroft-Tarjan; two locks
+        between the same two modules change nothing).
         """
         members = set(deps)
         members.add(module)
@@ -430,23 +432,29 @@ class WorldState:
         keeps the start placements, so the planner can put displaced modules back.
         """
         old_cell, old_rot = self.cell_of[module], self.rot_of[module]
-        if self.occupant.get(old_cell) == module:
+        vacated = self.occupant.get(old_cell) == module
+        if vacated:
             self._vacate(old_cell)
         self.cell_of[module] = cell
         self.rot_of[module] = rot
         self._occupy(cell, module)
         first_move = module not in self.moved
         self.moved[module] = None
-        self._log.append((WorldState._unmove, module, old_cell, old_rot, first_move))
+        self._log.append((WorldState._unmove, module, old_cell, old_rot, first_move, vacated))
 
-    def _unmove(self, module: str, old_cell: Cell, old_rot: int, first_move: bool) -> None:
-        """Undo `move_module`: `module` back at `old_cell` with `old_rot`."""
+    def _unmove(
+        self, module: str, old_cell: Cell, old_rot: int, first_move: bool, vacated: bool
+    ) -> None:
+        """Undo `move_module`: `module` back at `old_cell` with `old_rot` (its occupant
+        again only if the move vacated it: in a snapshot with two modules in one cell, the
+        one listed there stays listed)."""
         if first_move:
             del self.moved[module]
         self._vacate(self.cell_of[module])
         self.cell_of[module] = old_cell
         self.rot_of[module] = old_rot
-        self._occupy(old_cell, module)
+        if vacated:
+            self._occupy(old_cell, module)
 
     def watch(self, watcher: OccupancyWatcher) -> None:
         """Tell `watcher` of every change from now on. It reads where modules stand now

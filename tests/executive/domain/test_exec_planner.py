@@ -10,8 +10,7 @@ from exec_helpers import assert_valid_plan, ops, plan_doc
 from fake_kinematics import FakeKinematics
 from plan_validator import wasted_work
 
-from executive.domain import PLAN_SCHEMA, plan_document, plan_goals
-from executive.domain.planner import step_json, steps_json
+from executive.domain import PLAN_SCHEMA, plan_document, plan_goals, step_json, steps_json
 from executive.htn.engine import Step
 from executive.scenario import Goal, exchange_scenario, parse_scenario, stack_scenario
 from executive.world import ServicerPose, check_invariants
@@ -223,7 +222,10 @@ def test_a_plan_rounds_its_joints_as_each_step_would() -> None:
     rng = random.Random(3)
 
     def joints() -> tuple[float, ...]:
-        return tuple(rng.uniform(-3.2, 3.2) for _ in range(7))
+        # Halfway between two 6-decimal values (where scaled rounding and round() part),
+        # give or take an ulp, and anywhere.
+        near_half = [(rng.randrange(-3_200_000, 3_200_000) + 0.5) / 1e6 for _ in range(4)]
+        return (0.7614805, *near_half, rng.uniform(-3.2, 3.2), rng.uniform(-3.2, 3.2))
 
     plan = [
         Step(("position_servicer", ServicerPose((1, 2, 3), (0, 1, 0), 2))),
@@ -234,7 +236,8 @@ def test_a_plan_rounds_its_joints_as_each_step_would() -> None:
     ]
     one_by_one = [step_json(s) for s in plan]
     assert steps_json(plan) == one_by_one
-    assert one_by_one[1]["joints"] == [round(q, 6) for q in plan[1].data[0][1]]
+    for i in (1, 3):
+        assert one_by_one[i]["joints"] == [round(q, 6) for q in plan[i].data[0][1]]
     # Joints of different lengths (two arms) are rounded step by step.
     ragged = [*plan, Step(("pick", "worker", "M2", "+y"), (("joints", (0.1234567,)),))]
     assert steps_json(ragged) == [*one_by_one, step_json(ragged[-1])]

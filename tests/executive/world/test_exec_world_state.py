@@ -20,7 +20,7 @@ from executive.world import (
     world_face,
 )
 from executive.world.geometry import FACE_VECTORS, ROTATIONS, local_face_of, ring
-from executive.world.state import INTERFACE, SERVICER, block_of
+from executive.world.state import INTERFACE, SERVICER, ModuleSpec, block_of
 
 
 def test_24_rotations_and_canonical_rpy_round_trip() -> None:
@@ -310,3 +310,21 @@ def test_around_follows_every_move_and_undo() -> None:
         if rng.random() < 0.5:
             s.undo_to(m)
             same()
+
+
+def test_undoing_a_move_out_of_a_shared_cell_keeps_the_cell_listed_as_before() -> None:
+    # A snapshot after a fault may put two modules in one cell; the one listed there
+    # (the first in id order) must stay listed when the other moves out and back.
+    specs = {m: ModuleSpec(m) for m in ("M0", "M1", "M2")}
+    placements = {"M0": ((0, 0, 0), 0), "M1": ((1, 0, 0), 0), "M2": ((1, 0, 0), 0)}
+    s = WorldState(specs, placements, [], "M0", ServicerPose((0, 0, 9)))
+    assert s.occupant[(1, 0, 0)] == "M1"
+    m = s.mark()
+    s.move_module("M2", (2, 0, 0), 0)
+    assert s.occupant[(1, 0, 0)] == "M1" and s.occupant[(2, 0, 0)] == "M2"
+    s.undo_to(m)
+    assert s.occupant == {(0, 0, 0): "M0", (1, 0, 0): "M1"}
+    assert s.cell_of["M2"] == (1, 0, 0)
+    s.move_module("M1", (2, 0, 0), 0)  # the listed one moves out and back
+    s.undo_to(m)
+    assert s.occupant == {(0, 0, 0): "M0", (1, 0, 0): "M1"}
