@@ -23,6 +23,8 @@ from executive.world.pose import ServicerPose
 from executive.world.state import WORKER_TOOL, Neighbours, Port, WorldState
 
 ARM = "worker"
+APPLIED = Success()
+"""What an operator without step data returns (immutable, so one serves every step)."""
 
 
 class Operators:
@@ -36,7 +38,7 @@ class Operators:
         if not self.kin.servicer_fits(state, pose):
             return Failure(f"position_servicer: servicer body at {pose.to_json()} hits a module")
         state.set_pose(pose)
-        return Success()
+        return APPLIED
 
     def pick(self, state: WorldState, arm: str, module: str, face: str) -> Success | Failure:
         """pick(arm, module, face): arm empty, not the anchor, interface with an empty front,
@@ -108,7 +110,7 @@ class Operators:
         if not state.touching(a, b):
             return Failure(f"{what()}: the faces are not touching interfaces")
         state.add_lock(a, b)
-        return Success()
+        return APPLIED
 
     def unlock(self, state: WorldState, a: Port, b: Port) -> Success | Failure:
         """unlock(a, b): the lock exists and opening it leaves nothing floating."""
@@ -122,7 +124,7 @@ class Operators:
             return Failure(f"{what()}: the lock is jammed (reported by the arm)")
         if not state.remove_lock(a, b):
             return Failure(f"{what()}: modules would float (nothing else holds them)")
-        return Success()
+        return APPLIED
 
     def _reach(
         self, state: WorldState, cell: Cell, face: int, held: str | None

@@ -298,7 +298,9 @@ def find_plan(
             mark = state.mark()
             got = op(state, *task[1:])
             if isinstance(got, Success):  # (an operator's node keeps no choice, no children)
-                plan.append(Step(task, got.data))
+                # Step(task, got.data), made without the named tuple's own __new__ (a Python
+                # function call per operator applied)
+                plan.append(tuple.__new__(Step, (task, got.data)))
                 agenda = rest
                 continue
             state.undo_to(mark)
