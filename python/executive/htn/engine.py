@@ -236,12 +236,13 @@ def collector_paused() -> Iterator[None]:
     """Python's cyclic garbage collector paused for a search, and restored after.
 
     A search makes hundreds of thousands of short-lived objects (agenda tuples, tree
-    nodes, undo records) that reference counting frees at once; the passes the collector would make
-    every few hundred allocations find almost nothing and cost 3-5 % of a plan. What it
-    would find waits until the search ends: with `keep_tree`, the decomposition subtrees
-    dropped on backtracking (a node and its children refer to each other), bounded by the
-    search's expansion limit. The switch is process-wide: two searches on two threads still
-    plan correctly, but the first to finish turns the collector back on for the other.
+    nodes, undo records) that reference counting frees at once; the passes the collector
+    would make every few hundred allocations find almost nothing and cost 3-5 % of a plan.
+    What it would find waits until the search ends: with `keep_tree`, the decomposition
+    subtrees dropped on backtracking (a node and its children refer to each other), bounded
+    by the search's expansion limit. The switch is process-wide: two searches on two
+    threads still plan correctly, but the first to finish turns the collector back on for
+    the other.
     """
     was_enabled = gc.isenabled()
     gc.disable()
