@@ -22,8 +22,9 @@ Why it is built this way:
   failure that happened furthest into the plan, with the chain of tasks above it. The whole
   decomposition tree is kept only when asked for (`keep_tree`, for `oos plan --explain`):
   a node and its children refer to each other, so a kept tree is work for Python's cyclic
-  collector once the search ends (a few per cent of a plan), while nodes that know only their
-  parent are freed as soon as the search lets go of them.
+  collector once the search ends (a few per cent of a plan). Otherwise each task carries only
+  its trail, `(task, the trail of the task it came from)`: a tuple, freed as soon as the
+  search lets go of it, and a tenth of a TreeNode to make.
 - Deterministic: no sets, no clocks in decisions (the time limit only stops the search).
 """
 
@@ -174,9 +175,27 @@ class Domain:
         self.methods.setdefault(name, []).extend(methods)
 
 
-# Agenda: persistent linked list of (task, its tree node, the rest) so choice points share
-# tails.
-_Agenda = tuple[Task, TreeNode, "_Agenda"] | None
+_Trail = tuple[Task, "_Trail"] | None
+"""A task and the trail of the task it came from, up to the root: what a failure path needs
+when the tree is not kept."""
+_Node = TreeNode | tuple[Task, _Trail]
+"""Where a task sits in the decomposition: its TreeNode when the tree is kept, else its
+trail."""
+
+# Agenda: persistent linked list of (task, its node, the rest) so choice points share tails.
+_Agenda = tuple[Task, _Node, "_Agenda"] | None
+
+
+def _path(node: _Node) -> list[Task]:
+    """Tasks from the root down to `node` (the root's own empty task left out)."""
+    if isinstance(node, TreeNode):
+        return node.path()
+    out: list[Task] = []
+    trail: _Trail = node
+    while trail is not None:
+        out.append(trail[0])
+        trail = trail[1]
+    return out[::-1][1:]
 
 
 @dataclass
@@ -184,26 +203,25 @@ class _Choice:
     mark: int
     plan_len: int
     rest: _Agenda
-    node: TreeNode
+    node: _Node
     alternatives: Iterator[tuple[tuple[str, int | None], list[Task]]]
 
 
 class _Search:
-    def __init__(self, domain: Domain, state: Undoable, keep_tree: bool) -> None:
+    def __init__(self, domain: Domain, state: Undoable) -> None:
         self.domain = domain
         self.state = state
-        self.keep_tree = keep_tree
         self.expansions = 0
         self.best_failure: tuple[int, str, list[Task]] | None = None
         self.plan: list[Step] = []
 
-    def fail(self, node: TreeNode, reason: str) -> None:
+    def fail(self, node: _Node, reason: str) -> None:
         depth = len(self.plan)
         if self.best_failure is None or depth > self.best_failure[0]:
-            self.best_failure = (depth, reason, node.path())
+            self.best_failure = (depth, reason, _path(node))
 
     def alternatives(
-        self, task: Task, node: TreeNode, methods: Sequence[Method]
+        self, task: Task, node: _Node, methods: Sequence[Method]
     ) -> Iterator[tuple[tuple[str, int | None], list[Task]]]:
         """Lazily evaluate each of `methods` in the state current when the iterator
         advances."""
@@ -212,7 +230,7 @@ class _Search:
             yield from self.answers(m, m(self.state, *task[1:]), node)
 
     def answers(
-        self, m: Method, got: list[Task] | Options | Failure, node: TreeNode
+        self, m: Method, got: list[Task] | Options | Failure, node: _Node
     ) -> Iterator[tuple[tuple[str, int | None], list[Task]]]:
         """The decompositions of method `m`'s answer `got`, as `alternatives` yields them."""
         if isinstance(got, Failure):
@@ -269,10 +287,10 @@ def find_plan(
     limits = limits or Limits()
     t0 = time.perf_counter()
     deadline = t0 + limits.max_seconds
-    root = TreeNode(())
-    s = _Search(domain, state, keep_tree)
+    root: _Node = TreeNode(()) if keep_tree else ((), None)
+    s = _Search(domain, state)
     start = state.mark()
-    agenda = _expanded(root, None, list(tasks), None, keep_tree)
+    agenda = _expanded(root, None, list(tasks), None)
     stack: list[_Choice] = []
     stopped: str | None = None
     found = True
@@ -314,7 +332,7 @@ def find_plan(
                 s.expansions += 1
                 answer = method(state, *task[1:])
                 if isinstance(answer, list):
-                    agenda = _expanded(node, label, answer, rest, keep_tree)
+                    agenda = _expanded(node, label, answer, rest)
                     continue
                 alternatives = s.answers(method, answer, node)
             else:
@@ -325,7 +343,7 @@ def find_plan(
             first = next(alternatives, None)
             if first is not None:
                 stack.append(_Choice(mark, len(plan), rest, node, alternatives))
-                agenda = _expanded(node, first[0], first[1], rest, keep_tree)
+                agenda = _expanded(node, first[0], first[1], rest)
                 continue
         else:
             raise ValueError(f"unknown task {name!r} (neither operator nor method)")
@@ -333,7 +351,7 @@ def find_plan(
         if not found:
             break
     elapsed = (time.perf_counter() - t0) * 1000.0
-    tree = root if keep_tree else None
+    tree = root if isinstance(root, TreeNode) else None
     if found and stopped is None:
         return PlanResult(s.plan, s.expansions, elapsed, tree)
     state.undo_to(start)
@@ -355,26 +373,25 @@ def _advance(stack: list[_Choice], s: _Search, state: Undoable) -> tuple[bool, _
             stack.pop()
             continue
         name, subtasks = nxt
-        return True, _expanded(c.node, name, subtasks, c.rest, s.keep_tree)
+        return True, _expanded(c.node, name, subtasks, c.rest)
     return False, None
 
 
 def _expanded(
-    node: TreeNode,
+    node: _Node,
     choice: tuple[str, int | None] | None,
     subtasks: list[Task],
     rest: _Agenda,
-    keep_tree: bool,
 ) -> _Agenda:
-    """`node` expanded by `choice` into `subtasks` (its children only if the tree is
-    kept): the agenda with them before `rest`."""
-    node.choice = choice
+    """`node` expanded by `choice` into `subtasks` (recorded in the tree if it is kept):
+    the agenda with them before `rest`."""
     agenda = rest
-    if keep_tree:
+    if isinstance(node, TreeNode):
+        node.choice = choice
         node.children = [TreeNode(t, parent=node) for t in subtasks]
         for child in reversed(node.children):
             agenda = (child.task, child, agenda)
-    else:  # (positional: task, choice, children, parent; keywords cost 1 % of a plan here)
+    else:
         for t in reversed(subtasks):
-            agenda = (t, TreeNode(t, None, (), node), agenda)
+            agenda = (t, (t, node), agenda)
     return agenda
