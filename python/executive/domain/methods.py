@@ -37,7 +37,6 @@ from executive.scenario.goals import Goal
 from executive.world.geometry import (
     FACE_NAMES,
     Cell,
-    neighbour,
     ring,
     world_face,
     world_faces,
@@ -336,12 +335,8 @@ class Methods:
 
     def _payload_blockers(self, state: WorldState, m: str, cell: Cell, rot: int) -> tuple[str, ...]:
         """Modules standing where m's payloads would face once m is at (cell, rot)."""
-        out = []
-        for local in state.specs[m].payload_faces:
-            o = state.occupant.get(neighbour(cell, world_face(rot, local)))
-            if o is not None and o != m:
-                out.append(o)
-        return tuple(out)
+        blocked = state.payloads_blocked(m, cell, rot)
+        return tuple([o for _, o in blocked]) if blocked else ()
 
     def _grasp_faces(
         self,

@@ -165,9 +165,8 @@ def place_problem(
     blocked = state.payload_facing(cell, ignore=module, around=around)
     if blocked:
         return f"cell must stay empty: {blocked}"
-    faces = state.specs[module].faces
-    for local in state.specs[module].payload_faces:
-        front = around[world_face(rot, local)]
-        if front is not None and front != module:
-            return f"payload {faces[local]!r} would face {front}"
+    facing = state.payloads_blocked(module, cell, rot, around)
+    if facing:
+        local, front = facing[0]
+        return f"payload {state.specs[module].faces[local]!r} would face {front}"
     return None

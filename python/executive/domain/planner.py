@@ -52,13 +52,13 @@ _WITH_JOINTS = ("pick", "place")
 
 def step_json(step: Step, joints: list[float] | None = None) -> dict[str, Any]:
     """One plan step in the section 8 form (`pick`/`place` carry `joints`: the step's own,
-    rounded to 6 decimals, unless the caller has rounded them already)."""
+    rounded to 6 decimals by `_round6`, unless the caller has rounded them already)."""
     task = step.task
     name = task[0]
     if name == "position_servicer":
         return {"op": name, "pose": task[1].to_json()}
     if name in _WITH_JOINTS and joints is None:
-        joints = [round(float(q), 6) for q in _joints(step)]
+        joints = _round6(np.array([_joints(step)], dtype=float))[0]
     if name == "pick":
         _, arm, module, face = task
         return {"op": name, "arm": arm, "module": module, "face": face, "joints": joints}

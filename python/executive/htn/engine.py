@@ -92,8 +92,8 @@ class Step(NamedTuple):
 
 @dataclass(slots=True)
 class TreeNode:
-    """A node of the decomposition tree: the task, the method that expanded it, its parent
-    and, when the search keeps its tree, its children."""
+    """A node of the decomposition tree that `find_plan(keep_tree=True)` keeps: the task,
+    the method that expanded it, its children and its parent."""
 
     task: Task
     choice: tuple[str, int | None] | None = None  # (method name, option index), unformatted

@@ -222,6 +222,24 @@ class WorldState:
                 out.append((o, local))
         return out
 
+    def payloads_blocked(
+        self, module: str, cell: Cell, rot: int, around: Neighbours | None = None
+    ) -> list[tuple[Face, str]]:
+        """(local face, the module in front of it) for each payload face of `module` that
+        would face another module if `module` stood at `cell` with rotation `rot`, in
+        local-face order (`around`: `self.around(cell)`, if the caller has it)."""
+        out: list[tuple[Face, str]] = []
+        payloads = self.specs[module].payload_faces
+        if not payloads:
+            return out
+        if around is None:
+            around = self.around(cell)
+        for local in payloads:
+            front = around[world_face(rot, local)]
+            if front is not None and front != module:
+                out.append((local, front))
+        return out
+
     def payload_facing(
         self, cell: Cell, ignore: str | None = None, around: Neighbours | None = None
     ) -> str | None:

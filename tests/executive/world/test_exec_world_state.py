@@ -328,3 +328,15 @@ def test_undoing_a_move_out_of_a_shared_cell_keeps_the_cell_listed_as_before() -
     s.move_module("M1", (2, 0, 0), 0)  # the listed one moves out and back
     s.undo_to(m)
     assert s.occupant == {(0, 0, 0): "M0", (1, 0, 0): "M1"}
+
+
+def test_payloads_blocked_names_each_payload_face_that_would_face_a_module() -> None:
+    camera_x = ("camera", *(INTERFACE,) * 5)  # local +x carries a camera
+    specs = {"M0": ModuleSpec("M0"), "M1": ModuleSpec("M1", camera_x), "M2": ModuleSpec("M2")}
+    placements = {"M0": ((0, 0, 0), 0), "M1": ((0, 0, 1), 0), "M2": ((2, 0, 0), 0)}
+    s = WorldState(specs, placements, [], "M0", ServicerPose((0, 0, 9)))
+    assert s.payloads_blocked("M1", (1, 0, 0), 0) == [(0, "M2")]  # its camera on M2
+    turned = next(r for r in range(ROTATION_COUNT) if world_face(r, 0) == 1)  # camera to -x
+    assert s.payloads_blocked("M1", (1, 0, 0), turned) == [(0, "M0")]
+    assert s.payloads_blocked("M1", (1, 5, 0), 0) == []
+    assert s.payloads_blocked("M0", (1, 0, 0), 0) == []  # no payload at all
