@@ -9,6 +9,13 @@ static std::shared_ptr<const ArmModel> arm() { return std::make_shared<const Arm
 
 using check::random_q;
 
+// A configuration well inside the LWR's limits, away from singularities.
+static Eigen::VectorXd within_limits_q() {
+  Eigen::VectorXd q(7);
+  q << 0.3, -0.5, 0.2, 1.1, -0.4, 0.7, 0.1;
+  return q;
+}
+
 TEST(round_trips_reach_the_target_within_limits) {
   auto a = arm();
   IkSolverPosLmaJl ik(a);
@@ -30,8 +37,7 @@ TEST(round_trips_reach_the_target_within_limits) {
 TEST(seed_at_the_solution_returns_it) {
   auto a = arm();
   IkSolverPosLmaJl ik(a);
-  Eigen::VectorXd q(7);
-  q << 0.3, -0.5, 0.2, 1.1, -0.4, 0.7, 0.1;
+  const Eigen::VectorXd q = within_limits_q();
   const IkResult r = ik.solve(a->forward(q), q);
   CHECK(r.success);
   CHECK(r.attempts == 1);
@@ -42,8 +48,7 @@ TEST(a_seed_within_the_tolerances_is_returned_untouched) {
   // The workspace model's configurations already meet the tolerances; LMA is not run on them.
   auto a = arm();
   IkSolverPosLmaJl ik(a);
-  Eigen::VectorXd q(7);
-  q << 0.3, -0.5, 0.2, 1.1, -0.4, 0.7, 0.1;
+  const Eigen::VectorXd q = within_limits_q();
   Eigen::VectorXd near = q;
   near(6) += 5e-5;  // the last joint turns the tool about its axis: a rotation error of 5e-5 rad
   const IkResult kept = ik.solve(a->forward(q), near);
@@ -60,8 +65,7 @@ TEST(a_seed_within_the_tolerances_is_returned_untouched) {
 TEST(a_seed_beyond_the_limits_is_never_returned_as_is) {
   auto a = arm();
   IkSolverPosLmaJl ik(a);
-  Eigen::VectorXd q(7);
-  q << 0.3, -0.5, 0.2, 1.1, -0.4, 0.7, 0.1;
+  const Eigen::VectorXd q = within_limits_q();
   Eigen::VectorXd beyond = q;
   beyond(0) += 2 * M_PI;  // the same pose, outside joint 0's limits
   CHECK(!a->within_limits(beyond));
