@@ -5,7 +5,7 @@ PY      := .venv/bin/python
 PIP     := .venv/bin/pip
 STAMPS  := .stamps
 CPP_SRC := $(shell find cpp -type f) CMakeLists.txt
-PY_PKGS := python/executive python/kin_core msgs sim_stub
+PY_PKGS := python/oos
 PY_SRC  := $(shell find $(PY_PKGS) -name '*.py' -o -name '*.pyi' | sort)
 
 .PHONY: demo test test-cpp test-py lint bench soak clean setup

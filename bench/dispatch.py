@@ -1,4 +1,4 @@
-"""Dispatch benchmark over real Zenoh between real processes (issue 5).
+"""Dispatch benchmark over real Zenoh between real processes.
 
 1. Command round trip: this process plays the executive and sends 1000 `ArmCommand`s (a
    `position_servicer` to where the servicer already is: legal, instant at `--speed 0`) to an
@@ -21,16 +21,17 @@ from pathlib import Path
 
 import zenoh
 
-import msgs
-from executive.commands.processes import endpoint, free_port, running_nodes, wait_for
-from executive.scenario.goals import placement_message
-from executive.scenario.loader import load_scenario
-from executive.world.snapshot import pose_message
-from msgs import keys
-from msgs.session import session_config
+from oos import msgs
+from oos.cli.processes import endpoint, free_port, running_nodes, wait_for
+from oos.data import SCENARIOS
+from oos.executive.scenario.goals import placement_message
+from oos.executive.scenario.loader import load_scenario
+from oos.executive.world.snapshot import pose_message
+from oos.msgs import keys
+from oos.msgs.session import session_config
 
 ROOT = Path(__file__).resolve().parent.parent
-SCENARIO = ROOT / "data" / "scenarios" / "stack-10-move-3.yaml"
+SCENARIO = SCENARIOS / "stack-10-move-3.yaml"
 NS = "oos/servicer1"
 
 

@@ -18,7 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
-import kin_core
+from oos import kin_core
+from oos.data import ARMS
 
 ROOT = Path(__file__).resolve().parent.parent
 # Reference figures from the TRAC-IK README for the LWR 4+ (10,000 targets, mid-range seed).
@@ -40,7 +41,7 @@ def main() -> None:
     parser.add_argument("--json", action="store_true", help="print a JSON line last")
     args = parser.parse_args()
 
-    arm = kin_core.load_arm(ROOT / "data" / "arms" / "lwr4.yaml").model
+    arm = kin_core.load_arm(ARMS / "lwr4.yaml").model
     rng = np.random.default_rng(2026)
     q_true = rng.uniform(arm.lower, arm.upper, size=(args.targets, arm.dof))
     targets = np.stack([arm.forward(q) for q in q_true])

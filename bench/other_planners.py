@@ -1,6 +1,6 @@
 """The paper's stack problems (section 7) solved by a classical planner and by ours, same run.
 
-DESIGN.md section 9 asks for a comparison with other planners on the same problems, measured
+docs/performance.md asks for a comparison with other planners on the same problems, measured
 in the same run; the paper compared its HTN planner with Metric-FF ("1 to 60 seconds for
 comparable problem sizes"). Here the classical planner is pyperplan (pure Python STRIPS:
 greedy best-first search with the FF heuristic hFF, like Metric-FF; optionally FF-style
@@ -43,7 +43,7 @@ with symbolic kinematics):
   face (see the grid).
 - `unlock(c, d)`: opens that lock. The pick's accessibility (at least 3 of the 6
   neighbour cells empty) is checked here: no other action applies between a pick and
-  its unlock, so this is the pick-time check of DESIGN.md section 3, and a pick of an
+  its unlock, so this is the pick-time check of docs/domain.md, and a pick of an
   inaccessible module is a dead end, never part of a plan. (The leaf test could live
   here too, but then every non-leaf module is a dead-end pick successor, and GBFS+hFF
   then timed out on every reversed problem with k >= 6.) Opening the lock lifts the
@@ -118,12 +118,13 @@ from typing import Any
 
 from paper_tables import KinFactory, time_plan, timed_rounds
 
-from executive.domain.kinematics import SymbolicKinematics
-from executive.domain.steps import replay_symbolic
-from executive.scenario.loader import Scenario, parse_scenario
-from executive.scenario.writer import stack_scenario
-from executive.world.geometry import FACE_NAMES, Cell, neighbour
-from executive.world.state import INTERFACE
+from oos.data import ARMS
+from oos.executive.domain.kinematics import SymbolicKinematics
+from oos.executive.domain.steps import replay_symbolic
+from oos.executive.scenario.loader import Scenario, parse_scenario
+from oos.executive.scenario.writer import stack_scenario
+from oos.executive.world.geometry import FACE_NAMES, Cell, neighbour
+from oos.executive.world.state import INTERFACE
 
 ROOT = Path(__file__).resolve().parent.parent
 BLOCKS = (10, 12, 14, 16, 20)
@@ -137,7 +138,7 @@ DIRS = ("px", "nx", "py", "ny", "pz", "nz")
 GRIP = 4
 """The gripper always takes the +z face (index into DIRS / FACE_NAMES)."""
 NEED_FREE = 3
-"""Accessibility (DESIGN.md section 3): at least this many of the 6 neighbour cells empty."""
+"""Accessibility (docs/domain.md): at least this many of the 6 neighbour cells empty."""
 CONFIGS: dict[str, tuple[str, str | None, str]] = {
     "gbf-hff": ("gbf", "hff", "pyperplan GBFS+hFF"),
     "ehs-hff": ("ehs", "hff", "pyperplan EHC+hFF"),
@@ -424,7 +425,7 @@ def replay_strips(enc: Encoding, plan: Sequence[str]) -> str | None:
 
 
 def to_oos_steps(enc: Encoding, sc: Scenario, plan: Sequence[str]) -> list[dict[str, Any]]:
-    """The PDDL plan as oos plan steps (DESIGN.md section 8 JSON): the gripper on the +z
+    """The PDDL plan as oos plan steps (docs/domain.md#files JSON): the gripper on the +z
     face, locks and unlocks between the touching faces of the two cells."""
     names = {n: c for c, n in enc.cells.items()}
     where = {c: m for c, m in sc.state.occupant.items()}
@@ -591,11 +592,11 @@ def real_kinematics(db: Path | None) -> tuple[KinFactory | None, str]:
     as bench/paper_tables.py does; (None, why) if kin_core cannot be used."""
     try:
         kin_core = importlib.import_module("kin_core")
-        workspace = importlib.import_module("kin_core.workspace")
-        arm_kinematics = importlib.import_module("executive.domain.arm_kinematics")
+        workspace = importlib.import_module("oos.kin_core.workspace")
+        arm_kinematics = importlib.import_module("oos.executive.domain.arm_kinematics")
     except ImportError as e:
         return None, f"kin_core not importable ({e}); real-kinematics column skipped"
-    arm = kin_core.load_arm(ROOT / "data" / "arms" / "lwr4.yaml")
+    arm = kin_core.load_arm(ARMS / "lwr4.yaml")
     t0 = time.perf_counter()
     model, info = workspace.load_or_build(arm, db or workspace.default_db_path())
     note = f"workspace model {info.reason} in {time.perf_counter() - t0:.1f} s"
@@ -792,7 +793,7 @@ def report(args: argparse.Namespace, res: Results) -> None:
         "as replayed through the operators (symbolic kinematics)"
     )
     print(
-        "The paper (section 7; DESIGN.md section 9): its HTN planner took 2.2-22.6 ms "
+        "The paper (section 7; docs/performance.md): its HTN planner took 2.2-22.6 ms "
         "(Table 1) and 2.0-1429 ms, one 21 s outlier (Table 2); Metric-FF took 1 to 60 s "
         "on comparable problems."
     )

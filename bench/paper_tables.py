@@ -41,14 +41,15 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
-import kin_core
-from executive.domain.arm_kinematics import ArmKinematics
-from executive.domain.kinematics import Kinematics
-from executive.domain.planner import PlanOutcome, plan_goals
-from executive.domain.steps import replay_symbolic
-from executive.scenario.loader import parse_scenario
-from executive.scenario.writer import stack_scenario
-from kin_core import workspace
+from oos import kin_core
+from oos.data import ARMS
+from oos.executive.domain.arm_kinematics import ArmKinematics
+from oos.executive.domain.kinematics import Kinematics
+from oos.executive.domain.planner import PlanOutcome, plan_goals
+from oos.executive.domain.steps import replay_symbolic
+from oos.executive.scenario.loader import parse_scenario
+from oos.executive.scenario.writer import stack_scenario
+from oos.kin_core import workspace
 
 ROOT = Path(__file__).resolve().parent.parent
 BLOCKS = (10, 12, 14, 16, 20)
@@ -211,7 +212,7 @@ def main() -> None:
     parser.add_argument("--json", action="store_true", help="print a JSON line last")
     args = parser.parse_args()
 
-    arm = kin_core.load_arm(ROOT / "data" / "arms" / "lwr4.yaml")
+    arm = kin_core.load_arm(ARMS / "lwr4.yaml")
     t0 = time.perf_counter()
     model, info = workspace.load_or_build(arm, args.db or workspace.default_db_path())
     load_s = time.perf_counter() - t0

@@ -18,13 +18,13 @@ import tempfile
 import time
 from pathlib import Path
 
-from executive.commands.processes import endpoint, free_port, running_nodes
-from executive.recording.mcap_log import read_log
+from oos.cli.processes import endpoint, free_port, running_nodes
+from oos.executive.recording.mcap_log import read_log
 
 PUBLISHER = r"""
 import sys, time, zenoh, msgs
-from msgs import keys
-from msgs.session import session_config
+from oos.msgs import keys
+from oos.msgs.session import session_config
 port, rate, count = int(sys.argv[1]), float(sys.argv[2]), int(sys.argv[3])
 fields = dict(time=time.time(), state=msgs.ExecState.EXECUTING, goal_id="exchange-1",
               step_index=3, step_total=32, replans=1, links={"arm-worker": "up", "ground": "up"},

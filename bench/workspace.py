@@ -17,8 +17,9 @@ from pathlib import Path
 
 import numpy as np
 
-import kin_core
-from kin_core import workspace
+from oos import kin_core
+from oos.data import ARMS
+from oos.kin_core import workspace
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -39,7 +40,7 @@ def main() -> None:
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args()
 
-    arm = kin_core.load_arm(ROOT / "data" / "arms" / "lwr4.yaml")
+    arm = kin_core.load_arm(ARMS / "lwr4.yaml")
     model, stats = workspace.build(arm, workspace.BuildSettings())
 
     rng = np.random.default_rng(1)

@@ -8,11 +8,11 @@ from typing import Any
 from fake_kinematics import FakeKinematics, body_cells
 from plan_validator import FACES, servicer_body_cells, validate_plan
 
-from executive.domain import PlanOutcome, plan_scenario
-from executive.htn import Limits
-from executive.scenario import parse_scenario
-from executive.world.geometry import Cell
-from executive.world.pose import ServicerPose
+from oos.executive.domain import PlanOutcome, plan_scenario
+from oos.executive.htn import Limits
+from oos.executive.scenario import parse_scenario
+from oos.executive.world.geometry import Cell
+from oos.executive.world.pose import ServicerPose
 
 _FACE_OF = {v: i for i, v in enumerate(FACES.values())}
 

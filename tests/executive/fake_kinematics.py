@@ -1,8 +1,8 @@
 """FakeKinematics: a deterministic geometric STAND-IN for the real kinematics adapter.
 
-It is not a robot model. It exists so the planner can be tested before the lead's
-`kin_core` adapter (workspace model + IK + FCL collision) lands; the same tests are meant to
-run against the real one.
+It is not a robot model. It lets the planner's tests run without IK or FCL, on rules simple
+enough to reason about by hand; the tests that matter for reachability run against the real
+`ArmKinematics` as well.
 
 Geometry, all in exact half-cell integer units (`2 * cell + offset`):
 - a module face (cell c, world direction d) has its centre at `2c + d`;
@@ -23,9 +23,9 @@ import math
 from collections.abc import Sequence
 from itertools import product
 
-from executive.world.geometry import FACE_VECTORS, Cell, Face, neighbour
-from executive.world.pose import ServicerPose
-from executive.world.state import WorldState
+from oos.executive.world.geometry import FACE_VECTORS, Cell, Face, neighbour
+from oos.executive.world.pose import ServicerPose
+from oos.executive.world.state import WorldState
 
 MIN_D2 = 4
 MAX_D2 = 36

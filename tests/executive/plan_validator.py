@@ -1,4 +1,4 @@
-"""An independent plan validator: replays a plan on its own copy of the DESIGN.md section 3
+"""An independent plan validator: replays a plan on its own copy of the docs/domain.md
 rules and reports every violated precondition, invariant or goal.
 
 It shares no code with `executive.world` or `executive.domain` on purpose (rotations come

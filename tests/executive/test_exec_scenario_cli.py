@@ -8,9 +8,9 @@ from pathlib import Path
 
 from fake_kinematics import FakeKinematics
 
-from executive.exit_codes import ExitCode
-from executive.scenario import stack_scenario, write_scenario
-from executive.scenario_cli import plan_command, stack_command
+from oos.cli.exit_codes import ExitCode
+from oos.cli.scenario_cli import plan_command, stack_command
+from oos.executive.scenario import stack_scenario, write_scenario
 
 
 def _run(path: Path, json_out: bool = False, explain: bool = False) -> tuple[int, str, str]:

@@ -6,9 +6,10 @@ import numpy as np
 import pytest
 import yaml
 
-import kin_core
+from oos import kin_core
+from oos.data import ARMS
 
-ARMS = Path(__file__).resolve().parents[2] / "data" / "arms"
+ARMS = ARMS
 
 
 @pytest.mark.parametrize(

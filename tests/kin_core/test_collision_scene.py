@@ -1,13 +1,12 @@
 """Collision scene from Python: known geometry, ignore tags, batch equals single."""
 
-from pathlib import Path
-
 import numpy as np
 import pytest
 
-import kin_core
+from oos import kin_core
+from oos.data import ARMS
 
-ARM = kin_core.load_arm(Path(__file__).resolve().parents[2] / "data" / "arms" / "lwr4.yaml").model
+ARM = kin_core.load_arm(ARMS / "lwr4.yaml").model
 UP = np.zeros(7)
 
 

@@ -2,15 +2,14 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 import pytest
 
-import kin_core
-from kin_core import workspace
+from oos import kin_core
+from oos.data import ARMS
+from oos.kin_core import workspace
 
-LWR = kin_core.load_arm(Path(__file__).resolve().parents[2] / "data" / "arms" / "lwr4.yaml")
+LWR = kin_core.load_arm(ARMS / "lwr4.yaml")
 FACE_VECTORS = [(1, 0, 0), (-1, 0, 0), (0, 1, 0), (0, -1, 0), (0, 0, 1), (0, 0, -1)]
 
 

@@ -1,14 +1,13 @@
 """IK from Python: round trips, limits, batch equals single, bad input raises cleanly."""
 
-from pathlib import Path
-
 import numpy as np
 import pytest
 from numpy.typing import NDArray
 
-import kin_core
+from oos import kin_core
+from oos.data import ARMS
 
-ARM = kin_core.load_arm(Path(__file__).resolve().parents[2] / "data" / "arms" / "lwr4.yaml").model
+ARM = kin_core.load_arm(ARMS / "lwr4.yaml").model
 
 
 def _targets(n: int, seed: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:

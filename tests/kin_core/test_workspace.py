@@ -10,11 +10,12 @@ import numpy as np
 import pytest
 import yaml
 
-import kin_core
-from kin_core import workspace
-from kin_core.workspace_check import check_agreement
+from oos import kin_core
+from oos.data import ARMS
+from oos.kin_core import workspace
+from oos.kin_core.workspace_check import check_agreement
 
-ARMS = Path(__file__).resolve().parents[2] / "data" / "arms"
+ARMS = ARMS
 LWR = kin_core.load_arm(ARMS / "lwr4.yaml")
 
 
@@ -135,7 +136,7 @@ def test_model_agrees_with_direct_ik(cached: tuple[Path, kin_core.WorkspaceModel
 def test_cli_check_and_show(
     cached: tuple[Path, kin_core.WorkspaceModel], tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    from executive.cli import main
+    from oos.cli.main import main
 
     db, _ = cached
     assert main(["workspace", "check", "--db", str(db), "--samples", "200", "--json"]) == 0

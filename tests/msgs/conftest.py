@@ -14,7 +14,7 @@ from typing import Any
 
 import pytest
 
-from msgs import DecodeError, ReplyCode, decode
+from oos.msgs import DecodeError, ReplyCode, decode
 
 _IGNORED = {"$schema", "title", "description", "default", "discriminator", "$defs"}
 _TYPES: dict[str, tuple[type, ...]] = {

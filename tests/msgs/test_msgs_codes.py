@@ -1,4 +1,4 @@
-"""The reply-code table is exactly DESIGN section 6's, and reads as words on the wire."""
+"""The reply-code table is exactly msgs/README.md's, and reads as words on the wire."""
 
 from __future__ import annotations
 
@@ -7,10 +7,10 @@ import inspect
 
 import msgspec
 
-from msgs import ReplyCode
-from msgs import codes as codes_module
+from oos.msgs import ReplyCode
+from oos.msgs import codes as codes_module
 
-DESIGN_CODES = [
+CONTRACT_CODES = [
     "OK",
     "FORMAT_ERROR",
     "VALIDATION_ERROR",
@@ -24,7 +24,7 @@ DESIGN_CODES = [
 
 
 def test_exactly_the_design_codes_in_order() -> None:
-    assert [c.name for c in ReplyCode] == DESIGN_CODES
+    assert [c.name for c in ReplyCode] == CONTRACT_CODES
 
 
 def test_values_equal_names_and_encode_as_words() -> None:
@@ -41,4 +41,4 @@ def test_every_code_is_documented() -> None:
     for stmt, following in zip(cls.body, cls.body[1:], strict=False):
         if isinstance(stmt, ast.Assign) and isinstance(following, ast.Expr):
             documented.add(stmt.targets[0].id)  # type: ignore[attr-defined]
-    assert documented == set(DESIGN_CODES)
+    assert documented == set(CONTRACT_CODES)

@@ -8,7 +8,7 @@ import importlib
 import pytest
 
 
-@pytest.mark.parametrize("module", ["msgs.codec", "msgs.keys"])
+@pytest.mark.parametrize("module", ["oos.msgs.codec", "oos.msgs.keys"])
 def test_docstring_examples(module: str) -> None:
     result = doctest.testmod(importlib.import_module(module))
     assert result.attempted > 0

@@ -12,7 +12,7 @@ from typing import Any
 
 import pytest
 
-from msgs import (
+from oos.msgs import (
     MESSAGE_TYPES,
     DecodeError,
     FieldError,
@@ -24,7 +24,7 @@ from msgs import (
     decode,
     encode,
 )
-from msgs.examples import examples
+from oos.msgs.examples import examples
 
 FORMAT = ReplyCode.FORMAT_ERROR
 VALIDATION = ReplyCode.VALIDATION_ERROR

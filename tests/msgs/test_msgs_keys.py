@@ -1,10 +1,10 @@
-"""Key expressions: the table of DESIGN section 6, built from a namespace."""
+"""Key expressions: the table of msgs/README.md, built from a namespace."""
 
 from __future__ import annotations
 
 import pytest
 
-from msgs import keys
+from oos.msgs import keys
 
 
 def test_default_namespace_table() -> None:

@@ -5,7 +5,7 @@ from __future__ import annotations
 from hypothesis import given
 from hypothesis import strategies as st
 
-from msgs import DecodeError, Goal, Placement, ReplyCode, decode_tc, encode
+from oos.msgs import DecodeError, Goal, Placement, ReplyCode, decode_tc, encode
 
 cells = st.tuples(*[st.integers(-10_000, 10_000)] * 3)
 right_angles = st.sampled_from(range(-360, 361, 90))

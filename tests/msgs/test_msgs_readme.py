@@ -5,13 +5,14 @@ from __future__ import annotations
 import json
 import re
 import typing
+from importlib.resources import files
 from pathlib import Path
 
 import msgspec
 
-from msgs import MESSAGE_TYPES, ReplyCode, decode, keys
+from oos.msgs import MESSAGE_TYPES, ReplyCode, decode, keys
 
-README = Path(__file__).resolve().parents[2] / "msgs" / "README.md"
+README = Path(str(files("oos.msgs") / "README.md"))
 BLOCK = re.compile(r"```json\n(.*?)```", re.DOTALL)
 
 

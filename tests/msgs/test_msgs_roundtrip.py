@@ -7,7 +7,7 @@ import json
 import msgspec
 import pytest
 
-from msgs import (
+from oos.msgs import (
     MESSAGE_TYPES,
     Ack,
     ArmFeedback,
@@ -21,7 +21,7 @@ from msgs import (
     decode_tc,
     encode,
 )
-from msgs.examples import examples
+from oos.msgs.examples import examples
 
 CASES = [(name, msg) for name, msgs in examples().items() for msg in msgs]
 
@@ -82,7 +82,7 @@ def test_optional_fields_may_be_left_out_on_the_wire() -> None:
     assert decode(b'{"schema":"oos.arm.state_request/1"}', StateRequest) == StateRequest()
 
 
-DESIGN_8_PLAN = b"""
+PLAN_EXAMPLE = b"""
 {"schema": "oos.plan/1", "scenario": "stack-10-move-3",
  "planner": {"time_ms": 0.41, "expansions": 57},
  "steps": [
@@ -92,11 +92,11 @@ DESIGN_8_PLAN = b"""
   {"op": "place", "arm": "worker", "module": "M1", "cell": [-1, 0, 0], "orientation": [0, 0, 0], "joints": [0.2, 0.1]},
   {"op": "lock", "a": ["M1", "+x"], "b": ["M0", "-x"]},
   {"op": "unlock", "a": ["worker", "tool"], "b": ["M1", "-y"]}]}
-"""  # noqa: E501  (kept exactly as DESIGN section 8 prints it)
+"""  # noqa: E501  (kept exactly as docs/domain.md#files prints it)
 
 
 def test_design_section_8_plan_decodes() -> None:
-    plan = decode(DESIGN_8_PLAN, Plan)
+    plan = decode(PLAN_EXAMPLE, Plan)
     assert [type(s).__name__ for s in plan.steps] == [
         "PositionServicer", "Pick", "Unlock", "Place", "Lock", "Unlock",
     ]  # fmt: skip

@@ -9,8 +9,8 @@ from typing import Any
 
 import pytest
 
-from msgs import MESSAGE_TYPES, encode, export_schemas
-from msgs.examples import examples
+from oos.msgs import MESSAGE_TYPES, encode, export_schemas
+from oos.msgs.examples import examples
 
 CheckSchema = Callable[[Any, dict[str, Any]], list[str]]
 

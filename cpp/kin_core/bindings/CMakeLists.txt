@@ -1,4 +1,4 @@
-# The Python module kin_core._core: thin pybind11 bindings, one file per header.
+# The Python module oos.kin_core._core: thin pybind11 bindings, one file per header.
 find_package(Python 3.11 REQUIRED COMPONENTS Interpreter Development.Module)
 find_package(pybind11 CONFIG REQUIRED)
 
@@ -11,4 +11,4 @@ pybind11_add_module(_core
   bind_grasp_confirmer.cpp
 )
 target_link_libraries(_core PRIVATE kin_core)
-install(TARGETS _core DESTINATION kin_core)
+install(TARGETS _core DESTINATION oos/kin_core)

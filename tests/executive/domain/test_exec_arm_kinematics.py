@@ -11,18 +11,18 @@ import pytest
 from exec_helpers import arm_validator_kinematics
 from plan_validator import servicer_body_cells, validate_plan
 
-import kin_core
-from executive.domain import plan_goals
-from executive.domain.arm_kinematics import ArmKinematics
-from executive.scenario import parse_scenario, stack_scenario
-from executive.scenario.loader import load_scenario
-from executive.world.geometry import FACE_VECTORS, world_face
-from executive.world.pose import ServicerPose
-from executive.world.state import INTERFACE, ModuleSpec, WorldState
-from kin_core import workspace
+from oos import kin_core
+from oos.data import ARMS, SCENARIOS
+from oos.executive.domain import plan_goals
+from oos.executive.domain.arm_kinematics import ArmKinematics
+from oos.executive.scenario import parse_scenario, stack_scenario
+from oos.executive.scenario.loader import load_scenario
+from oos.executive.world.geometry import FACE_VECTORS, world_face
+from oos.executive.world.pose import ServicerPose
+from oos.executive.world.state import INTERFACE, ModuleSpec, WorldState
+from oos.kin_core import workspace
 
-ROOT = Path(__file__).resolve().parents[3]
-ARM = kin_core.load_arm(ROOT / "data" / "arms" / "lwr4.yaml")
+ARM = kin_core.load_arm(ARMS / "lwr4.yaml")
 
 
 @pytest.fixture(scope="module")
@@ -39,7 +39,7 @@ def _target_in_base(pose: ServicerPose, cell: tuple[int, int, int], face: int) -
 
 
 def test_confirmed_joints_grasp_the_face(kin: ArmKinematics) -> None:
-    state = load_scenario(ROOT / "data" / "scenarios" / "stack-10-move-1.yaml").state
+    state = load_scenario(SCENARIOS / "stack-10-move-1.yaml").state
     cell, face = state.cell_of["M9"], 3  # the -y face of the end module
     poses = kin.poses_reaching([(cell, face)])
     assert len(poses) > 10
@@ -60,7 +60,7 @@ def test_confirmed_joints_grasp_the_face(kin: ArmKinematics) -> None:
 def test_a_module_where_the_arm_was_is_avoided(kin: ArmKinematics) -> None:
     """Put a module where the elbow of the confirmed configuration was: the next answer is
     None or a configuration that the real scene shows collision-free."""
-    state = load_scenario(ROOT / "data" / "scenarios" / "stack-10-move-1.yaml").state
+    state = load_scenario(SCENARIOS / "stack-10-move-1.yaml").state
     cell, face = state.cell_of["M9"], 3
     pose, joints = next((p, j) for p in kin.poses_reaching([(cell, face)])
                         if (j := kin.confirm(state, p, cell, face, None)) is not None)  # fmt: skip
@@ -84,8 +84,8 @@ def test_a_module_where_the_arm_was_is_avoided(kin: ArmKinematics) -> None:
 def test_the_scene_follows_each_state_asked_about(kin: ArmKinematics) -> None:
     """Answers about two states, asked in turn, through moves and undo, are those a fresh
     ArmKinematics gives for each state as it is then."""
-    a = load_scenario(ROOT / "data" / "scenarios" / "stack-10-move-1.yaml").state
-    b = load_scenario(ROOT / "data" / "scenarios" / "stack-10-move-1.yaml").state
+    a = load_scenario(SCENARIOS / "stack-10-move-1.yaml").state
+    b = load_scenario(SCENARIOS / "stack-10-move-1.yaml").state
     cell, face = a.cell_of["M9"], 3
     poses = list(kin.poses_reaching([(cell, face)])[:6])
 
@@ -108,7 +108,7 @@ def test_the_scene_follows_each_state_asked_about(kin: ArmKinematics) -> None:
 
 
 def test_servicer_body_must_not_overlap_a_module(kin: ArmKinematics) -> None:
-    state = load_scenario(ROOT / "data" / "scenarios" / "stack-10-move-1.yaml").state
+    state = load_scenario(SCENARIOS / "stack-10-move-1.yaml").state
     assert kin.servicer_fits(state, state.pose)
     inside = ServicerPose(cell=state.cell_of["M3"], offset=(0, 0, 0), orientation=0)
     assert not kin.servicer_fits(state, inside)
@@ -121,7 +121,7 @@ def test_the_body_cells_are_those_the_validator_works_out_itself(kin: ArmKinemat
     module stands in them."""
     body = ARM.model.description.servicer_body
     validator = servicer_body_cells(tuple(body.center), tuple(body.size), kin.edge)
-    state = load_scenario(ROOT / "data" / "scenarios" / "stack-10-move-1.yaml").state
+    state = load_scenario(SCENARIOS / "stack-10-move-1.yaml").state
     for kind in range(kin_core.POSE_KINDS):
         for x in (-2, 0, 3, 9, 11):
             pose = ServicerPose((x, -1, -1), workspace.offset_vector(kind // 8), kind % 8)
@@ -155,7 +155,7 @@ def test_an_answer_is_kept_until_the_occupancy_changes(kin: ArmKinematics) -> No
     kin = ArmKinematics(ARM, kin.model)
     counting = _CountingConfirmer(kin.confirmer)
     kin.confirmer = counting  # type: ignore[assignment]
-    state = load_scenario(ROOT / "data" / "scenarios" / "stack-10-move-1.yaml").state
+    state = load_scenario(SCENARIOS / "stack-10-move-1.yaml").state
     cell, face = state.cell_of["M9"], 3
     pose, joints = next((p, j) for p in kin.poses_reaching([(cell, face)])
                         if (j := kin.confirm(state, p, cell, face, None)) is not None)  # fmt: skip
@@ -182,7 +182,7 @@ def test_a_body_fit_is_kept_until_the_occupancy_changes(kin: ArmKinematics) -> N
     kin = ArmKinematics(ARM, kin.model)
     counting = _CountingConfirmer(kin.confirmer)
     kin.confirmer = counting  # type: ignore[assignment]
-    state = load_scenario(ROOT / "data" / "scenarios" / "stack-10-move-1.yaml").state
+    state = load_scenario(SCENARIOS / "stack-10-move-1.yaml").state
     pose = state.pose
     assert kin.servicer_fits(state, pose) and kin.servicer_fits(state, pose)
     assert counting.asked == 1
@@ -237,13 +237,13 @@ def test_the_bench_scenarios_plan_and_validate_with_the_real_kinematics(
 def test_arm_path_resolves_or_names_the_field(tmp_path: Path) -> None:
     import yaml
 
-    from executive.domain.arm_kinematics import DEFAULT_ARM, arm_path
-    from executive.scenario.loader import parse_scenario
+    from oos.executive.domain.arm_kinematics import DEFAULT_ARM, arm_path
+    from oos.executive.scenario.loader import parse_scenario
 
-    doc = yaml.safe_load((ROOT / "data" / "scenarios" / "stack-10-move-1.yaml").read_text())
+    doc = yaml.safe_load((SCENARIOS / "stack-10-move-1.yaml").read_text())
     inside = tmp_path / "a" / "b" / "s.yaml"
-    found = arm_path(parse_scenario(doc, str(ROOT / "data/scenarios/x.yaml")))
-    assert found.resolve() == (ROOT / doc["arm"]).resolve()
+    found = arm_path(parse_scenario(doc, str(SCENARIOS / "x.yaml")))
+    assert found.resolve() == (SCENARIOS.parents[1] / doc["arm"]).resolve()
     del doc["arm"]
     assert arm_path(parse_scenario(doc, str(inside))) == DEFAULT_ARM
     doc["arm"] = "nowhere/arm.yaml"
@@ -388,8 +388,8 @@ def test_block_by_block_copies_answer_as_a_whole_copy(
     """Scenes, body checks and whole plans are the same whether the occupancy is copied
     whole or block by block: payloads, negative cells, a held module left out, a block
     changed and changed back before any question reaches it."""
-    import executive.domain.arm_kinematics as ak
-    from executive.domain.planner import plan_goals
+    import oos.executive.domain.arm_kinematics as ak
+    from oos.executive.domain.planner import plan_goals
 
     def scenario() -> Any:
         doc = stack_scenario(12, 9, True)

@@ -8,8 +8,8 @@ from typing import Any
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from executive.domain.heuristics import PlanContext, _ranked_onward
-from executive.scenario.goals import Goal
+from oos.executive.domain.heuristics import PlanContext, _ranked_onward
+from oos.executive.scenario.goals import Goal
 
 Key = tuple[int, int, int, int, int, tuple[int, int, int]]
 
@@ -63,9 +63,9 @@ def _line_of_60(x0: int, servicer_x: int) -> tuple[Any, PlanContext, tuple[Any, 
     stands) the cells 2 to 4 before it."""
     from fake_kinematics import FakeKinematics
 
-    from executive.scenario import parse_scenario, stack_scenario
-    from executive.world.geometry import ring
-    from executive.world.pose import ServicerPose
+    from oos.executive.scenario import parse_scenario, stack_scenario
+    from oos.executive.world.geometry import ring
+    from oos.executive.world.pose import ServicerPose
 
     sc = parse_scenario(stack_scenario(60, 1))
     state = sc.state
@@ -79,7 +79,7 @@ def _line_of_60(x0: int, servicer_x: int) -> tuple[Any, PlanContext, tuple[Any, 
 def test_get_place_position_takes_the_nearest_step_with_candidates_within_20() -> None:
     """Candidates first appear 11 steps from the module (next to x = 49): they are taken,
     though cells the servicer reaches from where it stands lie 7 steps farther."""
-    from executive.domain.heuristics import get_place_position
+    from oos.executive.domain.heuristics import get_place_position
 
     state, ctx, busy = _line_of_60(50, servicer_x=44)
     assert ctx.kin.reaches(state.pose, (41, -1, 0), 0)
@@ -90,7 +90,7 @@ def test_get_place_position_takes_the_nearest_step_with_candidates_within_20() -
 def test_get_place_position_rates_the_whole_client_past_20_steps() -> None:
     """Candidates first appear 35 steps from the module: the whole client is rated, and the
     cells the servicer reaches from where it stands come first."""
-    from executive.domain.heuristics import get_place_position
+    from oos.executive.domain.heuristics import get_place_position
 
     state, ctx, busy = _line_of_60(25, servicer_x=7)
     cells = get_place_position(state, ctx, "M59", (), busy)

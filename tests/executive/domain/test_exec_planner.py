@@ -10,10 +10,10 @@ from exec_helpers import assert_valid_plan, ops, plan_doc
 from fake_kinematics import FakeKinematics
 from plan_validator import wasted_work
 
-from executive.domain import PLAN_SCHEMA, plan_document, plan_goals, step_json, steps_json
-from executive.htn.engine import Step
-from executive.scenario import Goal, exchange_scenario, parse_scenario, stack_scenario
-from executive.world import ServicerPose, check_invariants
+from oos.executive.domain import PLAN_SCHEMA, plan_document, plan_goals, step_json, steps_json
+from oos.executive.htn.engine import Step
+from oos.executive.scenario import Goal, exchange_scenario, parse_scenario, stack_scenario
+from oos.executive.world import ServicerPose, check_invariants
 
 
 @pytest.mark.parametrize("n", [10, 12, 14, 16, 20])
@@ -148,7 +148,7 @@ def test_exchange_plan_has_no_wasted_work() -> None:
 
 
 def test_workspace_queries_are_cached() -> None:
-    from executive.domain import CachedKinematics
+    from oos.executive.domain import CachedKinematics
 
     fake = FakeKinematics()
     kin = CachedKinematics(fake)
@@ -169,7 +169,7 @@ def test_servicer_start_inside_the_client_is_refused() -> None:
 @pytest.mark.parametrize("goal_module", ["M9", "M8"])
 def test_replanning_with_a_module_in_the_gripper(goal_module: str) -> None:
     """A replan after a failed operator starts with the arm holding a module."""
-    from executive.domain.operators import Operators
+    from oos.executive.domain.operators import Operators
 
     sc = parse_scenario(stack_scenario(10, 1))
     kin = FakeKinematics()
@@ -188,8 +188,8 @@ def test_replanning_with_a_module_in_the_gripper(goal_module: str) -> None:
 
 
 def test_symbolic_replay_accepts_a_plan_and_names_the_first_broken_step() -> None:
-    from executive.domain import SymbolicKinematics
-    from executive.domain.steps import replay_symbolic
+    from oos.executive.domain import SymbolicKinematics
+    from oos.executive.domain.steps import replay_symbolic
 
     doc = stack_scenario(10, 3, True)
     sc = parse_scenario(doc)
@@ -205,8 +205,8 @@ def test_symbolic_replay_accepts_a_plan_and_names_the_first_broken_step() -> Non
 def test_a_task_after_ranked_alternatives_follows_the_later_ones_too() -> None:
     """`_then` (clear an obstacle, then go on) keeps the alternatives an Options works out
     only on backtracking, each followed by the task."""
-    from executive.domain.methods import _then
-    from executive.htn.engine import Failure, Options
+    from oos.executive.domain.methods import _then
+    from oos.executive.htn.engine import Failure, Options
 
     first = Options(([("a",)],), lambda: iter([[("b",)], [("c",)]]))
     got = _then(first, ("go",))

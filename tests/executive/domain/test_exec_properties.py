@@ -13,9 +13,9 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from plan_validator import FACES, TOOL, Replay, add
 
-from executive.domain import plan_goals
-from executive.htn import Limits
-from executive.scenario import Goal, parse_scenario
+from oos.executive.domain import plan_goals
+from oos.executive.htn import Limits
+from oos.executive.scenario import Goal, parse_scenario
 
 ROTS = [[0, 0, 0], [0, 0, 90], [0, 90, 0], [90, 0, 0], [0, 0, 180], [90, 90, 0]]
 DIRS = list(FACES.values())

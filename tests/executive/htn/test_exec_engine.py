@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from executive.htn import Domain, Failure, Limits, Options, Success, Task, find_plan
+from oos.executive.htn import Domain, Failure, Limits, Options, Success, Task, find_plan
 
 
 class Counter:

@@ -6,15 +6,15 @@ from pathlib import Path
 
 import msgspec
 
-import msgs
-from executive.domain.arm_kinematics import ArmKinematics
-from executive.domain.operators import Operators
-from executive.domain.steps import apply_step
-from executive.htn.engine import Success
-from executive.node.core import Dispatch, ExecutiveCore, Output, Publish, QueryArmState
-from executive.scenario.loader import load_scenario
-from executive.world.snapshot import differences, world_snapshot
-from executive.world.state import WorldState
+from oos import msgs
+from oos.executive.domain.arm_kinematics import ArmKinematics
+from oos.executive.domain.operators import Operators
+from oos.executive.domain.steps import apply_step
+from oos.executive.htn.engine import Success
+from oos.executive.node.core import Dispatch, ExecutiveCore, Output, Publish, QueryArmState
+from oos.executive.scenario.loader import load_scenario
+from oos.executive.world.snapshot import differences, world_snapshot
+from oos.executive.world.state import WorldState
 
 S = msgs.ExecState
 
@@ -99,7 +99,7 @@ def drive(core: ExecutiveCore, arm: Arm, outputs: list[Output], limit: int = 500
 
 def goal_of(path: Path) -> msgs.Goal:
     sc = load_scenario(path)
-    from executive.scenario.goals import placement_message
+    from oos.executive.scenario.goals import placement_message
 
     placements = tuple(placement_message(g) for g in sc.goals)
     return msgs.Goal(id="g1", placements=placements)

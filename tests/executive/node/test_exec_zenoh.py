@@ -19,32 +19,30 @@ import pytest
 import yaml
 import zenoh
 
-import msgs
-from executive.commands.ground import send
-from executive.commands.processes import Nodes, endpoint, free_port, running_nodes, wait_for
-from executive.commands.watch import GroundWatcher
-from executive.scenario.goals import placement_message
-from executive.scenario.loader import load_scenario
-from msgs import keys
-from msgs.session import session_config
+from oos import msgs
+from oos.cli.ground import send
+from oos.cli.processes import Nodes, endpoint, free_port, running_nodes, wait_for
+from oos.cli.watch import GroundWatcher
+from oos.data import ARMS, SCENARIOS
+from oos.executive.scenario.goals import placement_message
+from oos.executive.scenario.loader import load_scenario
+from oos.msgs import keys
+from oos.msgs.session import session_config
 
-ROOT = Path(__file__).resolve().parents[3]
 NS = "oos/servicer1"
 LEASE = 500
-EXCHANGE = ROOT / "data" / "scenarios" / "exchange-plate-3x3.yaml"
-STACK = ROOT / "data" / "scenarios" / "stack-10-move-3.yaml"
+EXCHANGE = SCENARIOS / "exchange-plate-3x3.yaml"
+STACK = SCENARIOS / "stack-10-move-3.yaml"
 
 
 @pytest.fixture(scope="module")
 def cache_env(tmp_path_factory: pytest.TempPathFactory) -> dict[str, str]:
     """A workspace cache built once, shared by every child process."""
-    import kin_core
-    from kin_core import workspace
+    from oos import kin_core
+    from oos.kin_core import workspace
 
     cache = tmp_path_factory.mktemp("cache")
-    workspace.load_or_build(
-        kin_core.load_arm(ROOT / "data/arms/lwr4.yaml"), cache / "workspace.sqlite"
-    )
+    workspace.load_or_build(kin_core.load_arm(ARMS / "lwr4.yaml"), cache / "workspace.sqlite")
     return {"OOS_CACHE_DIR": str(cache)}
 
 
@@ -353,7 +351,7 @@ def test_pause_resume_abort_and_the_ground_cli(
     tmp_path: Path, cache_env: dict[str, str], station_at: object
 ) -> None:
     """The ground station commands through the `oos ground` CLI, as a person would use it."""
-    from executive.cli import main
+    from oos.cli.main import main
 
     assert callable(station_at)
     port = free_port()
@@ -389,8 +387,8 @@ def test_ground_fetches_the_onboard_log(
     tmp_path: Path, cache_env: dict[str, str], station_at: object
 ) -> None:
     """`oos exec --record` + `oos ground fetch-log`: the recording so far reaches the ground."""
-    from executive.cli import main
-    from executive.recording.mcap_log import TruncatedLog, read_log
+    from oos.cli.main import main
+    from oos.executive.recording.mcap_log import TruncatedLog, read_log
 
     assert callable(station_at)
     port = free_port()
@@ -442,7 +440,7 @@ def test_watch_serves_foxglove_over_websocket(tmp_path: Path) -> None:
         [
             sys.executable,
             "-m",
-            "executive.cli",
+            "oos",
             "ground",
             "watch",
             "--foxglove",

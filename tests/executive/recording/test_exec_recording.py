@@ -14,12 +14,12 @@ import msgspec
 import pytest
 from mcap.reader import make_reader
 
-import msgs
-from executive.cli import main
-from executive.recording.mcap_log import McapLog, TruncatedLog, metadata, read_log
-from executive.recording.verify import core_for, verify
+from oos import msgs
+from oos.cli.main import main
+from oos.data import ARMS
+from oos.executive.recording.mcap_log import McapLog, TruncatedLog, metadata, read_log
+from oos.executive.recording.verify import core_for, verify
 
-ROOT = Path(__file__).resolve().parents[3]
 TYPES: dict[str, type] = {
     "tm_status": msgs.Status,
     "tm_plan": msgs.Plan,
@@ -35,12 +35,12 @@ TYPES: dict[str, type] = {
 @pytest.fixture(scope="module")
 def recording(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """`oos demo --record`: the Fig. 4 exchange with an ungraspable face and a blackout."""
-    import kin_core
-    from kin_core import workspace
+    from oos import kin_core
+    from oos.kin_core import workspace
 
     tmp = tmp_path_factory.mktemp("rec")
     workspace.load_or_build(
-        kin_core.load_arm(ROOT / "data/arms/lwr4.yaml"), tmp / "cache" / "workspace.sqlite"
+        kin_core.load_arm(ARMS / "lwr4.yaml"), tmp / "cache" / "workspace.sqlite"
     )
     out = tmp / "session.mcap"
     env = {**os.environ, "OOS_CACHE_DIR": str(tmp / "cache")}
@@ -48,7 +48,7 @@ def recording(tmp_path_factory: pytest.TempPathFactory) -> Path:
         [
             sys.executable,
             "-m",
-            "executive.cli",
+            "oos",
             "demo",
             "--record",
             str(out),
@@ -149,8 +149,8 @@ def test_truncated_file_is_reported_and_everything_before_the_cut_is_read(
     assert (tmp_path / "t.png").exists()
     import zenoh
 
-    from executive.recording.playback import play
-    from msgs.session import session_config
+    from oos.executive.recording.playback import play
+    from oos.msgs.session import session_config
 
     with zenoh.open(session_config()) as session:  # what is before the cut still plays
         sent, note = play(session, cut, rate=1000.0)
@@ -161,10 +161,10 @@ def test_playback_delivers_every_message_in_order(recording: Path) -> None:
     """`oos replay FILE` to a subscriber in another session: all tm/* messages, in order."""
     import zenoh
 
-    from executive.commands.processes import endpoint, free_port
-    from executive.recording.playback import play, select
-    from msgs import keys
-    from msgs.session import session_config
+    from oos.cli.processes import endpoint, free_port
+    from oos.executive.recording.playback import play, select
+    from oos.msgs import keys
+    from oos.msgs.session import session_config
 
     expected = [r.data for r in select(list(read_log(recording)), 0.0, None, ["tm/"])]
     assert len(expected) > 50
@@ -192,10 +192,10 @@ def test_ground_recorder_writes_what_it_hears(tmp_path: Path) -> None:
 
     import zenoh
 
-    from executive.commands.processes import endpoint, free_port
-    from executive.recording.recorder import record
-    from msgs import keys
-    from msgs.session import session_config
+    from oos.cli.processes import endpoint, free_port
+    from oos.executive.recording.recorder import record
+    from oos.msgs import keys
+    from oos.msgs.session import session_config
 
     port = free_port()
     out = tmp_path / "ground.mcap"

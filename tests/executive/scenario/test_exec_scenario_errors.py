@@ -10,15 +10,15 @@ from typing import Any
 import pytest
 import yaml
 
-from executive.scenario import (
+from oos.executive.scenario import (
     ScenarioError,
     exchange_scenario,
     load_scenario,
     stack_scenario,
     write_scenario,
 )
-from sim_stub.faults import FaultError, load_faults
-from sim_stub.link import ScheduleError, load_schedule
+from oos.sim.faults import FaultError, load_faults
+from oos.sim.link import ScheduleError, load_schedule
 
 
 def _doc() -> dict[str, Any]:
@@ -89,7 +89,7 @@ def test_anchor_goal_elsewhere_is_refused() -> None:
     doc = _doc()
     doc["goal"] = [{"module": "M0", "cell": [-1, 0, 0]}]
     with pytest.raises(ScenarioError, match=r"goal\[0\] \(M0\): module: M0 is the anchor"):
-        from executive.scenario import parse_scenario
+        from oos.executive.scenario import parse_scenario
 
         parse_scenario(doc, "x.yaml")
 
@@ -98,13 +98,13 @@ def test_two_goals_in_one_cell_are_refused() -> None:
     doc = stack_scenario(5, 2)
     doc["goal"][1]["cell"] = doc["goal"][0]["cell"]
     with pytest.raises(ScenarioError, match=r"goal\[1\] \(M3\): cell: .* also goal\[0\]"):
-        from executive.scenario import parse_scenario
+        from oos.executive.scenario import parse_scenario
 
         parse_scenario(doc, "x.yaml")
 
 
 def _goal_file(path: Path) -> object:
-    from executive.commands.ground import load_goal
+    from oos.cli.ground import load_goal
 
     return load_goal(path, "g1")
 
@@ -144,7 +144,7 @@ def test_written_scenarios_load_back(tmp_path: Path, doc: dict[str, Any]) -> Non
 
 
 def test_locks_all_locks_every_touching_interface_pair() -> None:
-    from executive.scenario import parse_scenario
+    from oos.executive.scenario import parse_scenario
 
     sc = parse_scenario(exchange_scenario())
     # 3x3 plate: 12 adjacencies, plus S1-M5: 13 locks = 26 partner entries.

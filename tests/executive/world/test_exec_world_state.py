@@ -7,8 +7,8 @@ import random
 
 import pytest
 
-from executive.scenario import exchange_scenario, parse_scenario, stack_scenario
-from executive.world import (
+from oos.executive.scenario import exchange_scenario, parse_scenario, stack_scenario
+from oos.executive.world import (
     FACE_NAMES,
     ROTATION_COUNT,
     WORKER_TOOL,
@@ -19,8 +19,8 @@ from executive.world import (
     rpy_of,
     world_face,
 )
-from executive.world.geometry import FACE_VECTORS, ROTATIONS, local_face_of, ring
-from executive.world.state import INTERFACE, SERVICER, ModuleSpec, block_of
+from oos.executive.world.geometry import FACE_VECTORS, ROTATIONS, local_face_of, ring
+from oos.executive.world.state import INTERFACE, SERVICER, ModuleSpec, block_of
 
 
 def test_24_rotations_and_canonical_rpy_round_trip() -> None:

@@ -76,7 +76,7 @@ class GraspConfirmer {
                                                   const std::vector<SceneCell>& cells);
 
   /// The cells the servicer body of a pose of kind `kind` occupies (invariant 1 of
-  /// DESIGN.md), relative to the base cell, in cell order: those whose cube the body's
+  /// docs/domain.md), relative to the base cell, in cell order: those whose cube the body's
   /// bounding box reaches into by more than kContactTolerance (a body flush with a cube's
   /// face touches it and does not occupy it, as for CollisionScene's boxes).
   const std::vector<Eigen::Vector3i>& body_cells(int kind) const;

@@ -1,0 +1,108 @@
+"""`oos replay --verify FILE` and `oos replay --summary FILE`: what a recording says."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from oos.cli.exit_codes import ExitCode
+from oos.msgs.session import add_session_arguments, config_from_args, namespace_from_args
+
+
+def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    p = subparsers.add_parser("replay", help="play back, verify or summarise a recording (MCAP)")
+    p.add_argument("file", type=Path)
+    mode = p.add_mutually_exclusive_group()
+    mode.add_argument(
+        "--verify",
+        action="store_true",
+        help="re-run the executive on the recorded inputs; same decisions?",
+    )
+    mode.add_argument("--summary", action="store_true", help="print a timeline, write a PNG")
+    p.add_argument("--out", type=Path, default=None, help="timeline PNG (default FILE.png)")
+    play = p.add_argument_group("playback (no --verify/--summary)")
+    play.add_argument("--rate", type=float, default=1.0, help="time scale (2 = twice as fast)")
+    play.add_argument("--start", type=float, default=0.0, help="seconds from the first message")
+    play.add_argument("--end", type=float, default=None, help="seconds from the first message")
+    play.add_argument("--topics", nargs="*", default=[], help="keep topics containing these words")
+    play.add_argument("--loop", action="store_true")
+    add_session_arguments(p)
+    p.set_defaults(run=run)
+
+    r = subparsers.add_parser("record", help="record the namespace to MCAP (a ground recorder)")
+    r.add_argument("--out", type=Path, required=True)
+    r.add_argument(
+        "--scenario",
+        type=Path,
+        default=None,
+        help="the scenario being run: its name and arm model hash go in the metadata",
+    )
+    r.add_argument(
+        "--no-ground-token",
+        action="store_true",
+        help="do not count as a ground station (the executive then buffers)",
+    )
+    add_session_arguments(r)
+    r.set_defaults(run=run_record)
+
+
+def run_record(args: argparse.Namespace) -> int:
+    from oos.executive.recording.recorder import record
+
+    meta = {"servicer_id": args.servicer}
+    if args.scenario is not None:
+        from oos import kin_core
+        from oos.executive.domain.arm_kinematics import arm_path
+        from oos.executive.recording.onboard import scenario_metadata
+        from oos.executive.scenario.loader import load_scenario
+
+        sc = load_scenario(args.scenario)
+        arm = kin_core.load_arm(arm_path(sc))
+        meta = scenario_metadata(args.scenario, sc.name, arm, args.servicer)
+    n = record(
+        config_from_args(args), namespace_from_args(args), args.out, meta, not args.no_ground_token
+    )
+    print(f"recorded {n} messages to {args.out}")
+    return ExitCode.OK
+
+
+def run(args: argparse.Namespace) -> int:
+    if not args.file.exists():
+        raise ValueError(f"{args.file}: no such file")
+    if not args.verify and not args.summary:
+        import zenoh
+
+        from oos.executive.recording.playback import play
+
+        if args.rate <= 0:
+            raise ValueError(f"--rate: expected a positive factor, got {args.rate}")
+        with zenoh.open(config_from_args(args)) as session:
+            sent, note = play(
+                session, args.file, args.rate, args.start, args.end, args.topics, args.loop
+            )
+        print(f"played {sent} messages from {args.file}" + (f" ({note})" if note else ""))
+        return ExitCode.OK
+    if args.verify:
+        from oos.executive.recording.verify import core_for, verify
+
+        report = verify(args.file, core_for(args.file))
+        print(
+            f"{args.file}: {report.inputs} inputs, {report.outputs} outputs "
+            f"({report.plans} plans, {report.commands} commands)"
+        )
+        if report.ok:
+            print("verified: the executive makes the same decisions on the recorded inputs")
+            return ExitCode.OK
+        d = report.divergence
+        assert d is not None
+        print(f"DIVERGES at output {d.index}, after input {d.after_input}")
+        print(f"  recorded: {d.recorded[:400]}")
+        print(f"  replayed: {d.replayed[:400]}")
+        return ExitCode.ERROR
+    from oos.executive.recording.summary import summarise
+
+    out = args.out or args.file.with_suffix(".png")
+    for line in summarise(args.file, out):
+        print(line)
+    print(f"wrote {out}")
+    return ExitCode.OK

@@ -1,0 +1,117 @@
+"""The planner's window on kinematics (paper sections 4-5; docs/domain.md).
+
+`Kinematics` is what the domain asks: the workspace model (which servicer poses reach a
+module face), direct IK + collision checks in the current scene, and whether the servicer
+body fits. `ArmKinematics` implements it over `kin_core`; tests use a geometric stand-in.
+
+A target is `(cell, face)`: the module cell and the WORLD direction of the face, as a face
+index 0..5 in the order `+x -x +y -y +z -z` (`executive.world.geometry.FACE_NAMES`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Protocol
+
+from oos.executive.world.geometry import Cell, Face
+from oos.executive.world.pose import ServicerPose
+from oos.executive.world.state import WorldState
+
+Target = tuple[Cell, Face]
+
+
+class Kinematics(Protocol):
+    """Reachability and collision queries; every answer must be deterministic."""
+
+    def poses_reaching(self, targets: Sequence[Target]) -> Sequence[ServicerPose]:
+        """Servicer poses from which EVERY (module cell, world face direction) target is
+        reachable per the workspace model, best rated first (deterministic order). Empty if
+        none."""
+        ...
+
+    def reaches(self, pose: ServicerPose, cell: Cell, face: Face) -> bool:
+        """Workspace-model lookup for one target."""
+        ...
+
+    def confirm(
+        self, state: WorldState, pose: ServicerPose, cell: Cell, face: Face, held: str | None
+    ) -> tuple[float, ...] | None:
+        """IK + collision check in the current scene (modules in `state`, ignoring module
+        `held`); the joint configuration (radians), or None."""
+        ...
+
+    def servicer_fits(self, state: WorldState, pose: ServicerPose) -> bool:
+        """The servicer body at `pose` overlaps no module."""
+        ...
+
+
+def memoised(kin: Kinematics) -> Kinematics:
+    """`kin` itself if it keeps its own scene-independent answers (it says so with a true
+    `memoises_model_queries` attribute, as ArmKinematics does), else a CachedKinematics
+    around it: one memo layer, not two."""
+    return kin if getattr(kin, "memoises_model_queries", False) else CachedKinematics(kin)
+
+
+class CachedKinematics:
+    """Memoises the scene-independent queries (`poses_reaching`, `reaches`).
+
+    The workspace model does not depend on where modules are, so its answers are cached
+    for the planner's lifetime. `confirm` and `servicer_fits` depend on the scene and are
+    passed through uncached.
+    """
+
+    def __init__(self, inner: Kinematics) -> None:
+        self.inner = inner
+        self._poses: dict[tuple[Target, ...], Sequence[ServicerPose]] = {}
+        self._reach: dict[tuple[ServicerPose, Cell, Face], bool] = {}
+
+    def poses_reaching(self, targets: Sequence[Target]) -> Sequence[ServicerPose]:
+        """Cached `Kinematics.poses_reaching` (callers must not mutate the list)."""
+        key = tuple(targets)
+        got = self._poses.get(key)
+        if got is None:
+            got = self._poses[key] = self.inner.poses_reaching(key)
+        return got
+
+    def reaches(self, pose: ServicerPose, cell: Cell, face: Face) -> bool:
+        """Cached `Kinematics.reaches`."""
+        key = (pose, cell, face)
+        got = self._reach.get(key)
+        if got is None:
+            got = self._reach[key] = self.inner.reaches(pose, cell, face)
+        return got
+
+    def confirm(
+        self, state: WorldState, pose: ServicerPose, cell: Cell, face: Face, held: str | None
+    ) -> tuple[float, ...] | None:
+        """Uncached `Kinematics.confirm`."""
+        return self.inner.confirm(state, pose, cell, face, held)
+
+    def servicer_fits(self, state: WorldState, pose: ServicerPose) -> bool:
+        """Uncached `Kinematics.servicer_fits`."""
+        return self.inner.servicer_fits(state, pose)
+
+
+class SymbolicKinematics:
+    """Kinematics that accept every pose and face: the symbolic rules of docs/domain.md
+    alone. Planning with it never moves the servicer and runs no IK; replaying a plan with
+    it checks everything but reachability. For comparisons with planners that know no arm,
+    and for replays where the arm model is not at hand."""
+
+    def poses_reaching(self, targets: Sequence[Target]) -> Sequence[ServicerPose]:
+        """No pose is needed: every face is reachable from where the servicer is."""
+        return []
+
+    def reaches(self, pose: ServicerPose, cell: Cell, face: Face) -> bool:
+        """Always."""
+        return True
+
+    def confirm(
+        self, state: WorldState, pose: ServicerPose, cell: Cell, face: Face, held: str | None
+    ) -> tuple[float, ...] | None:
+        """Seven zero joints (the steps must carry some)."""
+        return (0.0,) * 7
+
+    def servicer_fits(self, state: WorldState, pose: ServicerPose) -> bool:
+        """Always."""
+        return True

@@ -1,0 +1,534 @@
+"""The paper's methods (section 6.4) as PyHop methods over `WorldState`.
+
+Task names (compound unless noted):
+    process_goal()                       Process Goal: take the unmet goals up one by one
+    restore(skipped)                     put temporarily displaced non-goal modules back
+    move(m, cell, rot)                   Move: clear obstacles, then Pick and Place
+    move_somewhere(m, busy_m, busy_c, depth)  Move Somewhere: clear, Pick, Place Somewhere
+    move_back(m)                         a Move home that clears nothing (cheap or nothing)
+    pick_m(m, next_cell, next_rot)       Pick: Position Servicer, pick, Unlock each lock
+    place_m(m, cell, rot)                Place: Position Servicer, place, Lock all, open gripper
+    place_somewhere(m, busy_m, busy_c)   Place Somewhere: Get Place Position, then place
+    lock_m(a, b) / unlock_m(a, b)        Lock / Unlock: nothing if already so
+    position_for(targets, held)          Position Servicer: nothing if reachable now
+Operators: position_servicer, pick, place, lock, unlock (`operators.py`).
+
+`busy_m` are modules an outer Move is clearing for (they will move, so nothing may be
+hung on them); `busy_c` are cells that must stay free (targets and the neighbourhoods the
+outer moves need); `depth` counts the Move Somewhere levels above (bounded by the pass's
+`max_chain`). Obstacles are cleared one at a time and the Move re-evaluated, so each
+decision sees the state the previous clearing left.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from itertools import islice
+
+from oos.executive.domain.heuristics import (
+    PlanContext,
+    get_place_position,
+    servicer_positions,
+)
+from oos.executive.domain.kinematics import Target
+from oos.executive.domain.operators import ARM, Operators, place_problem
+from oos.executive.htn.engine import Domain, Failure, Options, Task
+from oos.executive.scenario.goals import Goal
+from oos.executive.world.geometry import (
+    FACE_NAMES,
+    Cell,
+    ring,
+    world_face,
+    world_faces,
+)
+from oos.executive.world.state import INTERFACE, WORKER_TOOL, Neighbours, WorldState
+
+Decomposition = list[Task] | Options | Failure
+
+
+def build_domain(ctx: PlanContext) -> Domain:
+    """The OOS domain: operators bound to `ctx.kin`, methods reading `ctx`'s goals."""
+    d = Domain("oos")
+    ops = Operators(ctx.kin)
+    for name in ("position_servicer", "pick", "place", "lock", "unlock"):
+        d.declare_operator(name, getattr(ops, name))
+    m = Methods(ctx)
+    d.declare_methods("process_goal", m.m_process_goal)
+    d.declare_methods("restore", m.m_restore)
+    d.declare_methods("move", m.m_move)
+    d.declare_methods("move_somewhere", m.m_move_somewhere)
+    d.declare_methods("move_back", m.m_move_back)
+    d.declare_methods("pick_m", m.m_pick)
+    d.declare_methods("place_m", m.m_place)
+    d.declare_methods("place_somewhere", m.m_place_somewhere)
+    d.declare_methods("lock_m", m.m_lock)
+    d.declare_methods("unlock_m", m.m_unlock)
+    d.declare_methods("position_for", m.m_position_servicer)
+    return d
+
+
+class Methods:
+    """Method functions; `ctx` carries goals, kinematics and breadth limits."""
+
+    def __init__(self, ctx: PlanContext) -> None:
+        self.ctx = ctx
+        self.kin = ctx.kin
+
+    # ---------------------------------------------------------------- Process Goal
+    def m_process_goal(self, state: WorldState) -> Decomposition:
+        """Move the next unmet goal module. Goals are ranked by these flags, most
+        important first, file order breaking ties (the list order is not a hard order,
+        docs/domain.md#files); a goal is worse if
+        - it has nothing to lock to yet, or its payload would face a module;
+        - it could lock only to modules that still have to move;
+        - it would touch a module that still has to move (and hinder its pick);
+        - it would wall in another pending goal cell (so goals fill from the inside out);
+        - its module cannot be picked straight away (blocked, or others hang from it).
+        After all goals, one more option puts a displaced non-goal module back home."""
+        held = state.taken()
+        if held is not None:
+            return self._put_down_held(state, held)
+        pending = [g for g in self.ctx.order if not self.ctx.satisfied(state, g.module)]
+        if not pending:
+            return []
+
+        pending_cells = {g.cell for g in pending}
+        pending_modules = {g.module for g in pending}
+
+        def group(g: Goal) -> tuple[bool, ...]:
+            # (Plain loops rather than any(...): this runs for every pending goal each time.)
+            m, cell, rot = g.module, g.cell, g.rot
+            occupants = state.around(cell)
+            supports = {b[0] for _, b in state.touching_interfaces(m, cell, rot, occupants)}
+            stays = False
+            for o in supports:
+                if self.ctx.satisfied(state, o):
+                    stays = True
+                    break
+            pending_near = pending_modules.intersection(occupants)
+            pending_near.discard(m)
+            walls_in = False
+            for c in ring(cell):
+                if c in pending_cells and state.empty_neighbours(c, ignore=m) <= 3:
+                    walls_in = True
+                    break
+            return (
+                not supports
+                or bool(self._payload_blockers(state, m, cell, rot))
+                or bool(self._payloads_facing(state, cell, m, occupants)),
+                not stays,
+                bool(pending_near),
+                walls_in,
+            )
+
+        def pickable_later(g: Goal) -> bool:  # the last flag; its cost grows with what hangs
+            m = g.module
+            return state.empty_neighbours(state.cell_of[m]) < 3 or state.has_dependents(m)
+
+        # Sorted by all five flags, stable (file order within a group); the last flag is
+        # worked out only for the groups of the first four that backtracking reaches.
+        keyed = [(group(g), g) for g in pending]
+        keyed.sort(key=lambda kg: kg[0])
+        runs: list[list[Goal]] = []
+        last: tuple[bool, ...] | None = None
+        for k, g in keyed:
+            if k != last:
+                runs.append([])
+                last = k
+            runs[-1].append(g)
+
+        def moves(run: list[Goal]) -> list[list[Task]]:
+            ranked = sorted(run, key=pickable_later)
+            return [[("move", g.module, g.cell, g.rot), ("process_goal",)] for g in ranked]
+
+        # Last resort: a displaced non-goal module may be the support a goal is missing,
+        # so put one back (if its home is free) and carry on.
+        back: list[list[Task]] = []
+        for m in state.moved:
+            if m not in self.ctx.goals and state.home[m][0] not in state.occupant:
+                back.append([("move_back", m), ("process_goal",)])
+                break
+
+        def rest() -> Iterator[list[Task]]:
+            for run in runs[1:]:
+                yield from moves(run)
+            yield from back
+
+        return Options(tuple(moves(runs[0])), rest)
+
+    def _put_down_held(self, state: WorldState, held: str) -> Decomposition:
+        """Planning can start with a module in the gripper (a replan after a failed
+        operator): take it to its goal, or release it where it stands if that is its goal
+        or home, or put it back home, or somewhere; then carry on."""
+        goal = self.ctx.goals.get(held)
+        here = (state.cell_of[held], state.rot_of[held])
+        choices: list[list[Task]] = []
+        if (goal is not None and here == (goal.cell, goal.rot)) or (
+            goal is None and here == state.home[held]
+        ):
+            choices.append([*self._release(state, held), ("process_goal",)])
+        if goal is not None:
+            choices.append([("move", held, goal.cell, goal.rot), ("process_goal",)])
+        else:
+            cell, rot = state.home[held]
+            if state.occupant.get(cell, held) == held and here != state.home[held]:
+                choices.append([*self._unlock_all(state, held), ("place_m", held, cell, rot),
+                                ("process_goal",)])  # fmt: skip
+        choices.append(
+            [*self._unlock_all(state, held), ("place_somewhere", held, (), ()), ("process_goal",)]
+        )
+        return Options(tuple(choices))
+
+    def _unlock_all(self, state: WorldState, m: str) -> list[Task]:
+        return [("unlock_m", a, b) for a, b in state.module_locks(m)]
+
+    def _release(self, state: WorldState, m: str) -> list[Task]:
+        """Lock the held module where it stands and open the gripper."""
+        grasped = state.grasped_face()
+        pairs = state.touching_interfaces(m)
+        return [
+            *[("lock_m", a, b) for a, b in pairs],
+            ("unlock_m", WORKER_TOOL, (m, FACE_NAMES[grasped or 0])),
+        ]
+
+    def _attachable(self, state: WorldState, m: str, cell: Cell, rot: int) -> bool:
+        return bool(state.touching_interfaces(m, cell, rot))
+
+    def m_restore(self, state: WorldState, skipped: tuple[str, ...]) -> Decomposition:
+        """Put displaced non-goal modules back home when that needs no further clearing;
+        a module that cannot go straight back stays where it is."""
+        for m in state.moved:
+            if (
+                m in self.ctx.goals
+                or m in skipped
+                or ((state.cell_of[m], state.rot_of[m]) == state.home[m])
+            ):
+                continue
+            return Options(([("move_back", m), ("restore", skipped)], [("restore", (*skipped, m))]))
+        return []
+
+    # ---------------------------------------------------------------- Move / Move Somewhere
+    def m_move(self, state: WorldState, m: str, cell: Cell, rot: int) -> Decomposition:
+        """Move m to (cell, rot): clear, one at a time, the occupant of the target, modules
+        whose payload faces it or that m's payloads would face, what hangs from m, then
+        neighbours that make m or the target inaccessible; then Pick and Place."""
+        if state.cell_of[m] == cell and state.rot_of[m] == rot:
+            return []
+        if m == state.anchor:
+            return Failure(f"move: {m} is the anchor and never moves")
+        if state.anchor in self._payloads_facing(state, cell, m):  # the anchor never moves
+            blocked = state.payload_facing(cell, ignore=m)
+            return Failure(f"move {m}: goal cell {list(cell)} must stay empty: {blocked}")
+        if not self._attachable(state, m, cell, rot):
+            return Failure(f"move {m}: no interface to lock to next to {list(cell)} yet")
+        busy_m = (m,)
+        busy_c = (cell, *ring(cell), *ring(state.cell_of[m]))
+        if state.taken() == m:
+            return [*self._unlock_all(state, m), ("place_m", m, cell, rot)]
+        clear = self._obstacles(state, m, busy_m, busy_c, target=(cell, rot), depth=1)
+        if clear is not None:
+            return _then(clear, ("move", m, cell, rot))
+        return [("pick_m", m, cell, rot), ("place_m", m, cell, rot)]
+
+    def m_move_somewhere(
+        self,
+        state: WorldState,
+        m: str,
+        busy_m: tuple[str, ...],
+        busy_c: tuple[Cell, ...],
+        depth: int,
+    ) -> Decomposition:
+        """Move m out of the way: clear what m needs, Pick, Place Somewhere."""
+        if m == state.anchor:
+            return Failure(f"move_somewhere: {m} is the anchor and never moves")
+        if depth > self.ctx.max_chain:
+            return Failure(f"move_somewhere {m}: obstacle chain longer than {self.ctx.max_chain}")
+        inner_m = (*busy_m, m)
+        inner_c = (*busy_c, *ring(state.cell_of[m]))
+        clear = self._obstacles(state, m, inner_m, inner_c, target=None, depth=depth + 1)
+        if clear is not None:
+            return _then(clear, ("move_somewhere", m, busy_m, busy_c, depth))
+        goal = self.ctx.goals.get(m)
+        nxt = (goal.cell, goal.rot) if goal is not None else (None, None)
+        return [("pick_m", m, *nxt), ("place_somewhere", m, busy_m, busy_c)]
+
+    def m_move_back(self, state: WorldState, m: str) -> Decomposition:
+        """Move a displaced module home if nothing is in the way."""
+        cell, rot = state.home[m]
+        if cell in state.occupant or state.dependents(m):
+            return Failure(f"move_back {m}: home {list(cell)} is taken or others hang from it")
+        if state.empty_neighbours(state.cell_of[m]) < 3 or state.payload_facing(cell, ignore=m):
+            return Failure(f"move_back {m}: not accessible or home is blocked")
+        return [("pick_m", m, cell, rot), ("place_m", m, cell, rot)]
+
+    def _obstacles(
+        self,
+        state: WorldState,
+        m: str,
+        busy_m: tuple[str, ...],
+        busy_c: tuple[Cell, ...],
+        target: tuple[Cell, int] | None,
+        depth: int,
+    ) -> Options | Failure | None:
+        """The next module to move out of the way for moving m (by Move Somewhere tasks at
+        `depth`), as ranked Options; None if m can be picked (and placed at `target`) now."""
+        if target is not None:
+            occ = state.occupant.get(target[0])
+            if occ is not None and occ != m:
+                return self._clear(
+                    (occ,), busy_m, busy_c, state, f"{occ} occupies the goal cell", depth
+                )
+            facing = self._payloads_facing(state, target[0], m)
+            if facing:
+                why = f"payloads of {list(facing)} face the goal cell"
+                return self._clear(facing, busy_m, busy_c, state, why, depth)
+            facing = self._payload_blockers(state, m, *target)
+            if facing:
+                return self._clear(
+                    facing, busy_m, busy_c, state, f"{list(facing)} face the payload of {m}", depth
+                )
+        deps = state.dependents(m)
+        if deps and target is not None:
+            leans = {b[0] for _, b in state.touching_interfaces(m, *target)}
+            if leans and leans <= set(deps):
+                return Failure(
+                    f"move {m}: its goal leans only on {sorted(leans)}, which hang from {m}"
+                )
+        if deps:
+            # A dependent with none of its own first: clearing a chain from its free end
+            # keeps Move Somewhere one level deep, however long the chain.
+            # The rest of the chain moves too: the cleared module must not lean on it.
+            carriers = state.carriers(m, deps)
+            free_end = next((d for d in deps if d not in carriers), None)
+            if free_end is not None:
+                rest = tuple(d for d in deps if d != free_end)
+                rings: tuple[Cell, ...] = ()
+                for d in rest:
+                    rings += ring(state.cell_of[d])
+                return self._clear(
+                    (free_end,), (*busy_m, *rest), (*busy_c, *rings), state,
+                    f"{deps} hang from {m}", depth,
+                )  # fmt: skip
+            lockmates = [b[0] for _, b in state.module_locks(m) if b[0] in deps]
+            first = lockmates[:1] or deps[:1]
+            return self._clear(tuple(first), busy_m, busy_c, state, f"{deps} hang from {m}", depth)
+        cell = state.cell_of[m]
+        near = state.around(cell)
+        if state.empty_neighbours(cell, around=near) < 3 or not self._grasp_faces(
+            state, m, target, near
+        ):
+            around = [n for n in near if n is not None]
+            ranked = self._rank(state, around, target[0] if target else None)
+            return self._clear(ranked, busy_m, busy_c, state, f"{m} blocked", depth)
+        if target is not None and state.empty_neighbours(target[0], ignore=m) < 3:
+            walls = [n for c in ring(target[0]) if (n := state.occupant.get(c)) and n != m]
+            ranked = self._rank(state, walls, target[0])
+            return self._clear(ranked, busy_m, busy_c, state, "goal enclosed", depth)
+        return None
+
+    def _payloads_facing(
+        self, state: WorldState, cell: Cell, m: str, around: Neighbours | None = None
+    ) -> tuple[str, ...]:
+        """Modules (other than m) whose payload faces `cell`: they must move first."""
+        facing = state.payloads_toward(cell, m, around)
+        return tuple([o for o, _ in facing]) if facing else ()
+
+    def _payload_blockers(self, state: WorldState, m: str, cell: Cell, rot: int) -> tuple[str, ...]:
+        """Modules standing where m's payloads would face once m is at (cell, rot)."""
+        blocked = state.payloads_blocked(m, cell, rot)
+        return tuple([o for _, o in blocked]) if blocked else ()
+
+    def _grasp_faces(
+        self,
+        state: WorldState,
+        m: str,
+        target: tuple[Cell, int] | None,
+        here: Neighbours | None = None,
+    ) -> list[int]:
+        """Interface faces of m with an empty front now (and at the target, if known);
+        `here`: `state.around(m's cell)`, if the caller has it."""
+        out = []
+        faces = state.specs[m].faces
+        now = world_faces(state.rot_of[m])
+        if here is None:
+            here = state.around(state.cell_of[m])
+        there: Neighbours | None = None  # the target's neighbours, m's faces there
+        then = now
+        if target is not None:
+            there, then = state.around(target[0]), world_faces(target[1])
+        for local in range(6):
+            if faces[local] != INTERFACE or here[now[local]] is not None:
+                continue
+            if there is not None:
+                o = there[then[local]]
+                if o is not None and o != m:
+                    continue
+            out.append(local)
+        return out
+
+    def _rank(self, state: WorldState, around: list[str], target: Cell | None) -> tuple[str, ...]:
+        """Neighbours worth moving away: not the anchor; unmet goals first (they move
+        anyway), then those the target cell does not need as support, then fewest
+        dependents, then id."""
+        movable = [n for n in around if n != state.anchor]
+        near = set(ring(target)) if target is not None else set()
+        key = {
+            n: (
+                self.ctx.satisfied(state, n),
+                state.cell_of[n] in near,
+                len(state.dependents(n)),
+                n,
+            )
+            for n in movable
+        }
+        return tuple(sorted(movable, key=key.__getitem__))
+
+    def _clear(
+        self,
+        mods: tuple[str, ...],
+        busy_m: tuple[str, ...],
+        busy_c: tuple[Cell, ...],
+        state: WorldState,
+        why: str,
+        depth: int,
+    ) -> Options | Failure:
+        choices = [o for o in mods if o not in busy_m and o != state.anchor]
+        if not choices:
+            return Failure(f"cannot clear: {why}, and nothing movable is in the way")
+        return Options(
+            tuple(
+                [("move_somewhere", o, busy_m, busy_c, depth)]
+                for o in choices[: self.ctx.max_options]
+            )
+        )
+
+    # ---------------------------------------------------------------- Pick / Place
+    def m_pick(
+        self, state: WorldState, m: str, next_cell: Cell | None, next_rot: int | None
+    ) -> Decomposition:
+        """Pick m by one of its free interface faces (those that also fit the coming place
+        first): Position Servicer for both actions, pick, then Unlock each module lock."""
+        target = (next_cell, next_rot) if next_cell is not None and next_rot is not None else None
+        faces = self._grasp_faces(state, m, target)
+        if not faces:
+            return Failure(f"pick {m}: no free interface face to grasp")
+        here = state.cell_of[m]
+        unlocks: list[Task] = [("unlock_m", a, b) for a, b in state.module_locks(m)]
+        choices = []
+        for local in faces:
+            targets: list[Target] = [(here, state.world_dir(m, local))]
+            if target is not None:
+                targets.append((target[0], world_face(target[1], local)))
+            choices.append(
+                [
+                    ("position_for", tuple(targets), None),
+                    ("pick", ARM, m, FACE_NAMES[local]),
+                    *unlocks,
+                ]
+            )
+        # Faces reachable from where the servicer already is go first (no repositioning).
+        pose = state.pose
+        choices.sort(key=lambda c: not self.kin.reaches(pose, *c[0][1][0]))
+        return Options(tuple(choices))
+
+    def m_place(self, state: WorldState, m: str, cell: Cell, rot: int) -> Decomposition:
+        """Position Servicer, place, Lock every touching interface, open the gripper."""
+        return self._place(state, m, cell, rot, None)
+
+    def _place(
+        self, state: WorldState, m: str, cell: Cell, rot: int, temp_busy: tuple[str, ...] | None
+    ) -> Decomposition:
+        """Place decomposition; a temporary place (`temp_busy` given) locks to one support
+        only, one that is not busy, preferring one with no unmet goal."""
+        grasped = state.grasped_face()
+        if state.taken() != m or grasped is None:
+            return Failure(f"place {m}: the arm does not hold it")
+        target: Target = (cell, world_face(rot, grasped))
+        pairs = state.touching_interfaces(m, cell, rot)
+        if not pairs:
+            return Failure(f"place {m}: nothing to lock to at {list(cell)}, it would float")
+        if temp_busy is not None:
+            free = [p for p in pairs if p[1][0] not in temp_busy]
+            stable = [p for p in free if self.ctx.satisfied(state, p[1][0])]
+            pairs = (stable or free)[:1]
+            if not pairs:
+                return Failure(f"place {m}: only busy modules to lock to at {list(cell)}")
+        return [
+            ("position_for", (target,), m),
+            ("place", ARM, m, cell, rot),
+            *[("lock_m", a, b) for a, b in pairs],
+            ("unlock_m", WORKER_TOOL, (m, FACE_NAMES[grasped])),
+        ]
+
+    def m_place_somewhere(
+        self, state: WorldState, m: str, busy_m: tuple[str, ...], busy_c: tuple[Cell, ...]
+    ) -> Decomposition:
+        """Place Somewhere: m's own goal if it can go there now, else the cells of Get
+        Place Position, locked to one module that stays. Only the first choice is worked
+        out now; the others (Get Place Position itself, if the goal will do) only if
+        backtracking asks for them."""
+        goal = self.ctx.goals.get(m)
+        first: list[Task] | None = None
+        if (
+            goal is not None
+            and goal.cell not in busy_c
+            and place_problem(state, m, goal.cell, goal.rot) is None
+            and self._attachable(state, m, goal.cell, goal.rot)
+        ):
+            got = self._place(state, m, goal.cell, goal.rot, None)
+            if isinstance(got, list):
+                first = got
+
+        def temporary() -> Iterator[list[Task]]:
+            for cell in get_place_position(state, self.ctx, m, busy_m, busy_c):
+                got = self._place(state, m, cell, state.rot_of[m], busy_m)
+                if isinstance(got, list):
+                    yield got
+
+        rest = temporary()
+        if first is None:
+            first = next(rest, None)
+            if first is None:
+                return Failure(f"place_somewhere {m}: no free cell to put it")
+        return Options((first,), lambda: rest)
+
+    def m_lock(self, state: WorldState, a: tuple[str, str], b: tuple[str, str]) -> Decomposition:
+        """Lock: nothing to do if already locked."""
+        return [] if state.locked(a, b) else [("lock", a, b)]
+
+    def m_unlock(self, state: WorldState, a: tuple[str, str], b: tuple[str, str]) -> Decomposition:
+        """Unlock: nothing to do if not locked."""
+        return [("unlock", a, b)] if state.locked(a, b) else []
+
+    # ---------------------------------------------------------------- Position Servicer
+    def m_position_servicer(
+        self, state: WorldState, targets: tuple[Target, ...], held: str | None
+    ) -> Decomposition:
+        """Nothing if the first target is reachable now, else the poses of Get Servicer
+        Position (which also serve as many of the following targets as possible)."""
+        cell, face = targets[0]
+        if self.kin.reaches(state.pose, cell, face) and (
+            self.kin.confirm(state, state.pose, cell, face, held) is not None
+        ):
+            return []
+        # Get Servicer Position, lazily: the first pose now, the others (each confirmed by
+        # IK + collision, up to max_options in all) only if backtracking asks for them.
+        poses = servicer_positions(state, self.kin, targets, held)
+        first = next(poses, None)
+        if first is None:
+            return Failure(f"no servicer pose reaches face {FACE_NAMES[face]} at {list(cell)}")
+        rest = islice(poses, self.ctx.max_options - 1)
+        return Options(
+            ([("position_servicer", first)],), lambda: ([("position_servicer", p)] for p in rest)
+        )
+
+
+def _then(first: Options | Failure, task: Task) -> Decomposition:
+    """Each alternative of `first` (those it would work out later too), then `task`."""
+    if isinstance(first, Failure):
+        return first
+    choices = tuple([*c, task] for c in first.choices)
+    more = first.more
+    if more is None:
+        return Options(choices)
+    return Options(choices, lambda: ([*c, task] for c in more()))

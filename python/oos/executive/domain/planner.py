@@ -1,0 +1,167 @@
+"""Planner API: goals + world state + kinematics -> plan steps in the docs/domain.md#files
+JSON form, or a reason why no plan exists.
+
+The top-level task list is `[process_goal, restore]`: reach every goal placement, then put
+displaced non-goal modules back where that is cheap (see docs/planner.md).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from oos.executive.domain.heuristics import PlanContext
+from oos.executive.domain.kinematics import Kinematics, memoised
+from oos.executive.domain.methods import build_domain
+from oos.executive.htn.engine import Limits, Step, TreeNode, collector_paused, find_plan, task_text
+from oos.executive.scenario.goals import Goal, goal_problems
+from oos.executive.scenario.loader import Scenario
+from oos.executive.world.geometry import rpy_of
+from oos.executive.world.state import WorldState
+
+PLAN_SCHEMA = "oos.plan/1"
+CHAIN_DEPTHS = (1, 3, 12)
+"""Iterative deepening on how far Move Somewhere may recurse: shallow passes fail fast
+and make DFS try other goal orders before it digs deep obstacle chains."""
+
+
+@dataclass
+class PlanOutcome:
+    """A plan (`steps`, JSON-ready dicts) or `failure`; effort, and the decomposition tree
+    if it was asked for."""
+
+    steps: list[dict[str, Any]] | None
+    time_ms: float
+    expansions: int
+    failure: str | None = None
+    failure_path: list[str] = field(default_factory=list)
+    tree: TreeNode | None = None
+
+    @property
+    def ok(self) -> bool:
+        """True if a plan was found."""
+        return self.steps is not None
+
+
+_WITH_JOINTS = ("pick", "place")
+
+
+def step_json(step: Step, joints: list[float] | None = None) -> dict[str, Any]:
+    """One plan step in the section 8 form (`pick`/`place` carry `joints`: the step's own,
+    rounded to 6 decimals by `_round6`, unless the caller has rounded them already)."""
+    task = step.task
+    name = task[0]
+    if name == "position_servicer":
+        return {"op": name, "pose": task[1].to_json()}
+    if name in _WITH_JOINTS and joints is None:
+        joints = _round6(np.array([_joints(step)], dtype=float))[0]
+    if name == "pick":
+        _, arm, module, face = task
+        return {"op": name, "arm": arm, "module": module, "face": face, "joints": joints}
+    if name == "place":
+        _, arm, module, cell, rot = task
+        return {"op": name, "arm": arm, "module": module, "cell": list(cell),
+                "orientation": list(rpy_of(rot)), "joints": joints}  # fmt: skip
+    _, a, b = task
+    return {"op": name, "a": list(a), "b": list(b)}
+
+
+def steps_json(plan: Sequence[Step]) -> list[dict[str, Any]]:
+    """`step_json` of every step of a plan, the joints of all its picks and places rounded
+    together (one `round` per joint was a thirtieth of a plan's time): `_round6`."""
+    raw = [_joints(s) for s in plan if s.task[0] in _WITH_JOINTS]
+    if not raw or len({len(q) for q in raw}) != 1:
+        return [step_json(s) for s in plan]
+    rounded = iter(_round6(np.array(raw, dtype=float)))
+    return [step_json(s, next(rounded) if s.task[0] in _WITH_JOINTS else None) for s in plan]
+
+
+def _round6(q: NDArray[np.float64]) -> list[list[float]]:
+    """`round(x, 6)` of every entry of a 2-D array, as lists, in a few numpy calls.
+
+    numpy rounds `x * 1e6` and divides; `round` rounds the exact decimal. The two differ
+    only where `x * 1e6` lies within its rounding error (under 1e-9 for joint angles) of a
+    half, so entries within 1e-6 of a half are rounded by `round` itself: the result is
+    `round`'s everywhere."""
+    scaled = q * 1e6
+    out = np.round(q, 6)
+    for i, j in zip(*np.nonzero(np.abs(scaled - np.floor(scaled) - 0.5) < 1e-6), strict=True):
+        out[i, j] = round(float(q[i, j]), 6)
+    rows: list[list[float]] = out.tolist()
+    return rows
+
+
+def _joints(step: Step) -> Sequence[float]:
+    """The step's joint configuration (its `joints` data), radians."""
+    for key, joints in step.data:
+        if key == "joints":
+            return joints  # type: ignore[no-any-return]
+    raise ValueError(f"{task_text(step.task)}: the step carries no joints")
+
+
+def plan_goals(
+    state: WorldState,
+    goals: tuple[Goal, ...],
+    kin: Kinematics,
+    limits: Limits | None = None,
+    max_options: int = 4,
+    explain: bool = False,
+) -> PlanOutcome:
+    """Plan from `state` (left at the plan's final state on success) to `goals`; with
+    `explain`, the outcome keeps the decomposition tree (`oos plan --explain`).
+
+    Goals no plan can reach (the anchor moved, a goal cell in front of a payload, two goals
+    in one cell) give a failure at once, with the same reason the scenario loader gives;
+    so does a servicer start pose that overlaps a module. The search runs in passes of
+    growing obstacle-chain depth (`CHAIN_DEPTHS`) sharing one expansion and time budget.
+    """
+    problems = goal_problems(state, goals)
+    if problems:
+        i, fieldname, msg = problems[0]
+        return PlanOutcome(None, 0.0, 0, f"goal[{i}] {fieldname}: {msg}")
+    limits = limits or Limits()
+    cached = memoised(kin)
+    if not cached.servicer_fits(state, state.pose):
+        return PlanOutcome(
+            None, 0.0, 0, f"servicer start pose {state.pose.to_json()} hits a module"
+        )
+    with collector_paused():
+        spent, elapsed = 0, 0.0
+        for depth in CHAIN_DEPTHS:
+            ctx = PlanContext(cached, goals, max_options, depth)
+            budget = Limits(
+                max(1, limits.max_expansions - spent),
+                max(0.001, limits.max_seconds - elapsed / 1e3),
+            )
+            tasks = [("process_goal",), ("restore", ())]
+            result = find_plan(build_domain(ctx), state, tasks, budget, keep_tree=explain)
+            spent += result.expansions
+            elapsed += result.time_ms
+            if result.plan is not None or result.stopped:
+                break
+    if result.plan is None:
+        path = [task_text(t) for t in result.failure_path]
+        return PlanOutcome(None, elapsed, spent, result.failure, path, result.tree)
+    steps = steps_json(result.plan)
+    return PlanOutcome(steps, elapsed, spent, None, [], result.tree)
+
+
+def plan_scenario(
+    scenario: Scenario, kin: Kinematics, limits: Limits | None = None, explain: bool = False
+) -> PlanOutcome:
+    """`plan_goals` on a loaded scenario (its state is advanced to the plan's end)."""
+    return plan_goals(scenario.state, scenario.goals, kin, limits, explain=explain)
+
+
+def plan_document(scenario_name: str, outcome: PlanOutcome) -> dict[str, Any]:
+    """The `oos plan --json` document of docs/domain.md#files."""
+    return {
+        "schema": PLAN_SCHEMA,
+        "scenario": scenario_name,
+        "planner": {"time_ms": round(outcome.time_ms, 3), "expansions": outcome.expansions},
+        "steps": outcome.steps or [],
+    }

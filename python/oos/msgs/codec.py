@@ -1,0 +1,129 @@
+"""JSON encoding and validating decoding of wire messages.
+
+    >>> from oos.msgs import Pause, decode_tc, encode
+    >>> data = encode(Pause(id="c-17"))
+    >>> data
+    b'{"kind":"pause","schema":"oos.tc/1","id":"c-17","sender":null}'
+    >>> decode_tc(data) == Pause(id="c-17")
+    True
+
+Every failure to decode raises one exception type, `DecodeError`, whose `code` is the
+`ReplyCode` to answer with (FORMAT_ERROR or VALIDATION_ERROR) and whose `field` is the
+JSON path of the offending value, so a queryable handler is `except DecodeError as e:
+reply Ack(id=e.id, code=e.code, message=str(e))`. (`e.id` is the request's `id` when
+it could still be read, so the sender can match the refusal to its command.)
+
+Encoder and decoders are msgspec instances built once (a decoder per target type, cached),
+because the executive decodes every feedback and status on the hot path.
+"""
+
+from __future__ import annotations
+
+import functools
+import re
+from typing import Any, TypeVar, overload
+
+import msgspec
+
+from oos.msgs.base import Message
+from oos.msgs.codes import ReplyCode
+from oos.msgs.tc import Telecommand
+from oos.msgs.validate import MAX_ID_LENGTH, FieldError
+
+__all__ = ["DecodeError", "decode", "decode_tc", "encode"]
+
+M = TypeVar("M", bound=Message)
+
+_ENCODER = msgspec.json.Encoder()
+_AT = re.compile(r"^(?P<text>.*?)(?: - at `(?P<path>\$[^`]*)`)?$", re.DOTALL)
+_NAMED = re.compile(r"(?:unknown|missing required) field `(?P<name>[^`]+)`")
+
+
+class DecodeError(ValueError):
+    """A payload is not a valid message. `code` is the reply code to answer with; `field`
+    is the JSON path of the bad value (`$` for the whole payload); `detail` the reason;
+    `id` the top-level `id` of the payload if it was readable (for the `Ack`), else None."""
+
+    def __init__(self, code: ReplyCode, field: str, detail: str, id: str | None = None) -> None:
+        super().__init__(f"{code}: {detail} (at {field})")
+        self.code = code
+        self.field = field
+        self.detail = detail
+        self.id = id
+
+
+class _Header(msgspec.Struct):
+    """The fields read apart from the full decode, whatever their type: `schema` to tell a
+    missing version from the default one, `id` to echo in the refusal of a bad request."""
+
+    schema: Any = None
+    id: Any = None
+
+
+def _request_id(data: bytes | bytearray | memoryview) -> str | None:
+    """The `id` of a payload that failed to decode, if it is a usable id, else None."""
+    try:
+        found = _HEADER.decode(data).id
+    except msgspec.MsgspecError:
+        return None
+    if isinstance(found, str) and found and found == found.strip() and len(found) <= MAX_ID_LENGTH:
+        return found
+    return None
+
+
+_HEADER = msgspec.json.Decoder(_Header)
+
+
+def encode(msg: Message) -> bytes:
+    """JSON bytes of one message (compact, UTF-8, fields in declaration order)."""
+    return _ENCODER.encode(msg)
+
+
+@functools.cache
+def _decoder(type_: Any) -> msgspec.json.Decoder[Any]:
+    return msgspec.json.Decoder(type_)
+
+
+@overload
+def decode(data: bytes | bytearray | memoryview, type_: type[M]) -> M: ...
+@overload
+def decode(data: bytes | bytearray | memoryview, type_: object) -> Any: ...
+def decode(data: bytes | bytearray | memoryview, type_: object) -> Any:
+    """Decode and validate JSON `data` as a message of `type_` (a `Message` subclass, or a
+    union such as `Telecommand`; prefer `decode_tc` for that, it is typed).
+
+    Raises `DecodeError` with FORMAT_ERROR (not JSON, wrong type, unknown or missing field,
+    unknown tag) or VALIDATION_ERROR (a value out of range, unknown schema version).
+    """
+    try:
+        msg = _decoder(type_).decode(data)
+    except msgspec.ValidationError as exc:
+        raise _translate(exc, _request_id(data)) from exc
+    except msgspec.DecodeError as exc:
+        raise DecodeError(ReplyCode.FORMAT_ERROR, "$", f"malformed JSON: {exc}") from exc
+    # Struct defaults make `schema` optional to Python callers; on the wire it is not.
+    if _HEADER.decode(data).schema is None:
+        raise DecodeError(
+            ReplyCode.FORMAT_ERROR, "$.schema", "missing required field `schema`", _request_id(data)
+        )
+    return msg
+
+
+def decode_tc(data: bytes | bytearray | memoryview) -> Telecommand:
+    """Decode a `<ns>/tc` payload: a `Goal`, `Pause`, `Resume` or `Abort`."""
+    msg: Telecommand = decode(data, Telecommand)
+    return msg
+
+
+def _translate(exc: msgspec.ValidationError, id: str | None) -> DecodeError:
+    """Map msgspec's error to our code and a JSON path that ends at the offending field."""
+    match = _AT.match(str(exc))
+    assert match is not None  # the pattern matches any string
+    text, path = match["text"], match["path"] or "$"
+    cause = exc.__cause__
+    if isinstance(cause, FieldError):
+        return DecodeError(ReplyCode.VALIDATION_ERROR, f"{path}.{cause.field}", str(cause), id)
+    named = _NAMED.search(text)
+    if named:
+        path = f"{path}.{named['name']}"
+    return DecodeError(ReplyCode.FORMAT_ERROR, path, text, id)

@@ -1,0 +1,121 @@
+"""The plan: the operator steps of docs/domain.md, in the JSON of docs/domain.md#files.
+
+A `Step` is one operator with its arguments, told apart by `op`. The same `Step` values go
+in a `Plan` (published on `tm/plan`, printed by `oos plan --json`) and, one at a time, in an
+`ArmCommand`, so what the ground sees planned is literally what the arm is told to do.
+"""
+
+from __future__ import annotations
+
+from typing import ClassVar
+
+from oos.msgs import validate as v
+from oos.msgs.base import Cell, Count, Face, FaceRef, Id, Joints, Message, Orientation, Part
+from oos.msgs.world import ServicerPose
+
+__all__ = [
+    "Lock",
+    "Pick",
+    "Place",
+    "Plan",
+    "PlannerStats",
+    "PositionServicer",
+    "Step",
+    "Unlock",
+]
+
+
+class PositionServicer(Part, frozen=True, kw_only=True, tag_field="op", tag="position_servicer"):
+    """Move the servicer (the worker arm's base) to `pose`."""
+
+    pose: ServicerPose
+
+
+class Pick(Part, frozen=True, kw_only=True, tag_field="op", tag="pick"):
+    """Grasp `module` by `face` with `arm`; closes the gripper lock. `joints` is the IK
+    solution the planner checked (empty if the arm is to solve IK itself)."""
+
+    arm: Id
+    module: Id
+    face: Face
+    joints: Joints = ()
+
+    def __post_init__(self) -> None:
+        v.check_id("arm", self.arm)
+        v.check_id("module", self.module)
+        v.check_face("face", self.face)
+        v.check_finite("joints", self.joints)
+
+
+class Place(Part, frozen=True, kw_only=True, tag_field="op", tag="place"):
+    """Put the module `arm` holds at `cell` with `orientation` (degrees)."""
+
+    arm: Id
+    module: Id
+    cell: Cell
+    orientation: Orientation
+    joints: Joints = ()
+
+    def __post_init__(self) -> None:
+        v.check_id("arm", self.arm)
+        v.check_id("module", self.module)
+        v.check_cell("cell", self.cell)
+        v.check_orientation("orientation", self.orientation)
+        v.check_finite("joints", self.joints)
+
+
+class Lock(Part, frozen=True, kw_only=True, tag_field="op", tag="lock"):
+    """Close the lock between faces `a` and `b` (either may be `["worker", "tool"]`)."""
+
+    a: FaceRef
+    b: FaceRef
+
+    def __post_init__(self) -> None:
+        v.check_lock("a", (self.a, self.b))
+
+
+class Unlock(Part, frozen=True, kw_only=True, tag_field="op", tag="unlock"):
+    """Open the lock between `a` and `b`; unlocking `["worker", "tool"]` opens the gripper."""
+
+    a: FaceRef
+    b: FaceRef
+
+    def __post_init__(self) -> None:
+        v.check_lock("a", (self.a, self.b))
+
+
+Step = PositionServicer | Pick | Place | Lock | Unlock
+"""One operator application; `op` on the wire says which."""
+
+
+class PlannerStats(Part, frozen=True, kw_only=True):
+    """How hard the planner worked: wall time and method/operator expansions."""
+
+    time_ms: float
+    expansions: Count
+
+    def __post_init__(self) -> None:
+        v.check_finite("time_ms", (self.time_ms,))
+        v.check_non_negative("time_ms", self.time_ms)
+        v.check_non_negative("expansions", self.expansions)
+
+
+class Plan(Message, frozen=True, kw_only=True):
+    """A complete plan, `tm/plan` payload and `oos plan --json` output (docs/domain.md#files).
+
+    `goal_id` and `seq` are null when the plan did not come from a running executive (the
+    CLI); on `tm/plan` they name the goal and order the plan among the other telemetry.
+    """
+
+    SCHEMA: ClassVar[str] = "oos.plan/1"
+    schema: str = "oos.plan/1"
+    scenario: str = ""
+    goal_id: Id | None = None
+    seq: Count | None = None
+    planner: PlannerStats
+    steps: tuple[Step, ...]
+
+    def _check(self) -> None:
+        v.check_optional_id("goal_id", self.goal_id)
+        if self.seq is not None:
+            v.check_non_negative("seq", self.seq)

@@ -1,0 +1,88 @@
+"""Zenoh session settings shared by every oos node (the zenoh-python examples' pattern).
+
+Every node takes the same flags (`--connect`, `--listen`, `--namespace`, ...) and opens its
+session with `open_session(args)` inside a `with` block. Defaults: peer mode, multicast
+scouting and gossip off, so a node talks only to the endpoints it is given (the link
+simulator depends on that: the ground must not find the onboard side behind its back), and a
+short lease so that a crashed peer is noticed within about a second.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from collections.abc import Sequence
+
+import zenoh
+
+from oos.msgs.keys import namespace
+
+DEFAULT_LEASE_MS = 1000
+
+
+def add_session_arguments(parser: argparse.ArgumentParser) -> None:
+    """Adds the shared flags to a node's argument parser."""
+    g = parser.add_argument_group("zenoh session")
+    g.add_argument("--servicer", default="servicer1", help="servicer id (namespace oos/<id>)")
+    g.add_argument(
+        "--connect",
+        action="append",
+        default=[],
+        metavar="ENDPOINT",
+        help="endpoint to connect to, e.g. tcp/127.0.0.1:7447 (repeatable)",
+    )
+    g.add_argument(
+        "--listen",
+        action="append",
+        default=[],
+        metavar="ENDPOINT",
+        help="endpoint to listen on (repeatable)",
+    )
+    g.add_argument(
+        "--lease-ms",
+        type=int,
+        default=DEFAULT_LEASE_MS,
+        help="transport lease: how long a silent peer counts as alive",
+    )
+    g.add_argument(
+        "--zenoh-config",
+        default=None,
+        metavar="FILE",
+        help="a zenoh JSON5 config file to start from",
+    )
+
+
+def session_config(
+    connect: Sequence[str] = (),
+    listen: Sequence[str] = (),
+    lease_ms: int = DEFAULT_LEASE_MS,
+    config_file: str | None = None,
+) -> zenoh.Config:
+    """A peer-mode config talking only to the given endpoints."""
+    conf = zenoh.Config.from_file(config_file) if config_file else zenoh.Config()
+    conf.insert_json5("mode", '"peer"')
+    conf.insert_json5("scouting/multicast/enabled", "false")
+    conf.insert_json5("scouting/gossip/enabled", "false")
+    conf.insert_json5("connect/endpoints", json.dumps(list(connect)))
+    conf.insert_json5("listen/endpoints", json.dumps(list(listen)))
+    conf.insert_json5("transport/link/tx/lease", str(lease_ms))
+    conf.insert_json5("transport/link/tx/keep_alive", "4")
+    # Keep retrying a configured endpoint (a node may start before its peer, a contact window
+    # may open), quickly: the default back-off grows to seconds and blurs a window's start.
+    conf.insert_json5("connect/timeout_ms", "-1")
+    conf.insert_json5(
+        "connect/retry",
+        '{"period_init_ms": 100, "period_max_ms": 500, "period_increase_factor": 1.5}',
+    )
+    conf.insert_json5("connect/exit_on_failure", "false")
+    return conf
+
+
+def config_from_args(args: argparse.Namespace) -> zenoh.Config:
+    """The session config for a node started with the shared flags."""
+    return session_config(args.connect, args.listen, args.lease_ms, args.zenoh_config)
+
+
+def namespace_from_args(args: argparse.Namespace) -> str:
+    """`oos/<servicer id>` from the shared flags."""
+    return namespace(args.servicer)

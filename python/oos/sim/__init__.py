@@ -1,0 +1,9 @@
+"""`oos.sim`: the simulated worker arm (ground truth, fault injection) and the link simulator.
+
+The arm node (`oos.sim.arm_node`, `oos sim`) stands in for the real arm driver on the wire
+of msgs/README.md: it keeps the true world, re-checks every command with the executive's own
+operator rules, executes it physics-free with simulated durations, and can be told to fail,
+jam, drop the link or crash (`oos.sim.faults`). The link simulator (`oos.sim.link`,
+`oos link`) is a TCP relay that cuts the ground link outside contact windows
+(docs/domain.md#replanning).
+"""

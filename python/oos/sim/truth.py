@@ -1,0 +1,151 @@
+"""The ground truth the arm stub keeps: the real world, judged by the executive's own rules.
+
+Why the stub re-checks every step with `executive.domain.steps.apply_step` (and the real
+kinematics): a plan the executive believes in must still be refused when the true world
+disagrees, with the same sentence the planner would give, so that a wrong model shows up as
+INFEASIBLE instead of as a corrupted world. Injected faults are checked first, because a
+jammed lock or a slipping face is something the rules cannot know.
+
+All methods take the one lock: the worker thread executes while the Zenoh handler threads
+answer `state` queries.
+"""
+
+from __future__ import annotations
+
+import threading
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import msgspec
+
+from oos import msgs
+from oos.executive.domain.arm_kinematics import ArmKinematics, kinematics_for
+from oos.executive.domain.operators import Operators
+from oos.executive.domain.steps import apply_step
+from oos.executive.htn.engine import Failure
+from oos.executive.scenario.loader import load_scenario
+from oos.executive.world import WORKER_TOOL, WorldState, check_invariants
+from oos.executive.world.snapshot import world_snapshot
+from oos.sim.faults import FaultPlan, lock_key
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """How an executed step ended: `code` OK, or why not (with the fault when known)."""
+
+    code: msgs.ReplyCode
+    message: str = ""
+    fault: msgs.Fault | None = None
+
+    @property
+    def ok(self) -> bool:
+        """True when the step was applied to the ground truth."""
+        return self.code == msgs.ReplyCode.OK
+
+
+class GroundTruth:
+    """The true world plus the arm's joints, the faults that showed, and an audit trail."""
+
+    def __init__(self, state: WorldState, kin: ArmKinematics, faults: FaultPlan) -> None:
+        self.state = state
+        self.kin = kin
+        self.ops = Operators(kin)
+        self.faults = faults
+        self.joints: tuple[float, ...] = ()
+        self.known_faults: list[msgs.Fault] = []
+        self.executed: list[str] = []
+        self.violations: list[str] = []
+        self.lock = threading.Lock()
+
+    @classmethod
+    def from_scenario(cls, path: str | Path, faults: FaultPlan) -> GroundTruth:
+        """The start state of a scenario file, with the real kinematics of its arm."""
+        scenario = load_scenario(path)
+        return cls(scenario.state, kinematics_for(scenario), faults)
+
+    def check(self, step: msgs.Step) -> str | None:
+        """Why `step` is impossible in the true world now, or None; changes nothing."""
+        with self.lock:
+            mark = self.state.mark()
+            result = apply_step(self.ops, self.state, step)
+            self.state.undo_to(mark)
+        return result.reason if isinstance(result, Failure) else None
+
+    def execute(self, command_id: str, step: msgs.Step) -> Outcome:
+        """Applies `step` to the truth unless a fault or the rules stop it; then audits."""
+        with self.lock:
+            fault = self._fault_for(step)
+            if fault is not None:
+                if fault not in self.known_faults:
+                    self.known_faults.append(fault)
+                return Outcome(msgs.ReplyCode.EXECUTION_ERROR, _fault_text(fault), fault)
+            result = apply_step(self.ops, self.state, step)
+            if isinstance(result, Failure):
+                return Outcome(msgs.ReplyCode.INFEASIBLE, result.reason)
+            joints = dict(result.data).get("joints")
+            if joints is not None:
+                self.joints = tuple(float(q) for q in joints)
+            self.executed.append(command_id)
+            problems = check_invariants(self.state, self.kin.servicer_fits)
+            self.violations += [f"after {command_id} ({step_name(step)}): {p}" for p in problems]
+            return Outcome(msgs.ReplyCode.OK)
+
+    def _fault_for(self, step: msgs.Step) -> msgs.Fault | None:
+        if (
+            isinstance(step, msgs.Pick)
+            and (step.module, step.face) in self.faults.ungraspable_faces
+        ):
+            return msgs.UngraspableFace(face=(step.module, step.face))
+        if isinstance(step, msgs.Unlock):
+            a, b = (step.a[0], step.a[1]), (step.b[0], step.b[1])
+            if lock_key(a, b) in self.faults.jammed_locks:
+                return msgs.JammedLock(a=a, b=b)
+        return None
+
+    def arm_state(self) -> msgs.ArmState:
+        """The arm's joints and the face its gripper holds."""
+        with self.lock:
+            return self._arm_state()
+
+    def _arm_state(self) -> msgs.ArmState:
+        return msgs.ArmState(joints=self.joints, grasped=self.state.partner.get(WORKER_TOOL))
+
+    def snapshot(self) -> tuple[msgs.ArmState, msgs.WorldSnapshot]:
+        """Arm state and world snapshot (with the faults that showed) from one instant."""
+        with self.lock:
+            return self._arm_state(), world_snapshot(self.state, self.known_faults)
+
+    def report(self) -> dict[str, Any]:
+        """The JSON summary `--report` writes: executed ids in order, invariant violations,
+        the faults that showed, and the final world."""
+        arm, world = self.snapshot()
+        with self.lock:
+            return {
+                "schema": "oos.sim.report/1",
+                "executed": list(self.executed),
+                "violations": list(self.violations),
+                "faults": msgspec.to_builtins(self.known_faults),
+                "arm": msgspec.to_builtins(arm),
+                "world": msgspec.to_builtins(world),
+            }
+
+
+def step_name(step: msgs.Step) -> str:
+    """A short label of a step for logs: `pick M9 +y`, `unlock M9 -x / M8 +x`."""
+    if isinstance(step, msgs.PositionServicer):
+        return f"position_servicer {list(step.pose.cell)}"
+    if isinstance(step, msgs.Pick):
+        return f"pick {step.module} {step.face}"
+    if isinstance(step, msgs.Place):
+        return f"place {step.module} {list(step.cell)}"
+    op = "lock" if isinstance(step, msgs.Lock) else "unlock"
+    return f"{op} {step.a[0]} {step.a[1]} / {step.b[0]} {step.b[1]}"
+
+
+def _fault_text(fault: msgs.Fault) -> str:
+    if isinstance(fault, msgs.JammedLock):
+        return (
+            f"lock {fault.a[0]} {fault.a[1]} / {fault.b[0]} {fault.b[1]} is jammed: it did not open"
+        )
+    return f"face {fault.face[0]} {fault.face[1]} could not be grasped"
