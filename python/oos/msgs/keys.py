@@ -22,6 +22,8 @@ __all__ = [
     "arm_cmd",
     "arm_feedback",
     "arm_state",
+    "exec_log",
+    "exec_status",
     "namespace",
     "tc",
     "tm_event",
@@ -103,6 +105,12 @@ def alive(node: str, ns: str = DEFAULT_NS) -> str:
 def exec_log(ns: str = DEFAULT_NS) -> str:
     """Queryable of the executive's onboard recording (`oos ground fetch-log`)."""
     return f"{_ns(ns)}/exec/log"
+
+
+def exec_status(ns: str = DEFAULT_NS) -> str:
+    """Queryable of the executive's current `Status` (`oos ground status`, a one-shot question
+    that needs no `ground` liveliness token and no telemetry subscription)."""
+    return f"{_ns(ns)}/exec/status"
 
 
 def all_keys(ns: str = DEFAULT_NS) -> str:
