@@ -11,7 +11,14 @@ See `msgs/README.md` for the contract as a ground station or arm driver sees it.
 
 from oos.msgs import keys
 from oos.msgs.ack import Ack
-from oos.msgs.arm import ArmCommand, ArmFeedback, FeedbackStatus, StateReply, StateRequest
+from oos.msgs.arm import (
+    ArmCommand,
+    ArmFeedback,
+    ArmStop,
+    FeedbackStatus,
+    StateReply,
+    StateRequest,
+)
 from oos.msgs.base import Message, Part
 from oos.msgs.codec import DecodeError, decode, decode_tc, encode
 from oos.msgs.codes import ReplyCode
@@ -36,6 +43,7 @@ __all__ = [
     "ArmCommand",
     "ArmFeedback",
     "ArmState",
+    "ArmStop",
     "DecodeError",
     "Event",
     "EventKind",
@@ -84,6 +92,7 @@ MESSAGE_TYPES: dict[str, object] = {
     "tm_world": WorldTelemetry,
     "arm_cmd": ArmCommand,
     "arm_feedback": ArmFeedback,
+    "arm_stop": ArmStop,
     "arm_state_request": StateRequest,
     "arm_state": StateReply,
 }

@@ -20,7 +20,7 @@ from oos.msgs.codes import ReplyCode
 from oos.msgs.plan import Step
 from oos.msgs.world import ArmState, Fault, WorldSnapshot
 
-__all__ = ["ArmCommand", "ArmFeedback", "FeedbackStatus", "StateReply", "StateRequest"]
+__all__ = ["ArmCommand", "ArmFeedback", "ArmStop", "FeedbackStatus", "StateReply", "StateRequest"]
 
 Fraction = Annotated[
     float,
@@ -98,6 +98,28 @@ class ArmFeedback(Message, frozen=True, kw_only=True):
     def terminal(self) -> bool:
         """True when the command has finished (succeeded or failed)."""
         return self.status != FeedbackStatus.RUNNING
+
+
+class ArmStop(Message, frozen=True, kw_only=True):
+    """Stop command `command` (or whatever runs, when null) as soon as it is safe.
+
+    Sent on `<ns>/arm/<arm>/stop`; the reply is an `Ack` with the stop's own `id`. The arm
+    finishes the current motion segment to a standstill and does not apply the stopped
+    step. The grasp is kept: opening the gripper could leave a module floating, and a
+    module the gripper holds is fixed to the servicer. The stopped command then ends with a
+    terminal FAILED feedback, code EXECUTION_ERROR, message "stopped". A stop when nothing
+    runs, or for a command that has already ended, is OK and changes nothing (the reply
+    says so), so a stop can be resent safely.
+    """
+
+    SCHEMA: ClassVar[str] = "oos.arm.stop/1"
+    schema: str = "oos.arm.stop/1"
+    id: Id
+    command: Id | None = None
+
+    def _check(self) -> None:
+        v.check_id("id", self.id)
+        v.check_optional_id("command", self.command)
 
 
 class StateRequest(Message, frozen=True, kw_only=True):

@@ -14,6 +14,7 @@ from oos.msgs import (
     ArmCommand,
     ArmFeedback,
     ArmState,
+    ArmStop,
     Event,
     EventKind,
     ExecState,
@@ -159,6 +160,7 @@ def examples() -> dict[str, list[Message]]:
                 fault=JammedLock(a=("M1", "-x"), b=("M0", "+x")),
             ),
         ],
+        "arm_stop": [ArmStop(id="exec-s1", command="exec-2"), ArmStop(id="exec-s2")],
         "arm_state_request": [StateRequest(id="exec-q1"), StateRequest()],
         "arm_state": [
             StateReply(id="exec-q1", time=T0 + 5.0, busy=None, arm=_ARM, world=_WORLD),

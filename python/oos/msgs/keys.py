@@ -22,6 +22,7 @@ __all__ = [
     "arm_cmd",
     "arm_feedback",
     "arm_state",
+    "arm_stop",
     "exec_log",
     "exec_status",
     "namespace",
@@ -95,6 +96,11 @@ def arm_feedback(arm: str, ns: str = DEFAULT_NS) -> str:
 def arm_state(arm: str, ns: str = DEFAULT_NS) -> str:
     """Queryable on the arm: a `StateRequest` gets a `StateReply` (the ground truth)."""
     return f"{_ns(ns)}/arm/{_chunk(arm, 'arm')}/state"
+
+
+def arm_stop(arm: str, ns: str = DEFAULT_NS) -> str:
+    """Queryable on the arm: an `ArmStop` halts the running command safely; reply `Ack`."""
+    return f"{_ns(ns)}/arm/{_chunk(arm, 'arm')}/stop"
 
 
 def alive(node: str, ns: str = DEFAULT_NS) -> str:
