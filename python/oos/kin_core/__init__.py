@@ -2,7 +2,7 @@
 
 How to call it::
 
-    arm = kin_core.load_arm("data/arms/lwr4.yaml")
+    arm = kin_core.load_arm(oos.data.packaged_arm("lwr4"))
     ik = kin_core.IkSolver(arm.model)
     result = ik.solve(arm.model.forward(q), seed=np.zeros(arm.model.dof))
 

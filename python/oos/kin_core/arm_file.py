@@ -1,4 +1,4 @@
-"""Loading an arm description file (data/arms/*.yaml) with full validation.
+"""Loading an arm description file (python/oos/data/arms/*.yaml) with full validation.
 
 Every error names the file and the field (``lwr4.yaml: segments[2].lower: ...``), so that a
 person can fix the file without reading code. The content hash keys the workspace cache: a

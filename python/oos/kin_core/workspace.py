@@ -7,7 +7,7 @@ database, is reported and rebuilt, never used.
 
 How to call it::
 
-    arm = kin_core.load_arm("data/arms/lwr4.yaml")
+    arm = kin_core.load_arm(oos.data.packaged_arm("lwr4"))
     model, info = kin_core.workspace.load_or_build(arm, db=default_db_path())
     model.poses_reaching((2, 0, 0), FACES.index("-y"))
 
