@@ -59,7 +59,7 @@ def _plan_preview(
     scenario: Path, console: Console
 ) -> tuple[msgs.Goal, list[dict[str, object]], str]:
     """Plans in-process once (building the workspace model if needed) to pick the fault."""
-    from oos.executive.domain.arm_kinematics import kinematics_for
+    from oos.executive.domain.arm_files import kinematics_for
     from oos.executive.domain.planner import plan_scenario
     from oos.executive.scenario.goals import placement_message
     from oos.executive.scenario.loader import load_scenario

@@ -28,7 +28,7 @@ def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) 
 
 def run_plan(args: argparse.Namespace) -> int:
     from oos.cli.scenario_cli import plan_command
-    from oos.executive.domain.arm_kinematics import kinematics_for
+    from oos.executive.domain.arm_files import kinematics_for
     from oos.executive.domain.kinematics import Kinematics
     from oos.executive.scenario.loader import Scenario
 

@@ -52,7 +52,7 @@ def run_record(args: argparse.Namespace) -> int:
     meta = {"servicer_id": args.servicer}
     if args.scenario is not None:
         from oos import kin_core
-        from oos.executive.domain.arm_kinematics import arm_path
+        from oos.executive.domain.arm_files import arm_path
         from oos.executive.recording.onboard import scenario_metadata
         from oos.executive.scenario.loader import load_scenario
 

@@ -20,7 +20,8 @@ from typing import Any
 import msgspec
 
 from oos import msgs
-from oos.executive.domain.arm_kinematics import ArmKinematics, kinematics_for
+from oos.executive.domain.arm_files import kinematics_for
+from oos.executive.domain.arm_kinematics import ArmKinematics
 from oos.executive.domain.operators import Operators
 from oos.executive.domain.steps import apply_step
 from oos.executive.htn.engine import Failure

@@ -237,7 +237,7 @@ def test_the_bench_scenarios_plan_and_validate_with_the_real_kinematics(
 def test_arm_path_resolves_or_names_the_field(tmp_path: Path) -> None:
     import yaml
 
-    from oos.executive.domain.arm_kinematics import DEFAULT_ARM, arm_path
+    from oos.executive.domain.arm_files import DEFAULT_ARM, arm_path
     from oos.executive.scenario.loader import parse_scenario
 
     doc = yaml.safe_load((SCENARIOS / "stack-10-move-1.yaml").read_text())
@@ -388,7 +388,7 @@ def test_block_by_block_copies_answer_as_a_whole_copy(
     """Scenes, body checks and whole plans are the same whether the occupancy is copied
     whole or block by block: payloads, negative cells, a held module left out, a block
     changed and changed back before any question reaches it."""
-    import oos.executive.domain.arm_kinematics as ak
+    import oos.executive.domain.occupancy_mirror as om
     from oos.executive.domain.planner import plan_goals
 
     def scenario() -> Any:
@@ -406,7 +406,7 @@ def test_block_by_block_copies_answer_as_a_whole_copy(
         return parse_scenario(doc)
 
     whole = plan_goals(scenario().state, scenario().goals, ArmKinematics(ARM, kin.model))
-    monkeypatch.setattr(ak, "_COPY_AT_ONCE", 0)
+    monkeypatch.setattr(om, "COPY_AT_ONCE", 0)
     s = scenario()
     lazy_kin = ArmKinematics(ARM, kin.model)
     lazy = plan_goals(s.state, s.goals, lazy_kin)
@@ -421,9 +421,9 @@ def test_block_by_block_copies_answer_as_a_whole_copy(
     for base in ((-15, -9, -5), far.cell, (-20, -9, -5)):
         pose = ServicerPose(base, (1, 1, 1), 0)
         fresh = ArmKinematics(ARM, kin.model)
-        monkeypatch.setattr(ak, "_COPY_AT_ONCE", 256)
+        monkeypatch.setattr(om, "COPY_AT_ONCE", 256)
         want = fresh.servicer_fits(state, pose)
-        monkeypatch.setattr(ak, "_COPY_AT_ONCE", 0)
+        monkeypatch.setattr(om, "COPY_AT_ONCE", 0)
         assert lazy_kin.servicer_fits(state, pose) == want
         for target, held in (((-9, -7, -3), None), ((-12, -6, -3), "M11")):
             occupancy = lazy_kin._mirror_of(state).near(base)

@@ -93,7 +93,7 @@ def verify(path: Path, core: ExecutiveCore) -> VerifyReport:
 
 def core_for(path: Path, kinematics: Kinematics | None = None) -> ExecutiveCore:
     """A fresh core as the recorded executive started: same scenario, arm and settings."""
-    from oos.executive.domain.arm_kinematics import kinematics_for
+    from oos.executive.domain.arm_files import kinematics_for
     from oos.executive.scenario.loader import load_scenario
 
     meta = metadata(path)

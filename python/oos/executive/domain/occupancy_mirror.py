@@ -1,0 +1,107 @@
+"""A copy of a world state's occupancy in C++, kept in step with it, for the collision scene.
+
+A confirmation (IK + collision) reads the modules near the arm base from a
+kin_core.CellOccupancy; `OccupancyMirror` keeps one in step with a WorldState as its
+OccupancyWatcher (every move and undo), copying only the blocks that questions reach.
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+
+import numpy as np
+
+from oos import kin_core
+from oos.executive.world.geometry import Cell, Face, world_face
+from oos.executive.world.pose import ServicerPose
+from oos.executive.world.state import INTERFACE, WorldState, block_of
+
+Question = tuple[ServicerPose, Cell, Face, str | None]
+"""A confirmation asked: pose, target cell and face, held module."""
+
+COPY_AT_ONCE = 256
+"""Clients of up to this many occupied cells are copied whole at the first question (one
+call); larger ones block by block, as questions reach them."""
+
+
+class OccupancyMirror:
+    """A kin_core.CellOccupancy kept in step with one WorldState (its OccupancyWatcher).
+
+    A large client is copied only where questions reach: the first question about a base
+    cell copies the state's blocks within `reach` cells of it, and from then on every change
+    in a copied block is passed on, so the copy costs what the plan looks at, not the size
+    of the client. Modules are numbered in the order first seen, payloads are direction
+    bits.
+
+    It also keeps the answers given about this occupancy (`confirmed`, `fits`) until the
+    next change: a plan asks the same question twice in a row (Get Servicer Position
+    confirms a pose, then the operator on it asks for its joints)."""
+
+    def __init__(self, state: WorldState, reach: int) -> None:
+        self.state = state
+        self.occupancy = kin_core.CellOccupancy()
+        self.ids: dict[str, int] = {}
+        self._reach = reach
+        self._blocks: set[Cell] = set()  # copied
+        self._bases: set[Cell] = set()  # base cells whose surroundings are copied
+        self._whole = len(state.occupant) <= COPY_AT_ONCE
+        self.confirmed: dict[Question, tuple[float, ...] | None] = {}
+        self.fits: dict[ServicerPose, bool] = {}
+        if self._whole:
+            self._copy(state.occupant)
+
+    def id(self, module: str) -> int:
+        """The module's number in the copy."""
+        return self.ids.setdefault(module, len(self.ids))
+
+    def near(self, base: Cell) -> kin_core.CellOccupancy:
+        """The copy, with every cell within `reach` of `base` (on each axis) in it."""
+        if not self._whole and base not in self._bases:
+            n = self._reach
+            lo, hi = (
+                block_of((base[0] - n, base[1] - n, base[2] - n)),
+                block_of((base[0] + n, base[1] + n, base[2] + n)),
+            )
+            for bx in range(lo[0], hi[0] + 1):
+                for by in range(lo[1], hi[1] + 1):
+                    for bz in range(lo[2], hi[2] + 1):
+                        if (bx, by, bz) not in self._blocks:
+                            self._blocks.add((bx, by, bz))
+                            self._copy(self.state.blocks.get((bx, by, bz), {}))
+            self._bases.add(base)
+        return self.occupancy
+
+    def _forget(self) -> None:
+        self.confirmed.clear()
+        self.fits.clear()
+
+    def _copy(self, members: dict[Cell, str]) -> None:
+        if not members:
+            return
+        specs, rot_of = self.state.specs, self.state.rot_of
+        self.occupancy.occupy_all(
+            np.array(list(members), dtype=np.int32).reshape(-1, 3),
+            np.array([self.id(m) for m in members.values()], dtype=np.int32),
+            np.array(
+                [payload_bits(specs[m].faces, rot_of[m]) for m in members.values()],
+                dtype=np.uint32,
+            ),
+        )
+
+    def occupy(self, cell: Cell, module: str, rot: int) -> None:
+        self._forget()
+        if self._whole or block_of(cell) in self._blocks:
+            bits = payload_bits(self.state.specs[module].faces, rot)
+            self.occupancy.occupy(cell, self.id(module), bits)
+
+    def vacate(self, cell: Cell) -> None:
+        self._forget()
+        if self._whole or block_of(cell) in self._blocks:
+            self.occupancy.vacate(cell)
+
+
+@lru_cache(maxsize=4096)
+def payload_bits(faces: tuple[str, ...], rot: int) -> int:
+    """Bit w set for each world direction w that a payload face of a module with face kinds
+    `faces` and rotation `rot` points in: all the scene needs of a module's faces."""
+    return sum(1 << world_face(rot, local) for local, kind in enumerate(faces) if kind != INTERFACE)
