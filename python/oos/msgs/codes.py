@@ -2,7 +2,7 @@
 
 Every reply on the wire (`Ack` on `<ns>/tc` and `<ns>/arm/<arm>/cmd`, the code of an
 `ArmFeedback`, the code a `DecodeError` carries) takes its code from this table, so a
-ground station or arm driver needs to handle exactly these nine words.
+ground station or arm driver needs to handle exactly these ten words.
 
 The codes are a `StrEnum` whose values equal their names: the JSON reads `"code": "BUSY"`,
 not a number a reader has to look up, and Python code can still compare with `is`.
@@ -33,6 +33,10 @@ class ReplyCode(StrEnum):
 
     UNAUTHENTICATED = "UNAUTHENTICATED"
     """The receiver does not accept commands from this `sender`."""
+
+    FORBIDDEN = "FORBIDDEN"
+    """Authenticated, but the sender's role does not grant this command (an observer's
+    abort): docs/security.md."""
 
     REPLAYED = "REPLAYED"
     """This command id was seen before; the command is not executed again. The reply
