@@ -7,7 +7,10 @@ in a `Plan` (published on `tm/plan`, printed by `oos plan --json`) and, one at a
 
 from __future__ import annotations
 
-from typing import ClassVar
+from collections.abc import Mapping
+from typing import Any, ClassVar
+
+import msgspec
 
 from oos.msgs import validate as v
 from oos.msgs.base import Cell, Count, Face, FaceRef, Id, Joints, Message, Orientation, Part
@@ -22,6 +25,7 @@ __all__ = [
     "PositionServicer",
     "Step",
     "Unlock",
+    "describe_step",
 ]
 
 
@@ -86,6 +90,34 @@ class Unlock(Part, frozen=True, kw_only=True, tag_field="op", tag="unlock"):
 
 Step = PositionServicer | Pick | Place | Lock | Unlock
 """One operator application; `op` on the wire says which."""
+
+
+def describe_step(step: Step | Mapping[str, Any], op_width: int = 0) -> str:
+    """A step as a person reads it, from a `Step` or its JSON form (docs/domain.md#files):
+    `pick worker M9 by face +y`, `place worker M9 at [-1, 0, 0] orientation [0, 0, 0]`,
+    `unlock M9 -x / M8 +x`, `position_servicer cell [0, -2, 0] offset [0, 0, 0]
+    orientation 0`. The op name is padded to `op_width` (for a column of steps).
+
+    >>> describe_step(Pick(arm="worker", module="M9", face="+y", joints=(0.1,)))
+    'pick worker M9 by face +y'
+    >>> describe_step({"op": "lock", "a": ["M9", "-x"], "b": ["M8", "+x"]}, op_width=8)
+    'lock     M9 -x / M8 +x'
+    """
+    s: Mapping[str, Any] = step if isinstance(step, Mapping) else msgspec.to_builtins(step)
+    op = s["op"]
+    if op == "position_servicer":
+        p = s["pose"]
+        what = (
+            f"cell {list(p['cell'])} offset {list(p.get('offset', (0, 0, 0)))} "
+            f"orientation {p.get('orientation', 0)}"
+        )
+    elif op == "pick":
+        what = f"{s['arm']} {s['module']} by face {s['face']}"
+    elif op == "place":
+        what = f"{s['arm']} {s['module']} at {list(s['cell'])} orientation {list(s['orientation'])}"
+    else:
+        what = f"{s['a'][0]} {s['a'][1]} / {s['b'][0]} {s['b'][1]}"
+    return f"{op:<{op_width}} {what}"
 
 
 class PlannerStats(Part, frozen=True, kw_only=True):

@@ -25,8 +25,9 @@ from enum import Enum
 from oos import msgs
 from oos.executive.domain.steps import op_name
 from oos.msgs import ArmFeedback, FeedbackStatus, ReplyCode
+from oos.msgs.plan import describe_step
 from oos.sim.faults import FaultPlan
-from oos.sim.truth import GroundTruth, Outcome, step_name
+from oos.sim.truth import GroundTruth, Outcome
 
 log = logging.getLogger("oos.sim.arm")
 
@@ -103,7 +104,7 @@ class CommandDesk:
             after = After.CRASH
         elif n in self.faults.link_drops:
             after = After.DROP_LINK
-        log.info("accepted #%d %s: %s", n, cmd.id, step_name(cmd.step))
+        log.info("accepted #%d %s: %s", n, cmd.id, describe_step(cmd.step))
         return Decision(_ack(cmd, ReplyCode.OK, "accepted"), after, cmd, n)
 
     def start(self, decision: Decision) -> None:

@@ -28,6 +28,7 @@ from oos.executive.htn.engine import Failure
 from oos.executive.scenario.loader import load_scenario
 from oos.executive.world import WORKER_TOOL, WorldState, check_invariants
 from oos.executive.world.snapshot import world_snapshot
+from oos.msgs.plan import describe_step
 from oos.sim.faults import FaultPlan, lock_key
 
 
@@ -89,7 +90,8 @@ class GroundTruth:
                 self.joints = tuple(float(q) for q in joints)
             self.executed.append(command_id)
             problems = check_invariants(self.state, self.kin.servicer_fits)
-            self.violations += [f"after {command_id} ({step_name(step)}): {p}" for p in problems]
+            what = f"after {command_id} ({describe_step(step)})"
+            self.violations += [f"{what}: {p}" for p in problems]
             return Outcome(msgs.ReplyCode.OK)
 
     def _fault_for(self, step: msgs.Step) -> msgs.Fault | None:
@@ -130,18 +132,6 @@ class GroundTruth:
                 "arm": msgspec.to_builtins(arm),
                 "world": msgspec.to_builtins(world),
             }
-
-
-def step_name(step: msgs.Step) -> str:
-    """A short label of a step for logs: `pick M9 +y`, `unlock M9 -x / M8 +x`."""
-    if isinstance(step, msgs.PositionServicer):
-        return f"position_servicer {list(step.pose.cell)}"
-    if isinstance(step, msgs.Pick):
-        return f"pick {step.module} {step.face}"
-    if isinstance(step, msgs.Place):
-        return f"place {step.module} {list(step.cell)}"
-    op = "lock" if isinstance(step, msgs.Lock) else "unlock"
-    return f"{op} {step.a[0]} {step.a[1]} / {step.b[0]} {step.b[1]}"
 
 
 def _fault_text(fault: msgs.Fault) -> str:
