@@ -60,6 +60,7 @@ class ExecutiveNode:
         }
         self.telemetry = TelemetryBuffer(lambda k, p: self._publishers[k].put(p), lease_s)
         self._last_tick = 0.0
+        self._last_status: bytes | None = None  # the answer to a status query
         self._restarted = False
         if store is not None:
             self._restarted = store.load(core)
@@ -82,6 +83,7 @@ class ExecutiveNode:
             ),
             self.session.liveliness().declare_token(keys.alive("executive", ns)),
             self.session.declare_queryable(keys.exec_log(ns), lambda q: put(("log", q))),
+            self.session.declare_queryable(keys.exec_status(ns), lambda q: put(("status?", q))),
         ]
 
     def _dispatch(self, cid: str, payload: bytes) -> None:
@@ -157,6 +159,9 @@ class ExecutiveNode:
                 else:
                     value.reply(keys.exec_log(self.ns), self.recorder.snapshot())
             return []
+        if kind == "status?":  # the ground asks for the current status (no decision involved)
+            self._answer_status(value)
+            return []
         if kind == "tc":
             query: zenoh.Query = value
             payload = b"" if query.payload is None else query.payload.to_bytes()
@@ -172,6 +177,18 @@ class ExecutiveNode:
             cid, payload = value
             return self._feed(ack_input(now, cid, payload))
         return self._feed(Input(kind, now, value))
+
+    def _answer_status(self, query: zenoh.Query) -> None:
+        """Replies with the status last published on `tm/status` (at most a heartbeat old).
+
+        Not an input of the core: asking changes nothing (no sequence number is taken), so
+        recordings and `oos replay --verify` do not see it, and it needs no ground token."""
+        with query:
+            if self._last_status is None:
+                nothing = msgs.Ack(id=None, code=msgs.ReplyCode.BUSY, message="no status yet")
+                query.reply_err(msgs.encode(nothing))
+            else:
+                query.reply(keys.exec_status(self.ns), self._last_status)
 
     def _feed(self, item: Input) -> list[Output]:
         self._record(item)
@@ -194,6 +211,8 @@ class ExecutiveNode:
             elif isinstance(o, QueryArmState):
                 self._query_state()
             else:
+                if isinstance(o.message, msgs.Status):
+                    self._last_status = payload
                 self.telemetry.publish(topic, payload)
 
     def _record(self, item: Input) -> None:
