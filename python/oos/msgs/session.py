@@ -1,10 +1,17 @@
 """Zenoh session settings shared by every oos node (the zenoh-python examples' pattern).
 
-Every node takes the same flags (`--connect`, `--listen`, `--namespace`, ...) and opens its
-session with `open_session(args)` inside a `with` block. Defaults: peer mode, multicast
-scouting and gossip off, so a node talks only to the endpoints it is given (the link
-simulator depends on that: the ground must not find the onboard side behind its back), and a
-short lease so that a crashed peer is noticed within about a second.
+Every Zenoh node (`oos exec`, `oos sim`, `oos ground`, `oos record`, `oos replay`, `oos demo`'s
+ground station) takes the same flags from `add_session_arguments`: `--servicer` (the key
+namespace `oos/<id>`), `--connect` and `--listen` (Zenoh endpoints such as
+`tcp/127.0.0.1:7447`), `--lease-ms` and `--zenoh-config`. It opens its session with
+`zenoh.open(config_from_args(args))` inside a `with` block, and builds its keys under
+`namespace_from_args(args)`. `oos link` is no Zenoh node but a TCP relay: its `--listen`
+takes `[HOST:]PORT`.
+
+Defaults: peer mode, multicast scouting and gossip off, so a node talks only to the
+endpoints it is given (the link simulator depends on that: the ground must not find the
+onboard side behind its back), and a short lease so that a crashed peer is noticed within
+about a second.
 """
 
 from __future__ import annotations
@@ -23,7 +30,12 @@ DEFAULT_LEASE_MS = 1000
 def add_session_arguments(parser: argparse.ArgumentParser) -> None:
     """Adds the shared flags to a node's argument parser."""
     g = parser.add_argument_group("zenoh session")
-    g.add_argument("--servicer", default="servicer1", help="servicer id (namespace oos/<id>)")
+    g.add_argument(
+        "--servicer",
+        default="servicer1",
+        metavar="ID",
+        help="servicer id: every key lives under oos/<ID> (default: %(default)s)",
+    )
     g.add_argument(
         "--connect",
         action="append",
@@ -42,7 +54,7 @@ def add_session_arguments(parser: argparse.ArgumentParser) -> None:
         "--lease-ms",
         type=int,
         default=DEFAULT_LEASE_MS,
-        help="transport lease: how long a silent peer counts as alive",
+        help="transport lease: how long a silent peer counts as alive (default: %(default)s)",
     )
     g.add_argument(
         "--zenoh-config",
