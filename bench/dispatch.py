@@ -22,8 +22,8 @@ from pathlib import Path
 import zenoh
 
 from oos import msgs
-from oos.cli.processes import endpoint, free_port, running_nodes, wait_for
 from oos.data import SCENARIOS
+from oos.deploy.processes import endpoint, free_port, running_nodes, wait_for
 from oos.executive.scenario.goals import placement_message
 from oos.executive.scenario.loader import load_scenario
 from oos.executive.world.snapshot import pose_message

@@ -18,7 +18,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from oos.cli.processes import endpoint, free_port, running_nodes
+from oos.deploy.processes import endpoint, free_port, running_nodes
 from oos.executive.recording.mcap_log import read_log
 
 PUBLISHER = r"""

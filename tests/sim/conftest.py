@@ -21,9 +21,9 @@ import pytest
 import zenoh
 
 from oos import kin_core, msgs
-from oos.cli import processes
-from oos.cli.processes import free_port
 from oos.data import ARMS, SCENARIOS
+from oos.deploy import processes
+from oos.deploy.processes import free_port
 from oos.executive.domain.arm_kinematics import ArmKinematics
 from oos.executive.domain.planner import plan_goals
 from oos.executive.domain.steps import step_message

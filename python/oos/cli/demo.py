@@ -1,4 +1,4 @@
-"""`oos demo`: the main job, end to end (README.md).
+"""`oos demo`: the main job, end to end (README.md, "What `make demo` shows").
 
 Starts the arm stub, the link simulator and the executive as separate processes on loopback,
 submits the module exchange of the paper's Fig. 4 (an inner module of a plate is replaced by a
@@ -12,7 +12,6 @@ from __future__ import annotations
 import argparse
 import json
 import shutil
-import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -23,11 +22,11 @@ import zenoh
 from rich.console import Console
 
 from oos import msgs
-from oos.cli.client_figure import draw_before_after
-from oos.cli.exit_codes import ExitCode
-from oos.cli.processes import endpoint, free_port, running_nodes, wait_for
-from oos.cli.watch import QUIET_EVENTS, GroundWatcher, follow
+from oos.cli.exit_codes import CommandError, ExitCode
 from oos.data import SCENARIOS
+from oos.deploy.processes import endpoint, free_port, running_nodes, wait_for
+from oos.ground.station import send
+from oos.ground.watcher import QUIET_EVENTS, GroundWatcher, follow
 from oos.msgs import keys
 from oos.msgs.session import session_config
 
@@ -69,7 +68,7 @@ def _plan_preview(
         kin = kinematics_for(sc)
     outcome = plan_scenario(sc, kin)  # advances sc.state; only its goals are used below
     if outcome.steps is None:
-        raise ValueError(f"{scenario}: no plan exists: {outcome.failure}")
+        raise CommandError(ExitCode.NO_PLAN, f"{scenario}: no plan exists: {outcome.failure}")
     placements = tuple(placement_message(g) for g in sc.goals)
     return msgs.Goal(id="exchange-1", sender="demo", placements=placements), outcome.steps, sc.name
 
@@ -162,17 +161,14 @@ def run(args: argparse.Namespace) -> int:
                 60,
             )
             if not up:
-                console.print(
-                    "[red]the executive did not report the arm; see[/red] " + str(out / "logs")
+                raise CommandError(
+                    ExitCode.ERROR, f"the executive did not report the arm; see {out / 'logs'}"
                 )
-                return ExitCode.ERROR
-            from oos.cli.ground import send
-
             started = time.monotonic()
             ack = send(session, ns, goal)
             console.print(f"goal {goal.id}: {ack.code} {ack.message}")
             if ack.code != msgs.ReplyCode.OK:
-                return ExitCode.NO_PLAN
+                raise CommandError(ExitCode.NO_PLAN, f"goal {goal.id}: {ack.code} {ack.message}")
             follow(sub, watcher, console, args.timeout, quiet=QUIET_EVENTS)
             elapsed = time.monotonic() - started
             _drain_until(sub, watcher, lambda: not watcher.gaps(), 5)  # the last buffered ones
@@ -229,6 +225,7 @@ def _summary(
 ) -> int:
     from oos.executive.scenario.loader import load_scenario
     from oos.executive.world.snapshot import world_snapshot
+    from oos.figures.client import draw_before_after
 
     st = watcher.status
     kinds = [e.kind for e in watcher.events]
@@ -288,5 +285,5 @@ def _summary(
         and not watcher.gaps()
     )
     if not ok:
-        print("demo: the run did not end as expected; see the logs", file=sys.stderr)
-    return ExitCode.OK if ok else ExitCode.ERROR
+        raise CommandError(ExitCode.ERROR, f"the run did not end as expected; see {out / 'logs'}")
+    return ExitCode.OK

@@ -1,4 +1,11 @@
-"""`oos ground submit|status|watch|pause|resume|abort`: a ground station over Zenoh."""
+"""`oos ground submit|status|watch|pause|resume|abort|fetch-log`: a ground station.
+
+Each action opens its own Zenoh session to the executive (or to the link simulator in front
+of it). `submit`, `pause`, `resume` and `abort` are telecommands: the exit code follows the
+executive's reply (0 OK, 3 INFEASIBLE, 2 any other refusal, 1 no reply). `status` and
+`fetch-log` are questions the executive answers on request; `watch` follows the telemetry
+(holding the `ground` liveliness token) until the goal ends or Ctrl-C.
+"""
 
 from __future__ import annotations
 
@@ -6,18 +13,14 @@ import argparse
 import sys
 import time
 import uuid
+from collections.abc import Callable
 from pathlib import Path
 
 import zenoh
 
 from oos import msgs
-from oos.cli.exit_codes import ExitCode
-from oos.executive.domain.steps import op_name
-from oos.executive.scenario.loader import read_yaml
-from oos.msgs import keys
+from oos.cli.exit_codes import CommandError, ExitCode
 from oos.msgs.session import add_session_arguments, config_from_args, namespace_from_args
-
-REPLY_TIMEOUT_S = 10.0
 
 
 def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -37,8 +40,8 @@ def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) 
     fl.add_argument("--out", type=Path, required=True)
     add_session_arguments(fl)
     fl.set_defaults(run=run_fetch_log)
-    st = sub.add_parser("status", help="print the executive's next status")
-    st.add_argument("--timeout", type=float, default=5.0)
+    st = sub.add_parser("status", help="ask the executive for its current status")
+    st.add_argument("--timeout", type=float, default=5.0, help="seconds to wait for the answer")
     add_session_arguments(st)
     st.set_defaults(run=run_status)
     w = sub.add_parser("watch", help="show live status and events")
@@ -59,54 +62,29 @@ def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) 
     w.set_defaults(run=run_watch)
 
 
-def load_goal(path: Path, goal_id: str) -> msgs.Goal:
-    """A Goal telecommand from a YAML file (`goal:` list, as in a scenario); names the entry."""
-    raw = read_yaml(path, ValueError)
-    items = raw.get("goal") if isinstance(raw, dict) else raw
-    if not isinstance(items, list) or not items:
-        raise ValueError(f"{path}: goal: expected a non-empty list of placements")
-    placements = []
-    for i, g in enumerate(items):
-        try:
-            placements.append(
-                msgs.Placement(
-                    module=g["module"],
-                    cell=tuple(g["cell"]),
-                    orientation=tuple(g.get("orientation", (0, 0, 0))),
-                )
-            )
-        except (KeyError, TypeError, ValueError) as e:
-            raise ValueError(f"{path}: goal[{i}]: {e}") from e
-    return msgs.Goal(id=goal_id, sender="ground", placements=tuple(placements))
-
-
-def send(session: zenoh.Session, ns: str, tc: msgs.Telecommand) -> msgs.Ack:
-    """Sends a telecommand and returns the executive's coded reply (TIMEOUT if none)."""
-    for reply in session.get(
-        keys.tc(ns),
-        payload=msgs.encode(tc),
-        timeout=REPLY_TIMEOUT_S,
-        congestion_control=zenoh.CongestionControl.BLOCK,
-    ):
-        if reply.ok is not None:
-            return msgs.decode(reply.ok.payload.to_bytes(), msgs.Ack)
-    return msgs.Ack(id=tc.id, code=msgs.ReplyCode.TIMEOUT, message="no reply from the executive")
-
-
 def _exit(ack: msgs.Ack) -> int:
-    print(f"{ack.code}: {ack.message}" if ack.message else str(ack.code))
+    """OK: the reply on stdout, exit 0; a refusal: an error with the reply's code."""
     if ack.code == msgs.ReplyCode.OK:
+        print(f"{ack.code}: {ack.message}" if ack.message else str(ack.code))
         return ExitCode.OK
-    return ExitCode.NO_PLAN if ack.code == msgs.ReplyCode.INFEASIBLE else ExitCode.BAD_INPUT
+    code = {
+        msgs.ReplyCode.INFEASIBLE: ExitCode.NO_PLAN,
+        msgs.ReplyCode.TIMEOUT: ExitCode.ERROR,
+    }.get(ack.code, ExitCode.BAD_INPUT)
+    raise CommandError(code, f"{ack.code}: {ack.message}" if ack.message else str(ack.code))
 
 
 def run_submit(args: argparse.Namespace) -> int:
+    from oos.ground.station import load_goal, send
+
     tc = load_goal(args.goal, args.id or f"goal-{uuid.uuid4().hex[:8]}")
     with zenoh.open(config_from_args(args)) as session:
         return _exit(send(session, namespace_from_args(args), tc))
 
 
 def run_simple(args: argparse.Namespace) -> int:
+    from oos.ground.station import send
+
     kinds: dict[str, type[msgs.Pause] | type[msgs.Resume] | type[msgs.Abort]] = {
         "pause": msgs.Pause,
         "resume": msgs.Resume,
@@ -121,53 +99,75 @@ def run_simple(args: argparse.Namespace) -> int:
 
 def run_fetch_log(args: argparse.Namespace) -> int:
     """Writes what the executive has recorded so far to --out (blackouts included)."""
+    from oos.ground.station import StationError, fetch_log
+
     with zenoh.open(config_from_args(args)) as session:
-        for reply in session.get(keys.exec_log(namespace_from_args(args)), timeout=REPLY_TIMEOUT_S):
-            if reply.ok is not None:
-                data = reply.ok.payload.to_bytes()
-                args.out.write_bytes(data)
-                print(f"fetched {len(data)} bytes to {args.out}")
-                return ExitCode.OK
-            if reply.err is not None:
-                print(msgs.decode(reply.err.payload.to_bytes(), msgs.Ack).message, file=sys.stderr)
-                return ExitCode.ERROR
-    print("no reply from the executive", file=sys.stderr)
-    return ExitCode.ERROR
+        try:
+            data = fetch_log(session, namespace_from_args(args))
+        except StationError as e:
+            raise CommandError(ExitCode.ERROR, str(e)) from e
+    args.out.write_bytes(data)
+    print(f"fetched {len(data)} bytes to {args.out}")
+    return ExitCode.OK
 
 
 def run_status(args: argparse.Namespace) -> int:
-    ns = namespace_from_args(args)
+    """Asks the executive for its status (a query: no `ground` token, nothing buffered)."""
+    from oos.ground.station import StationError, describe_status, query_status
+
     with zenoh.open(config_from_args(args)) as session:
-        sub = session.declare_subscriber(keys.tm_status(ns))
-        deadline = time.monotonic() + args.timeout
-        while time.monotonic() < deadline:
-            sample = sub.try_recv()
-            if sample is None:
-                time.sleep(0.05)
-                continue
-            st = msgs.decode(sample.payload.to_bytes(), msgs.Status)
-            print(describe_status(st))
-            return ExitCode.OK
-    print("no status from the executive", file=sys.stderr)
-    return ExitCode.ERROR
-
-
-def describe_status(st: msgs.Status) -> str:
-    """One line a person reads: state, goal, step, replans, links, detail."""
-    links = " ".join(f"{k}:{v}" for k, v in sorted(st.links.items()))
-    step = ""
-    if st.current_step is not None:
-        step = f" next {op_name(st.current_step)}"
-    return (
-        f"[{st.state}] goal {st.goal_id or '-'} step {st.step_index}/{st.step_total}{step} "
-        f"replans {st.replans} links {links}" + (f" ({st.detail})" if st.detail else "")
-    )
+        try:
+            st = query_status(session, namespace_from_args(args), args.timeout)
+        except StationError as e:
+            raise CommandError(ExitCode.ERROR, str(e)) from e
+    print(describe_status(st))
+    return ExitCode.OK
 
 
 def run_watch(args: argparse.Namespace) -> int:
-    from oos.cli.watch import watch
+    """Events and a progress bar until the goal ends or Ctrl-C; with `--foxglove`, also a
+    Foxglove WebSocket server showing the client in 3D live."""
+    from rich.console import Console
 
-    port = args.foxglove_port if args.foxglove else None
-    return watch(
-        config_from_args(args), namespace_from_args(args), args.until == "done", args.timeout, port
-    )
+    from oos.ground.watcher import GroundWatcher, follow
+    from oos.msgs import keys
+
+    watcher = GroundWatcher()
+    on_sample = _foxglove_mirror(args.foxglove_port) if args.foxglove else None
+    ns = namespace_from_args(args)
+    with zenoh.open(config_from_args(args)) as session:
+        # Subscribe before announcing: the executive delivers buffered telemetry when it sees
+        # the token, so the subscription must reach it first.
+        sub = session.declare_subscriber(keys.all_tm(ns))
+        token = session.liveliness().declare_token(keys.alive("ground", ns))
+        until_done = args.until == "done"
+        finished = follow(sub, watcher, Console(), args.timeout, until_done, on_sample=on_sample)
+        token.undeclare()  # type: ignore[no-untyped-call]
+    if not finished:
+        raise CommandError(ExitCode.ERROR, f"timed out after {args.timeout:g} s")
+    st = watcher.status
+    if st is not None:
+        print(f"final: {st.state} ({st.detail})")
+    return ExitCode.OK
+
+
+def _foxglove_mirror(port: int) -> Callable[[str, bytes], None]:
+    """Starts the Foxglove server on `port` (loopback) and returns what feeds it a sample.
+    A port that is taken is bad input: ValueError naming the port."""
+    import foxglove
+
+    from oos.executive.recording.foxglove_scene import FoxgloveMirror
+
+    context = foxglove.Context()
+    try:
+        server = foxglove.start_server(name="oos", port=port, context=context)
+    except RuntimeError as e:  # foxglove reports every failure to bind as a RuntimeError
+        reason = str(e).removeprefix("FoxgloveError: ")
+        raise ValueError(f"--foxglove-port {port}: cannot serve Foxglove there ({reason})") from e
+    mirror = FoxgloveMirror(context)
+    print(f"Foxglove: open ws://127.0.0.1:{server.port}", file=sys.stderr)
+
+    def on_sample(key: str, data: bytes) -> None:
+        mirror.take(key, data, time.time_ns())
+
+    return on_sample

@@ -76,7 +76,7 @@ def run_build(args: argparse.Namespace) -> int:
 
 
 def run_show(args: argparse.Namespace) -> int:
-    from oos.cli.workspace_figure import draw_workspace
+    from oos.figures.workspace import draw_workspace
 
     _, model = _model(args)
     face = workspace.FACES.index(args.face)

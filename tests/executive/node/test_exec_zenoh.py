@@ -20,12 +20,12 @@ import yaml
 import zenoh
 
 from oos import msgs
-from oos.cli.ground import send
-from oos.cli.processes import Nodes, endpoint, free_port, running_nodes, wait_for
-from oos.cli.watch import GroundWatcher
 from oos.data import ARMS, SCENARIOS
+from oos.deploy.processes import Nodes, endpoint, free_port, running_nodes, wait_for
 from oos.executive.scenario.goals import placement_message
 from oos.executive.scenario.loader import load_scenario
+from oos.ground.station import send
+from oos.ground.watcher import GroundWatcher
 from oos.msgs import keys
 from oos.msgs.session import session_config
 

@@ -161,7 +161,7 @@ def test_playback_delivers_every_message_in_order(recording: Path) -> None:
     """`oos replay FILE` to a subscriber in another session: all tm/* messages, in order."""
     import zenoh
 
-    from oos.cli.processes import endpoint, free_port
+    from oos.deploy.processes import endpoint, free_port
     from oos.executive.recording.playback import play, select
     from oos.msgs import keys
     from oos.msgs.session import session_config
@@ -192,7 +192,7 @@ def test_ground_recorder_writes_what_it_hears(tmp_path: Path) -> None:
 
     import zenoh
 
-    from oos.cli.processes import endpoint, free_port
+    from oos.deploy.processes import endpoint, free_port
     from oos.executive.recording.recorder import record
     from oos.msgs import keys
     from oos.msgs.session import session_config

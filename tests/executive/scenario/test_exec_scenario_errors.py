@@ -104,7 +104,7 @@ def test_two_goals_in_one_cell_are_refused() -> None:
 
 
 def _goal_file(path: Path) -> object:
-    from oos.cli.ground import load_goal
+    from oos.ground.station import load_goal
 
     return load_goal(path, "g1")
 

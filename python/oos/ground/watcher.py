@@ -1,13 +1,14 @@
-"""`oos ground watch`: live status and events, with a progress bar.
+"""The executive's telemetry as a ground station sees it: in `seq` order, without repeats.
 
-The watcher holds the `ground` liveliness token (the executive buffers telemetry while it is
-absent and delivers it when it returns), takes every `tm/*` message, drops repeats by `seq`,
-and draws the goal's progress. `GroundWatcher` is also what `oos demo` uses.
+`GroundWatcher` takes every `tm/*` sample and keeps the latest status, the events, plans and
+world telemetry; `follow` feeds it from a subscription and draws the goal's progress. The
+executive buffers telemetry while no `ground` liveliness token exists and delivers it when
+one appears, so whoever follows must hold that token (and subscribe before declaring it):
+`oos ground watch` and `oos demo` do.
 """
 
 from __future__ import annotations
 
-import sys
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -17,9 +18,7 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
 from oos import msgs
-from oos.cli.exit_codes import ExitCode
-from oos.executive.domain.steps import op_name
-from oos.msgs import keys
+from oos.msgs.plan import describe_step
 
 FINAL = {msgs.ExecState.DONE, msgs.ExecState.ABORTED, msgs.ExecState.HOLDING_SAFE}
 _TYPES: dict[str, type] = {
@@ -132,7 +131,7 @@ def follow(
             if st is not None:
                 op = ""
                 if st.current_step is not None and st.state == msgs.ExecState.EXECUTING:
-                    op = op_name(st.current_step)
+                    op = describe_step(st.current_step)
                 bar.update(
                     task,
                     completed=st.step_index,
@@ -140,39 +139,3 @@ def follow(
                     description=f"[{st.state}] {op}",
                 )
     return True
-
-
-def watch(
-    conf: zenoh.Config, ns: str, until_done: bool, timeout: float, foxglove_port: int | None = None
-) -> int:
-    """`oos ground watch`: events and a progress bar until the goal ends or Ctrl-C; with
-    `foxglove_port`, also a Foxglove WebSocket server showing the client in 3D live."""
-    watcher = GroundWatcher()
-    on_sample = None
-    if foxglove_port is not None:
-        import foxglove
-
-        from oos.executive.recording.foxglove_scene import FoxgloveMirror
-
-        context = foxglove.Context()
-        server = foxglove.start_server(name="oos", port=foxglove_port, context=context)
-        mirror = FoxgloveMirror(context)
-        print(f"Foxglove: open ws://127.0.0.1:{server.port}", file=sys.stderr)
-
-        def on_sample(key: str, data: bytes) -> None:
-            mirror.take(key, data, time.time_ns())
-
-    with zenoh.open(conf) as session:
-        # Subscribe before announcing: the executive delivers buffered telemetry when it sees
-        # the token, so the subscription must reach it first.
-        sub = session.declare_subscriber(keys.all_tm(ns))
-        token = session.liveliness().declare_token(keys.alive("ground", ns))
-        finished = follow(sub, watcher, Console(), timeout, until_done, on_sample=on_sample)
-        token.undeclare()  # type: ignore[no-untyped-call]
-    if not finished:
-        print("watch: timed out", file=sys.stderr)
-        return ExitCode.ERROR
-    st = watcher.status
-    if st is not None:
-        print(f"final: {st.state} ({st.detail})")
-    return ExitCode.OK

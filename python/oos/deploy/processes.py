@@ -1,4 +1,4 @@
-"""Starting and stopping oos nodes as child processes (the demo and the multi-process tests).
+"""Starting and stopping oos nodes as child processes (`oos demo`, the tests, the benchmarks).
 
 Every child gets its own log file, its own process group, and is killed when the block ends,
 however it ends.
@@ -26,6 +26,7 @@ def free_port() -> int:
 
 
 def endpoint(port: int) -> str:
+    """The Zenoh TCP endpoint of `port` on loopback."""
     return f"tcp/127.0.0.1:{port}"
 
 
@@ -39,7 +40,7 @@ class Nodes:
     def start(
         self, name: str, args: Sequence[str], env: dict[str, str] | None = None
     ) -> subprocess.Popen[bytes]:
-        """Starts `python -m executive.cli ARGS` as `name`, logging to <logs>/<name>.log."""
+        """Starts `python -m oos ARGS` as `name`, logging to <logs>/<name>.log."""
         self.logs.mkdir(parents=True, exist_ok=True)
         log = open(self.logs / f"{name}.log", "ab")  # noqa: SIM115 (closed with the child)
         full_env = {**os.environ, "PYTHONUNBUFFERED": "1", **(env or {})}
