@@ -1,12 +1,17 @@
-"""`oos replay --verify FILE` and `oos replay --summary FILE`: what a recording says."""
+"""`oos replay FILE [--verify | --summary]`: play back, verify or summarise a recording.
+
+Without a mode the recorded messages are published again under their keys (at `--rate`);
+`--verify` re-runs the executive offline on the recorded inputs and compares its outputs
+(exit 1 at the first difference); `--summary` prints a timeline and draws it to a PNG.
+"""
 
 from __future__ import annotations
 
 import argparse
 from pathlib import Path
 
-from oos.cli.exit_codes import ExitCode
-from oos.msgs.session import add_session_arguments, config_from_args, namespace_from_args
+from oos.cli.exit_codes import CommandError, ExitCode
+from oos.msgs.session import add_session_arguments, config_from_args
 
 
 def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -28,42 +33,6 @@ def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) 
     play.add_argument("--loop", action="store_true")
     add_session_arguments(p)
     p.set_defaults(run=run)
-
-    r = subparsers.add_parser("record", help="record the namespace to MCAP (a ground recorder)")
-    r.add_argument("--out", type=Path, required=True)
-    r.add_argument(
-        "--scenario",
-        type=Path,
-        default=None,
-        help="the scenario being run: its name and arm model hash go in the metadata",
-    )
-    r.add_argument(
-        "--no-ground-token",
-        action="store_true",
-        help="do not count as a ground station (the executive then buffers)",
-    )
-    add_session_arguments(r)
-    r.set_defaults(run=run_record)
-
-
-def run_record(args: argparse.Namespace) -> int:
-    from oos.executive.recording.recorder import record
-
-    meta = {"servicer_id": args.servicer}
-    if args.scenario is not None:
-        from oos import kin_core
-        from oos.executive.domain.arm_files import arm_path
-        from oos.executive.recording.onboard import scenario_metadata
-        from oos.executive.scenario.loader import load_scenario
-
-        sc = load_scenario(args.scenario)
-        arm = kin_core.load_arm(arm_path(sc))
-        meta = scenario_metadata(args.scenario, sc.name, arm, args.servicer)
-    n = record(
-        config_from_args(args), namespace_from_args(args), args.out, meta, not args.no_ground_token
-    )
-    print(f"recorded {n} messages to {args.out}")
-    return ExitCode.OK
 
 
 def run(args: argparse.Namespace) -> int:
@@ -95,10 +64,13 @@ def run(args: argparse.Namespace) -> int:
             return ExitCode.OK
         d = report.divergence
         assert d is not None
-        print(f"DIVERGES at output {d.index}, after input {d.after_input}")
         print(f"  recorded: {d.recorded[:400]}")
         print(f"  replayed: {d.replayed[:400]}")
-        return ExitCode.ERROR
+        raise CommandError(
+            ExitCode.ERROR,
+            f"{args.file}: the executive decides differently at output {d.index}, "
+            f"after input {d.after_input} (recorded and replayed outputs above)",
+        )
     from oos.executive.recording.summary import summarise
 
     out = args.out or args.file.with_suffix(".png")

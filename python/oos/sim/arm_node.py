@@ -1,6 +1,6 @@
 """`oos sim`: the simulated worker arm on Zenoh (msgs/README.md, msgs README "The arm").
 
-    python -c "from oos.sim.arm_node import sim_main; sim_main(['--scenario', S, '--speed', '0'])"
+    oos sim --scenario S --speed 0 --connect tcp/127.0.0.1:7447
 
 Serves `<ns>/arm/worker/cmd` (one step per `ArmCommand`, `Ack` at once, then `ArmFeedback`
 on `<ns>/arm/worker/feedback`) and `<ns>/arm/worker/state` (the ground truth), and holds
@@ -10,7 +10,8 @@ An injected link drop is a real one: the whole session (queryables, publisher, t
 closed and reopened T s later, so the executive sees exactly what a lost radio or cable
 looks like (token deleted, queries unanswered), while the command in flight finishes on the
 ground truth and its feedback is lost. Shape of the node: `main(conf, ...)` with argparse in
-`sim_main`, sessions in `with` blocks, one thread per queryable iterating its channel.
+`sim_main` (the `oos sim` command), sessions in `with` blocks, one thread per queryable
+iterating its channel.
 """
 
 from __future__ import annotations
@@ -30,10 +31,11 @@ from types import FrameType
 import zenoh
 
 from oos import msgs
+from oos.cli.exit_codes import ExitCode
 from oos.msgs import keys
 from oos.msgs.session import add_session_arguments, config_from_args, namespace_from_args
 from oos.sim.desk import After, CommandDesk, Decision
-from oos.sim.faults import FaultError, FaultPlan, add_fault_arguments, faults_from_args
+from oos.sim.faults import FaultPlan, add_fault_arguments, faults_from_args
 from oos.sim.outbox import FeedbackOutbox
 from oos.sim.truth import GroundTruth
 
@@ -42,8 +44,6 @@ log = logging.getLogger("oos.sim.arm")
 ARM = "worker"
 ALIVE_NODE = "arm-worker"
 """Liveliness node name of the stub (`--alive-name` changes it)."""
-CRASH_STATUS = 17
-"""Exit status of an injected crash."""
 
 
 class ArmNode:
@@ -124,7 +124,7 @@ class ArmNode:
         if decision.after is After.CRASH:
             log.error("crashing after accepting #%d (injected)", decision.number)
             time.sleep(0.1)  # let the Ack leave
-            os._exit(CRASH_STATUS)
+            os._exit(ExitCode.INJECTED_CRASH)
         if decision.after is After.DROP_LINK:
             self.outbox.attach(None)  # before the step starts: none of its feedback gets out
             self._drop_for = self.faults.link_drops[decision.number]
@@ -171,8 +171,8 @@ def main(
     faults: FaultPlan,
     report: Path | None = None,
     alive_name: str = ALIVE_NODE,
-) -> int:
-    """Run the arm stub until SIGINT/SIGTERM; returns the exit status (0)."""
+) -> ExitCode:
+    """Run the arm stub until SIGINT/SIGTERM; returns `ExitCode.OK`."""
     truth = GroundTruth.from_scenario(scenario_path, faults)
     node = ArmNode(truth, faults, speed, ns, report, alive_name)
 
@@ -183,7 +183,7 @@ def main(
         signal.signal(signal.SIGTERM, on_signal)
         signal.signal(signal.SIGINT, on_signal)
     node.run(conf)
-    return 0
+    return ExitCode.OK
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -210,8 +210,12 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-def sim_main(argv: Sequence[str] | None = None) -> int:
-    """CLI entry (`oos sim`): exit 0 when stopped, 2 on bad input, 17 on an injected crash."""
+def sim_main(argv: Sequence[str] | None = None) -> ExitCode:
+    """`oos sim`: parses `argv` and runs the node until SIGINT/SIGTERM (`ExitCode.OK`).
+
+    Bad input raises: a `FaultError`, scenario error or any other ValueError, or an OSError,
+    all reported by `oos.cli.main` as `oos sim: error: ...` with `ExitCode.BAD_INPUT`. An
+    injected crash ends the process with `ExitCode.INJECTED_CRASH`."""
     args = build_parser().parse_args(argv)
     logging.basicConfig(
         level=logging.INFO if args.verbose else logging.WARNING,
@@ -219,17 +223,8 @@ def sim_main(argv: Sequence[str] | None = None) -> int:
         stream=sys.stderr,
     )
     if args.speed < 0:
-        print("oos sim: error: --speed: expected >= 0", file=sys.stderr)
-        return 2
-    try:
-        faults = faults_from_args(args)
-        conf = config_from_args(args)
-        ns = namespace_from_args(args)
-        return main(conf, ns, args.scenario, args.speed, faults, args.report, args.alive_name)
-    except (FaultError, ValueError, OSError) as e:
-        print(f"oos sim: error: {e}", file=sys.stderr)
-        return 2
-
-
-if __name__ == "__main__":
-    sys.exit(sim_main())
+        raise ValueError(f"--speed: expected a factor >= 0, got {args.speed:g}")
+    faults = faults_from_args(args)
+    conf = config_from_args(args)
+    ns = namespace_from_args(args)
+    return main(conf, ns, args.scenario, args.speed, faults, args.report, args.alive_name)

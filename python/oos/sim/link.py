@@ -1,7 +1,6 @@
 """`oos link`: the ground link simulator, a TCP relay that is cut outside contact windows.
 
-    python -c "from oos.sim.link import link_main; link_main(['--listen', '7448',
-               '--target', '127.0.0.1:7447', '--schedule', 'passes.yaml'])"
+    oos link --listen 7448 --target 127.0.0.1:7447 --schedule passes.yaml
 
 The ground station connects its Zenoh session to `--listen PORT`; every accepted connection
 is relayed byte for byte to `--target` (the executive's Zenoh listen endpoint). Outside a
@@ -35,6 +34,7 @@ from pathlib import Path
 from types import FrameType
 from typing import Any
 
+from oos.cli.exit_codes import ExitCode
 from oos.executive.scenario.loader import read_yaml
 
 POLL = 0.02
@@ -234,17 +234,16 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-def link_main(argv: Sequence[str] | None = None) -> int:
-    """CLI entry (`oos link`): exit 0 when stopped by SIGINT/SIGTERM, 2 on bad input."""
+def link_main(argv: Sequence[str] | None = None) -> ExitCode:
+    """`oos link`: parses `argv` and relays until SIGINT/SIGTERM (`ExitCode.OK`).
+
+    Bad input raises (a `ScheduleError` or other ValueError, or an OSError such as a port
+    that is taken), reported by `oos.cli.main` as `oos link: error: ...` with
+    `ExitCode.BAD_INPUT`."""
     args = build_parser().parse_args(argv)
-    try:
-        schedule = load_schedule(args.schedule) if args.schedule else Schedule()
-        relay = Relay(
-            _host_port(args.listen, "--listen"), _host_port(args.target, "--target"), schedule
-        )
-    except (ValueError, OSError) as e:
-        print(f"oos link: error: {e}", file=sys.stderr)
-        return 2
+    schedule = load_schedule(args.schedule) if args.schedule else Schedule()
+    listen, target = _host_port(args.listen, "--listen"), _host_port(args.target, "--target")
+    relay = Relay(listen, target, schedule)
 
     def on_signal(signum: int, frame: FrameType | None) -> None:
         relay.stopping.set()
@@ -255,8 +254,4 @@ def link_main(argv: Sequence[str] | None = None) -> int:
     host = relay.server.getsockname()[0]
     relay.say(f"relaying {host}:{relay.port} -> {args.target}")
     relay.run()
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(link_main())
+    return ExitCode.OK

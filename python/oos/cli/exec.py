@@ -39,7 +39,7 @@ def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) 
 
 
 def run(args: argparse.Namespace) -> int:
-    from oos.executive.domain.arm_kinematics import kinematics_for
+    from oos.executive.domain.arm_files import kinematics_for
     from oos.executive.node.core import ExecutiveCore
     from oos.executive.node.executive_node import run_executive
     from oos.executive.scenario.loader import load_scenario

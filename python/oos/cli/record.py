@@ -1,0 +1,52 @@
+"""`oos record --out FILE.mcap`: a ground recorder of everything under the namespace.
+
+Holds the `ground` liveliness token unless `--no-ground-token` (so the executive sends its
+telemetry, as to any ground station) and writes every sample, liveliness included, to MCAP
+until Ctrl-C.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from oos.cli.exit_codes import ExitCode
+from oos.msgs.session import add_session_arguments, config_from_args, namespace_from_args
+
+
+def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    r = subparsers.add_parser("record", help="record the namespace to MCAP (a ground recorder)")
+    r.add_argument("--out", type=Path, required=True)
+    r.add_argument(
+        "--scenario",
+        type=Path,
+        default=None,
+        help="the scenario being run: its name and arm model hash go in the metadata",
+    )
+    r.add_argument(
+        "--no-ground-token",
+        action="store_true",
+        help="do not count as a ground station (the executive then buffers)",
+    )
+    add_session_arguments(r)
+    r.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from oos.executive.recording.recorder import record
+
+    meta = {"servicer_id": args.servicer}
+    if args.scenario is not None:
+        from oos import kin_core
+        from oos.executive.domain.arm_files import arm_path
+        from oos.executive.recording.onboard import scenario_metadata
+        from oos.executive.scenario.loader import load_scenario
+
+        sc = load_scenario(args.scenario)
+        arm = kin_core.load_arm(arm_path(sc))
+        meta = scenario_metadata(args.scenario, sc.name, arm, args.servicer)
+    n = record(
+        config_from_args(args), namespace_from_args(args), args.out, meta, not args.no_ground_token
+    )
+    print(f"recorded {n} messages to {args.out}")
+    return ExitCode.OK
