@@ -17,6 +17,7 @@ iterating its channel.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import logging
 import os
@@ -24,7 +25,7 @@ import signal
 import sys
 import threading
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from types import FrameType
 
@@ -34,7 +35,7 @@ from oos import msgs
 from oos.cli.exit_codes import ExitCode
 from oos.msgs import keys
 from oos.msgs.session import add_session_arguments, config_from_args, namespace_from_args
-from oos.sim.desk import After, CommandDesk, Decision
+from oos.sim.desk import After, CommandDesk, Decision, read
 from oos.sim.faults import FaultPlan, add_fault_arguments, faults_from_args
 from oos.sim.outbox import FeedbackOutbox
 from oos.sim.truth import GroundTruth
@@ -57,13 +58,19 @@ class ArmNode:
         ns: str,
         report: Path | None = None,
         alive_name: str = ALIVE_NODE,
+        state_file: Path | None = None,
     ) -> None:
         self.truth = truth
         self.ns = ns
         self.report_path = report
+        self.state_file = state_file
         self.alive_name = alive_name
-        self.outbox = FeedbackOutbox(faults.feedback_delay, faults.duplicate_feedback)
+        self.outbox = FeedbackOutbox(
+            faults.feedback_delay, faults.duplicate_feedback, faults.reorder_feedback
+        )
         self.desk = CommandDesk(truth, faults, speed, self.outbox.send, self.write_report)
+        if state_file is not None and state_file.exists():
+            self.recall(state_file)
         self.faults = faults
         self.stopping = threading.Event()
         self._wake = threading.Event()
@@ -92,6 +99,7 @@ class ArmNode:
         with zenoh.open(conf) as session:
             cmd_q = session.declare_queryable(keys.arm_cmd(ARM, self.ns))
             state_q = session.declare_queryable(keys.arm_state(ARM, self.ns))
+            stop_q = session.declare_queryable(keys.arm_stop(ARM, self.ns))
             pub = session.declare_publisher(
                 keys.arm_feedback(ARM, self.ns), congestion_control=zenoh.CongestionControl.BLOCK
             )
@@ -99,6 +107,7 @@ class ArmNode:
             threads = [
                 threading.Thread(target=self._serve_commands, args=(cmd_q,), daemon=True),
                 threading.Thread(target=self._serve_state, args=(state_q,), daemon=True),
+                threading.Thread(target=self._serve_stops, args=(stop_q,), daemon=True),
             ]
             for t in threads:
                 t.start()
@@ -113,12 +122,28 @@ class ArmNode:
             t.join(timeout=2.0)
 
     def _serve_commands(self, q: zenoh.Queryable[zenoh.Handler[zenoh.Query]]) -> None:
-        for query in q:
+        _serve(q, self._command)
+
+    def _command(self, query: zenoh.Query) -> None:
+        decision = self.desk.decide(_payload(query))
+        if decision.delay > 0:  # an injected late reply: the others are not held up
+            threading.Thread(target=self._reply_late, args=(query, decision), daemon=True).start()
+            return
+        with query:
+            query.reply(query.key_expr, msgs.encode(decision.ack))
+        self._after(decision)
+
+    def _reply_late(self, query: zenoh.Query, decision: Decision) -> None:
+        with query:
+            time.sleep(decision.delay)
+            query.reply(query.key_expr, msgs.encode(decision.ack))
+
+    def _serve_stops(self, q: zenoh.Queryable[zenoh.Handler[zenoh.Query]]) -> None:
+        def stop(query: zenoh.Query) -> None:
             with query:
-                data = query.payload.to_bytes() if query.payload is not None else b""
-                decision = self.desk.decide(data)
-                query.reply(query.key_expr, msgs.encode(decision.ack))
-            self._after(decision)
+                query.reply(query.key_expr, msgs.encode(self.desk.stop(_payload(query))))
+
+        _serve(q, stop)
 
     def _after(self, decision: Decision) -> None:
         if decision.after is After.CRASH:
@@ -133,34 +158,87 @@ class ArmNode:
             self.desk.start(decision)
 
     def _serve_state(self, q: zenoh.Queryable[zenoh.Handler[zenoh.Query]]) -> None:
-        for query in q:
+        def state(query: zenoh.Query) -> None:
             with query:
-                ok, data = self.state_reply(query.payload.to_bytes() if query.payload else b"")
+                ok, data = self.state_reply(_payload(query))
                 if ok:
                     query.reply(query.key_expr, data)
                 else:
                     query.reply_err(data)
 
+        _serve(q, state)
+
     def state_reply(self, data: bytes) -> tuple[bool, bytes]:
         """(True, StateReply) for an empty payload or a StateRequest, else (False, Ack)."""
         rid = None
         if data.strip():
-            try:
-                rid = msgs.decode(data, msgs.StateRequest).id
-            except msgs.DecodeError as e:
-                return False, msgs.encode(msgs.Ack(id=e.id, code=e.code, message=str(e)))
+            req = read(data, msgs.StateRequest)
+            if isinstance(req, msgs.Ack):
+                return False, msgs.encode(req)
+            rid = req.id
         arm, world = self.truth.snapshot()
-        reply = msgs.StateReply(id=rid, time=time.time(), busy=self.desk.busy, arm=arm, world=world)
+        busy, now = self.desk.busy, max(0.0, self.desk.clock())
+        reply = msgs.StateReply(id=rid, time=now, busy=busy, arm=arm, world=world)
         return True, msgs.encode(reply)
 
     def write_report(self) -> None:
-        """Rewrite the `--report` file (after every executed step and at exit), atomically."""
-        if self.report_path is None:
-            return
+        """Rewrite the `--report` and `--state-file` files (after every command that ended,
+        an injected late BUSY, and at exit), each atomically."""
         with self._report_lock:
-            tmp = self.report_path.with_suffix(self.report_path.suffix + ".tmp")
-            tmp.write_text(json.dumps(self.truth.report(), indent=1) + "\n", encoding="utf-8")
-            tmp.replace(self.report_path)
+            desk = self.desk.memory()
+            if self.report_path is not None:
+                report = self.truth.report()
+                report |= {"commands": desk["commands"], "late_busy": desk["late_busy"]}
+                _write_atomically(self.report_path, json.dumps(report, indent=1) + "\n")
+            if self.state_file is not None:
+                saved = {"schema": STATE_SCHEMA, "truth": self.truth.memory(), "desk": desk}
+                _write_atomically(self.state_file, json.dumps(saved) + "\n")
+
+    def recall(self, path: Path) -> None:
+        """Start from the state an earlier run of the node saved in `path` (a restart after a
+        crash: the world and the ended commands are what they were). Raises ValueError
+        naming the file when it cannot be used."""
+        try:
+            saved = json.loads(path.read_text(encoding="utf-8"))
+            if saved.get("schema") != STATE_SCHEMA:
+                raise ValueError(f"schema: expected {STATE_SCHEMA}, got {saved.get('schema')!r}")
+            self.truth.recall(saved["truth"])
+            self.desk.recall(saved["desk"])
+        except (ValueError, KeyError, TypeError, AttributeError, msgs.DecodeError) as e:
+            raise ValueError(f"{path}: cannot resume from this state file: {e}") from e
+        log.warning("resumed from %s: %d commands accepted so far", path, self.desk.accepted)
+
+
+def _payload(query: zenoh.Query) -> bytes:
+    return query.payload.to_bytes() if query.payload is not None else b""
+
+
+def _serve(
+    q: zenoh.Queryable[zenoh.Handler[zenoh.Query]], handle: Callable[[zenoh.Query], None]
+) -> None:
+    """Hand every query of `q` to `handle`; a bug in it is logged and answered with an error
+    Ack, and the queryable keeps serving (a stub that dies on one query would look like a
+    link loss)."""
+    for query in q:
+        try:
+            handle(query)
+        except Exception as e:
+            log.exception("a query on %s failed", query.key_expr)
+            ack = msgs.Ack(
+                id=None, code=msgs.ReplyCode.EXECUTION_ERROR, message=f"arm stub error: {e!r}"
+            )
+            with contextlib.suppress(Exception), query:
+                query.reply_err(msgs.encode(ack))
+
+
+STATE_SCHEMA = "oos.sim.state/1"
+"""Schema of the `--state-file` the node saves and resumes from."""
+
+
+def _write_atomically(path: Path, text: str) -> None:
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    tmp.write_text(text, encoding="utf-8")
+    tmp.replace(path)
 
 
 def main(
@@ -171,10 +249,11 @@ def main(
     faults: FaultPlan,
     report: Path | None = None,
     alive_name: str = ALIVE_NODE,
+    state_file: Path | None = None,
 ) -> ExitCode:
     """Run the arm stub until SIGINT/SIGTERM; returns `ExitCode.OK`."""
     truth = GroundTruth.from_scenario(scenario_path, faults)
-    node = ArmNode(truth, faults, speed, ns, report, alive_name)
+    node = ArmNode(truth, faults, speed, ns, report, alive_name, state_file)
 
     def on_signal(signum: int, frame: FrameType | None) -> None:
         node.stop()
@@ -203,6 +282,13 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="FILE",
         help="write a JSON summary here (after every step and at exit)",
     )
+    p.add_argument(
+        "--state-file",
+        type=Path,
+        default=None,
+        metavar="FILE",
+        help="save the true world and the ended commands here; resume from it on start",
+    )
     p.add_argument("--alive-name", default=ALIVE_NODE, help="liveliness node name")
     p.add_argument("-v", "--verbose", action="store_true", help="log every command")
     add_fault_arguments(p)
@@ -227,4 +313,6 @@ def sim_main(argv: Sequence[str] | None = None) -> ExitCode:
     faults = faults_from_args(args)
     conf = config_from_args(args)
     ns = namespace_from_args(args)
-    return main(conf, ns, args.scenario, args.speed, faults, args.report, args.alive_name)
+    return main(
+        conf, ns, args.scenario, args.speed, faults, args.report, args.alive_name, args.state_file
+    )

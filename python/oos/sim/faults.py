@@ -32,6 +32,9 @@ _KEYS = {
     "crash_at",
     "feedback_delay",
     "duplicate_feedback",
+    "reorder_feedback",
+    "clock_skew",
+    "late_busy",
 }
 
 
@@ -57,6 +60,14 @@ class FaultPlan:
     """Seconds every feedback message is held back before it is published."""
     duplicate_feedback: bool = False
     """Publish every feedback message twice."""
+    reorder_feedback: bool = False
+    """Swap every two consecutive feedback messages (a lone one goes out after REORDER_HOLD)."""
+    clock_skew: float = 0.0
+    """Seconds the arm's clock is ahead of the true time (negative: behind): deadlines are
+    judged and feedback stamped on that clock."""
+    late_busy: dict[int, float] = field(default_factory=dict)
+    """Accepted command number N -> seconds: the command that would be accepted as #N is
+    answered BUSY that many seconds late instead, once, and does not run (nor count)."""
 
 
 def lock_key(a: Port, b: Port) -> LockKey:
@@ -85,6 +96,12 @@ def _count(v: Any, where: str) -> int:
 def _seconds(v: Any, where: str) -> float:
     if isinstance(v, bool) or not isinstance(v, int | float) or not v >= 0:
         raise FaultError(f"{where}: expected seconds >= 0, got {v!r}")
+    return float(v)
+
+
+def _skew(v: Any, where: str) -> float:
+    if isinstance(v, bool) or not isinstance(v, int | float) or v != v or abs(v) > 1e6:
+        raise FaultError(f"{where}: expected seconds (may be negative), got {v!r}")
     return float(v)
 
 
@@ -128,11 +145,22 @@ def parse_faults(doc: Any, where: str = "faults") -> FaultPlan:
     if doc.get("crash_at") is not None:
         plan.crash_at = _count(doc["crash_at"], f"{where}: crash_at")
     plan.feedback_delay = _seconds(doc.get("feedback_delay", 0.0), f"{where}: feedback_delay")
-    dup = doc.get("duplicate_feedback", False)
-    if not isinstance(dup, bool):
-        raise FaultError(f"{where}: duplicate_feedback: expected true or false, got {dup!r}")
-    plan.duplicate_feedback = dup
+    for i, e in enumerate(doc.get("late_busy") or []):
+        w = f"{where}: late_busy[{i}]"
+        if not isinstance(e, dict) or "command" not in e or "seconds" not in e:
+            raise FaultError(f"{w}: expected {{command: N, seconds: T}}, got {e!r}")
+        plan.late_busy[_count(e["command"], w)] = _seconds(e["seconds"], w)
+    plan.duplicate_feedback = _flag(doc, "duplicate_feedback", where)
+    plan.reorder_feedback = _flag(doc, "reorder_feedback", where)
+    plan.clock_skew = _skew(doc.get("clock_skew", 0.0), f"{where}: clock_skew")
     return plan
+
+
+def _flag(doc: dict[Any, Any], key: str, where: str) -> bool:
+    value = doc.get(key, False)
+    if not isinstance(value, bool):
+        raise FaultError(f"{where}: {key}: expected true or false, got {value!r}")
+    return value
 
 
 def load_faults(path: str | Path) -> FaultPlan:
@@ -187,6 +215,25 @@ def add_fault_arguments(parser: argparse.ArgumentParser) -> None:
         help="hold every feedback back D seconds",
     )
     g.add_argument("--duplicate-feedback", action="store_true", help="publish every feedback twice")
+    g.add_argument(
+        "--reorder-feedback",
+        action="store_true",
+        help="swap every two consecutive feedback messages",
+    )
+    g.add_argument(
+        "--clock-skew",
+        type=float,
+        default=None,
+        metavar="S",
+        help="the arm's clock runs S seconds ahead (negative: behind)",
+    )
+    g.add_argument(
+        "--late-busy",
+        action="append",
+        default=[],
+        metavar="N:T",
+        help="answer the command that would be accepted as #N with BUSY, T s late",
+    )
 
 
 def _flag_port(text: str, flag: str) -> Port:
@@ -220,7 +267,17 @@ def faults_from_args(args: argparse.Namespace) -> FaultPlan:
         plan.crash_at = _count(args.crash_at, "--crash-at")
     if args.feedback_delay is not None:
         plan.feedback_delay = _seconds(args.feedback_delay, "--feedback-delay")
+    for text in args.late_busy:
+        n, sep, t = text.partition(":")
+        if not sep:
+            raise FaultError(f"--late-busy: expected N:SECONDS, got {text!r}")
+        plan.late_busy[_count(_int(n, "--late-busy"), "--late-busy")] = _seconds(
+            _float(t, "--late-busy"), "--late-busy"
+        )
     plan.duplicate_feedback |= bool(args.duplicate_feedback)
+    plan.reorder_feedback |= bool(args.reorder_feedback)
+    if args.clock_skew is not None:
+        plan.clock_skew = _skew(args.clock_skew, "--clock-skew")
     return plan
 
 

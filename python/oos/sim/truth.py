@@ -27,7 +27,7 @@ from oos.executive.domain.steps import apply_step
 from oos.executive.htn.engine import Failure
 from oos.executive.scenario.loader import load_scenario
 from oos.executive.world import WORKER_TOOL, WorldState, check_invariants
-from oos.executive.world.snapshot import world_snapshot
+from oos.executive.world.snapshot import state_from_snapshot, world_snapshot
 from oos.msgs.plan import describe_step
 from oos.sim.faults import FaultPlan, lock_key
 
@@ -132,6 +132,26 @@ class GroundTruth:
                 "arm": msgspec.to_builtins(arm),
                 "world": msgspec.to_builtins(world),
             }
+
+    def memory(self) -> dict[str, Any]:
+        """What the truth must keep across a restart of the arm node (`recall` takes it)."""
+        data = self.report()
+        data["joints"] = list(self.joints)
+        return data
+
+    def recall(self, saved: dict[str, Any]) -> None:
+        """Take back `memory()`: the world, the joints, the faults shown, the audit trail.
+        Raises ValueError when the saved world names other modules than this one."""
+        snap = msgspec.convert(saved["world"], msgs.WorldSnapshot)
+        faults = msgspec.convert(saved["faults"], list[msgs.Fault])
+        with self.lock:
+            jammed = self.state.jammed
+            self.state = state_from_snapshot(self.state, snap)
+            self.state.jammed = jammed
+            self.joints = tuple(float(q) for q in saved["joints"])
+            self.known_faults = faults
+            self.executed = [str(x) for x in saved["executed"]]
+            self.violations = [str(x) for x in saved["violations"]]
 
 
 def _fault_text(fault: msgs.Fault) -> str:
