@@ -153,10 +153,16 @@ def test_cell_occupancy_bad_input_is_a_clear_error(model: kin_core.WorkspaceMode
     assert occupancy.at((4, 5, 6)) == (1, 3) and len(occupancy) == 2
     with pytest.raises(kin_core.InputError, match="payloads"):  # all or nothing
         occupancy.occupy_all([[7, 7, 7], [8, 8, 8]], [2, 3], [0, 99])
-    with pytest.raises(kin_core.InputError, match="occupy_all"):
+    expected = "occupy_all: expected integer arrays cells (N, 3), ids (N,) and payloads (N,), got "
+    with pytest.raises(kin_core.InputError) as raised:
         occupancy.occupy_all([[7, 7, 7]], [2, 3], [0, 0])
-    with pytest.raises(kin_core.InputError, match="integer"):  # not truncated
-        occupancy.occupy_all(np.array([[7.5, 7, 7]]), [2], [0])
+    assert str(raised.value) == expected + "shapes (1, 3), (2,) and (2,)"
+    with pytest.raises(kin_core.InputError) as raised:
+        occupancy.occupy_all([[7, 7]], [2], [0])
+    assert str(raised.value) == expected + "shapes (1, 2), (1,) and (1,)"
+    with pytest.raises(kin_core.InputError) as raised:  # not truncated
+        occupancy.occupy_all(np.array([[7.5, 7, 7]]), np.array([2]), np.array([0], dtype=np.int32))
+    assert str(raised.value) == expected + f"float64, {np.array([2]).dtype} and int32"
     with pytest.raises(kin_core.InputError, match=r"cells\[1\]: coordinates"):
         occupancy.occupy_all([[7, 7, 7], [2**40, 0, 0]], [2, 3], [0, 0])
     assert len(occupancy) == 2 and occupancy.at((7, 7, 7)) is None

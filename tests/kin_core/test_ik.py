@@ -68,10 +68,31 @@ def test_bad_single_input_raises(
         kin_core.IkSolver(ARM).solve(target, seed)
 
 
+@pytest.mark.parametrize(
+    ("targets", "seeds", "message"),
+    [
+        # the right ndim, a wrong shape: the shape it got, no ndim
+        (np.zeros((3, 3, 3)), np.zeros(7), "targets: expected shape (N, 4, 4), got (3, 3, 3)"),
+        (np.zeros((2, 4, 3)), np.zeros(7), "targets: expected shape (N, 4, 4), got (2, 4, 3)"),
+        # a wrong ndim: that, and the shape
+        (np.eye(4), np.zeros(7), "targets: expected shape (N, 4, 4), got ndim 2, shape (4, 4)"),
+        (
+            np.stack([np.eye(4)] * 2),
+            np.zeros((2, 7, 1)),
+            "seeds: expected shape (dof,) or (N, dof), got ndim 3, shape (2, 7, 1)",
+        ),
+    ],
+)
+def test_batch_shape_errors_name_expected_and_actual_shape(
+    targets: NDArray[np.float64], seeds: NDArray[np.float64], message: str
+) -> None:
+    with pytest.raises(kin_core.InputError) as raised:
+        kin_core.IkSolver(ARM).solve_batch(targets, seeds)
+    assert str(raised.value) == message
+
+
 def test_bad_batch_shapes_raise() -> None:
     solver = kin_core.IkSolver(ARM)
-    with pytest.raises(ValueError, match=r"\(N, 4, 4\)"):
-        solver.solve_batch(np.zeros((3, 3, 3)), np.zeros(7))
     with pytest.raises(ValueError, match="expected 1 or 2"):
         solver.solve_batch(np.stack([np.eye(4)] * 2), np.zeros((3, 7)))
     nan_pose = np.stack([np.eye(4)] * 2)

@@ -45,13 +45,18 @@ void init_grasp_confirmer(py::module_& m) {
             const auto integer = [](const py::array& a) {
               return a && (a.dtype().kind() == 'i' || a.dtype().kind() == 'u');
             };
+            const std::string expected = "occupy_all: expected integer arrays cells (N, 3), ids (N,) and payloads (N,)";
             if (!integer(cells) || !integer(ids) || !integer(payloads)) {
-              throw InputError("occupy_all: expected integer arrays cells (N, 3), ids (N,) and payloads (N,)");
+              const auto dtype = [](const py::array& a) {
+                return a ? std::string(py::str(a.dtype())) : std::string("no array");
+              };
+              throw InputError(expected + ", got " + dtype(cells) + ", " + dtype(ids) + " and " + dtype(payloads));
             }
             const auto n = static_cast<py::ssize_t>(ids.size());
             if (cells.ndim() != 2 || cells.shape(0) != n || cells.shape(1) != 3 || ids.ndim() != 1 ||
                 payloads.ndim() != 1 || payloads.size() != n) {
-              throw InputError("occupy_all: expected integer arrays cells (N, 3), ids (N,) and payloads (N,)");
+              throw InputError(expected + ", got shapes " + shape_text(cells) + ", " + shape_text(ids) + " and " +
+                               shape_text(payloads));
             }
             using Ints = py::array_t<long long, py::array::c_style | py::array::forcecast>;
             const Ints cells64 = Ints::ensure(cells), ids64 = Ints::ensure(ids), payloads64 = Ints::ensure(payloads);

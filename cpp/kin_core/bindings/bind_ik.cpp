@@ -79,10 +79,7 @@ void init_ik(py::module_& m) {
           [](LockedIkSolver& s, const py::array_t<double, py::array::c_style | py::array::forcecast>& targets,
              const py::array_t<double, py::array::c_style | py::array::forcecast>& seeds, int threads) {
             const std::vector<Eigen::Isometry3d> poses = poses_from_array(targets, "targets");
-            if (seeds.ndim() != 1 && seeds.ndim() != 2) {
-              throw InputError("seeds: expected shape (dof,) or (N, dof), got ndim " +
-                               std::to_string(seeds.ndim()));
-            }
+            if (seeds.ndim() != 1 && seeds.ndim() != 2) throw shape_error(seeds, "seeds", "(dof,) or (N, dof)", 2);
             const long rows = seeds.ndim() == 1 ? 1 : static_cast<long>(seeds.shape(0));
             const long cols = static_cast<long>(seeds.ndim() == 1 ? seeds.shape(0) : seeds.shape(1));
             RowMatrixXd seed_matrix = Eigen::Map<const RowMatrixXd>(seeds.data(), rows, cols);

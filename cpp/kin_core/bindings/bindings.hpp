@@ -6,6 +6,7 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <string>
 #include <vector>
 
 #include "kin_core/errors.hpp"
@@ -21,13 +22,29 @@ void init_collision_scene(py::module_& m);
 void init_workspace(py::module_& m);
 void init_grasp_confirmer(py::module_& m);
 
-/// Checks an (N, rows, cols) float array and returns its N matrices.
+/// The shape of `a` as Python writes it: "(4, 2)", "(3,)", "()".
+inline std::string shape_text(const py::array& a) {
+  std::string out = "(";
+  for (py::ssize_t i = 0; i < a.ndim(); ++i) {
+    if (i > 0) out += ", ";
+    out += std::to_string(a.shape(i));
+  }
+  return out + (a.ndim() == 1 ? ",)" : ")");
+}
+
+/// The error for an array of the wrong shape: "<what>: expected shape <expected>, got (4, 2)";
+/// when the number of dimensions is wrong too, it says so: "got ndim 2, shape (4, 4)".
+inline InputError shape_error(const py::array& a, const std::string& what, const std::string& expected,
+                              int expected_ndim) {
+  const std::string got =
+      a.ndim() == expected_ndim ? shape_text(a) : "ndim " + std::to_string(a.ndim()) + ", shape " + shape_text(a);
+  return InputError(what + ": expected shape " + expected + ", got " + got);
+}
+
+/// Checks an (N, 4, 4) float array and returns its N matrices, each a checked rigid transform.
 inline std::vector<Eigen::Isometry3d> poses_from_array(
     const py::array_t<double, py::array::c_style | py::array::forcecast>& a, const char* what) {
-  if (a.ndim() != 3 || a.shape(1) != 4 || a.shape(2) != 4) {
-    throw InputError(std::string(what) + ": expected an array of shape (N, 4, 4), got ndim " +
-                     std::to_string(a.ndim()));
-  }
+  if (a.ndim() != 3 || a.shape(1) != 4 || a.shape(2) != 4) throw shape_error(a, what, "(N, 4, 4)", 3);
   std::vector<Eigen::Isometry3d> out(static_cast<std::size_t>(a.shape(0)));
   auto r = a.unchecked<3>();
   for (py::ssize_t i = 0; i < a.shape(0); ++i) {
