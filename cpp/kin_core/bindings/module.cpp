@@ -5,7 +5,6 @@ PYBIND11_MODULE(_core, m) {
   namespace py = pybind11;
   m.doc() = "Kinematics core of oos: arm model (KDL), IK with limits, FCL collision scene.";
   py::register_exception<kin_core::InputError>(m, "InputError", PyExc_ValueError);
-  py::register_exception<kin_core::KinematicsError>(m, "KinematicsError", PyExc_RuntimeError);
   kin_core::bindings::init_arm_model(m);
   kin_core::bindings::init_ik(m);
   kin_core::bindings::init_collision_scene(m);

@@ -149,14 +149,6 @@ std::vector<SceneCell> GraspConfirmer::scene_near(const CellOccupancy& occupancy
   return out;
 }
 
-std::optional<Eigen::VectorXd> GraspConfirmer::confirm_near(const CellOccupancy& occupancy, int kind,
-                                                            const Eigen::Vector3i& base_cell,
-                                                            const Eigen::Vector3i& target_cell, int face,
-                                                            int exclude) {
-  const std::vector<SceneCell> cells = scene_near(occupancy, base_cell, target_cell, exclude);  // checks the cells
-  return confirm_memoised(kind, target_cell - base_cell, face, cells);
-}
-
 std::optional<Eigen::VectorXd> GraspConfirmer::confirm_memoised(int kind, const Eigen::Vector3i& d, int face,
                                                                 const std::vector<SceneCell>& cells) {
   std::vector<int> problem{kind, d.x(), d.y(), d.z(), face};

@@ -8,7 +8,6 @@ from numpy.typing import ArrayLike, NDArray
 NO_TAG: int
 
 class InputError(ValueError): ...
-class KinematicsError(RuntimeError): ...
 
 class SegmentDescription:
     name: str

@@ -1,5 +1,6 @@
-// Errors raised at the kin_core boundary. Python sees them as kin_core.InputError
-// (a ValueError) and kin_core.KinematicsError (a RuntimeError).
+// The error raised at the kin_core boundary on bad input. Python sees it as
+// kin_core.InputError, a ValueError. A solver that finds nothing says so in its result
+// (IkResult::success, an empty optional); it does not throw.
 #pragma once
 
 #include <stdexcept>
@@ -11,12 +12,6 @@ namespace kin_core {
 class InputError : public std::invalid_argument {
  public:
   using std::invalid_argument::invalid_argument;
-};
-
-/// A failure inside a solver that is not the caller's fault.
-class KinematicsError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
 };
 
 /// Throws InputError("<what>: expected <expected>, got <got>") when the sizes differ.

@@ -63,15 +63,12 @@ class GraspConfirmer {
   std::vector<SceneCell> scene_near(const CellOccupancy& occupancy, const Eigen::Vector3i& base_cell,
                                     const Eigen::Vector3i& target_cell, int exclude = -1) const;
 
-  /// `confirm` for face `face` of the module at `target_cell` from a pose of kind `kind` at
-  /// `base_cell`, in `scene_near(occupancy, base_cell, target_cell, exclude)` (`exclude`: the
-  /// carried module, at the cell it came from). Answers are kept per problem (kind, target
-  /// relative to the base, face, scene), so the same problem anywhere costs a lookup.
-  std::optional<Eigen::VectorXd> confirm_near(const CellOccupancy& occupancy, int kind,
-                                              const Eigen::Vector3i& base_cell,
-                                              const Eigen::Vector3i& target_cell, int face, int exclude = -1);
-  /// `confirm(kind, d, face, cells, kGraspedTag)`, its answer kept per problem (what
-  /// confirm_near does once it has the scene).
+  /// `confirm(kind, d, face, cells, kGraspedTag)`, its answer kept per problem (kind, d, face,
+  /// cells), so the same problem anywhere on the client costs a lookup. With the cells of
+  /// `scene_near(occupancy, base_cell, target_cell, exclude)` (`exclude`: the carried module,
+  /// at the cell it came from) and d = target_cell - base_cell, it says whether the pose of
+  /// kind `kind` at `base_cell` grasps face `face` of the module at `target_cell` in the
+  /// current scene (the binding's confirm_near: scene read with the GIL held, IK without).
   std::optional<Eigen::VectorXd> confirm_memoised(int kind, const Eigen::Vector3i& d, int face,
                                                   const std::vector<SceneCell>& cells);
 
@@ -91,8 +88,6 @@ class GraspConfirmer {
   /// partial copy of the occupancy must hold around a base cell.
   int reach_cells() const { return reach_cells_; }
 
-  const WorkspaceModel& model() const { return *model_; }
-
  private:
   void fill_scene(const std::vector<SceneCell>& cells);
 
@@ -106,8 +101,8 @@ class GraspConfirmer {
   std::array<std::vector<Eigen::Vector3i>, kPoseKinds> body_cells_;
   double near_cells_ = 0.0;  // scene_near's radius, in cells
   int reach_cells_ = 0;
-  static constexpr std::size_t kAnswersKept = 1 << 16;  // then confirm_near starts afresh
-  std::map<std::vector<int>, std::optional<Eigen::VectorXd>> answers_;  // of confirm_near
+  static constexpr std::size_t kAnswersKept = 1 << 16;  // then confirm_memoised starts afresh
+  std::map<std::vector<int>, std::optional<Eigen::VectorXd>> answers_;  // of confirm_memoised
 };
 
 }  // namespace kin_core

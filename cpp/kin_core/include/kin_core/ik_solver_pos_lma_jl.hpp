@@ -35,7 +35,7 @@ struct IkResult {
 /// One solver per thread: KDL solvers keep scratch state and are not thread-safe.
 class IkSolverPosLmaJl {
  public:
-  IkSolverPosLmaJl(std::shared_ptr<const ArmModel> arm, IkOptions options = {});
+  explicit IkSolverPosLmaJl(std::shared_ptr<const ArmModel> arm, IkOptions options = {});
 
   /// Solves for the gripper frame `target` (base frame, metres) starting at `seed`
   /// (dof() radians). Tries the seed first, then restarts from uniform in-limit seeds drawn
@@ -50,9 +50,6 @@ class IkSolverPosLmaJl {
   IkResult solve(const Eigen::Isometry3d& target, const Eigen::VectorXd& seed,
                  const std::function<bool(const Eigen::VectorXd&)>& accept,
                  const std::function<bool()>& worth_restarting = nullptr);
-
-  const ArmModel& arm() const { return *arm_; }
-  const IkOptions& options() const { return options_; }
 
  private:
   bool attempt(const KDL::Frame& target, const Eigen::VectorXd& start, Eigen::VectorXd& q,

@@ -32,8 +32,8 @@ class PoseGrid {
   long count() const;
   /// Every pose in the grid, in cell order (x fastest) then kind.
   std::vector<ServicerPose> poses() const;
+  /// The pose sets, one word per cell, x fastest (the Python binding's writable view).
   std::vector<std::uint64_t>& words() { return bits_; }
-  const std::vector<std::uint64_t>& words() const { return bits_; }
 
  private:
   long index(const Eigen::Vector3i& cell) const;
