@@ -3,10 +3,10 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <kdl/frames.hpp>
 #include <utility>
 
-#include "kin_core/kdl_eigen.hpp"
-#include "kin_core/random.hpp"
+#include "kin_core/split_mix64.hpp"
 
 namespace kin_core {
 namespace {

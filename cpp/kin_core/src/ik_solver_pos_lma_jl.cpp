@@ -6,7 +6,7 @@
 
 #include "kin_core/errors.hpp"
 #include "kin_core/kdl_eigen.hpp"
-#include "kin_core/random.hpp"
+#include "kin_core/split_mix64.hpp"
 
 namespace kin_core {
 namespace {

@@ -1,6 +1,7 @@
 #include "kin_core/workspace_model_builder.hpp"
 
 #include <array>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <exception>
@@ -91,23 +92,22 @@ int WorkspaceModelBuilder::radius() const {
   return static_cast<int>(std::ceil(arm_->reach() / parameters_.edge + 1.5));
 }
 
-float WorkspaceModelBuilder::check_directly(IkSolverPosLmaJl& solver, const ArmModel& arm, double edge,
-                                            int kind, const Eigen::Vector3i& d, int face, int rolls,
+float WorkspaceModelBuilder::check_directly(IkSolverPosLmaJl& solver, const std::shared_ptr<const ArmModel>& arm,
+                                            double edge, int kind, const Eigen::Vector3i& d, int face, int rolls,
                                             Eigen::VectorXd* joints) {
-  auto shared = std::shared_ptr<const ArmModel>(std::shared_ptr<const ArmModel>{}, &arm);
-  CollisionScene scene(shared);
+  CollisionScene scene(arm);
   scene.add_box(edge * d.cast<double>(), Eigen::Vector3d::Constant(edge), 0);
   const Eigen::Isometry3d base = base_transform(kind_pose(kind), edge);
   const Eigen::Isometry3d target = base.inverse() * face_target(d, face, edge);
-  if (target.translation().norm() > arm.reach() || scene.body_collides(base)) return -1.0f;
-  const Eigen::VectorXd seed = 0.5 * (arm.lower() + arm.upper());
+  if (target.translation().norm() > arm->reach() || scene.body_collides(base)) return -1.0f;
+  const Eigen::VectorXd seed = 0.5 * (arm->lower() + arm->upper());
   auto free = [&](const Eigen::VectorXd& q) { return scene.is_collision_free(base, q, 0); };
   for (int r = 0; r < std::max(rolls, 1); ++r) {
     const Eigen::Isometry3d rolled = target * Eigen::AngleAxisd(2 * M_PI * r / std::max(rolls, 1), Eigen::Vector3d::UnitZ());
     const IkResult result = solver.solve(rolled, seed, free);
     if (result.success) {
       if (joints) *joints = result.q;
-      return joint_limit_margin(arm, result.q);
+      return joint_limit_margin(*arm, result.q);
     }
   }
   return -1.0f;
@@ -208,7 +208,7 @@ WorkspaceModel WorkspaceModelBuilder::build(const std::function<void(long, long)
         } else if (wrap_joint(*arm_, 0, q(0)) && scene.is_collision_free(base, q, 0)) {
           q_out = joint_limit_margin(*arm_, q);
         } else {
-          q_out = check_directly(solver, *arm_, edge, class_kind(en.cls), en.d, en.face, 2, &q);
+          q_out = check_directly(solver, arm_, edge, class_kind(en.cls), en.d, en.face, 2, &q);
           ik_calls++;
         }
         if (q_out >= 0) {
@@ -245,7 +245,7 @@ std::vector<float> check_reach_batch(const std::shared_ptr<const ArmModel>& arm,
     for (long i = b; i < e; ++i) {
       const ReachQuery& q = queries[static_cast<std::size_t>(i)];
       if (q.kind < 0 || q.kind >= kPoseKinds) throw InputError("kind: expected 0..63");
-      out[static_cast<std::size_t>(i)] = WorkspaceModelBuilder::check_directly(solver, *arm, edge, q.kind, q.d, q.face, rolls);
+      out[static_cast<std::size_t>(i)] = WorkspaceModelBuilder::check_directly(solver, arm, edge, q.kind, q.d, q.face, rolls);
       done++;
     }
   }, progress, done, n);

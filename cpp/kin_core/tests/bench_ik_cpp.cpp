@@ -1,10 +1,13 @@
 // Quick C++ timing of IkSolverPosLmaJl (the Python bench/ik.py is the reference figure).
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
+#include <memory>
+#include <vector>
 
 #include "check.hpp"
 #include "kin_core/ik_solver_pos_lma_jl.hpp"
-#include "kin_core/random.hpp"
+#include "kin_core/split_mix64.hpp"
 
 int main(int argc, char** argv) {
   const int n = argc > 1 ? std::atoi(argv[1]) : 2000;

@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "kin_core/arm_model.hpp"
-#include "kin_core/random.hpp"
+#include "kin_core/split_mix64.hpp"
 
 namespace check {
 
@@ -42,7 +42,7 @@ inline int run_all() {
   return failures();
 }
 
-/// The KUKA LWR 4+ of data/arms/lwr4.yaml, in SI units.
+/// The KUKA LWR 4+ of python/oos/data/arms/lwr4.yaml, in SI units.
 inline kin_core::ArmDescription lwr4() {
   const double d = M_PI / 180.0;
   kin_core::ArmDescription a;

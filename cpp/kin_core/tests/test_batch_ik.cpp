@@ -1,7 +1,7 @@
 // solve_ik_batch equals single calls, on one thread or several.
 #include "check.hpp"
 #include "kin_core/batch_ik.hpp"
-#include "kin_core/random.hpp"
+#include "kin_core/split_mix64.hpp"
 
 using namespace kin_core;
 

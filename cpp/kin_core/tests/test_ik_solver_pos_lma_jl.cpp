@@ -1,7 +1,7 @@
 // IkSolverPosLmaJl: round trips, limits respected, unreachable targets, determinism.
 #include "check.hpp"
 #include "kin_core/ik_solver_pos_lma_jl.hpp"
-#include "kin_core/random.hpp"
+#include "kin_core/split_mix64.hpp"
 
 using namespace kin_core;
 

@@ -7,9 +7,10 @@
 // canonical frame, its solution turned back by adding the angle to joint 1 and re-checked).
 #pragma once
 
-#include <atomic>
+#include <cstdint>
 #include <functional>
 #include <memory>
+#include <vector>
 
 #include "kin_core/arm_model.hpp"
 #include "kin_core/ik_solver_pos_lma_jl.hpp"
@@ -48,8 +49,9 @@ class WorkspaceModelBuilder {
   /// directly (used by the build's fallback and by `oos workspace check` with more effort).
   /// Returns the joint-limit margin quality (>= 0) or -1 when unreachable; the configuration
   /// found goes to `joints` when given.
-  static float check_directly(IkSolverPosLmaJl& solver, const ArmModel& arm, double edge, int kind,
-                              const Eigen::Vector3i& d, int face, int rolls, Eigen::VectorXd* joints = nullptr);
+  static float check_directly(IkSolverPosLmaJl& solver, const std::shared_ptr<const ArmModel>& arm, double edge,
+                              int kind, const Eigen::Vector3i& d, int face, int rolls,
+                              Eigen::VectorXd* joints = nullptr);
 
  private:
   std::shared_ptr<const ArmModel> arm_;
