@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import time
 from typing import Any
 
@@ -34,12 +35,14 @@ def test_impossible_command_is_refused_and_truth_unchanged(start_sim: Any, helpe
     # M9 is locked to M8: unlocking M8 from M7 would leave M8 and M9 floating.
     ack = sim.command("bad", msgs.Unlock(a=("M8", "-x"), b=("M7", "+x")))
     assert ack.code == ReplyCode.INFEASIBLE and ack.id == "bad"
-    assert "float" in ack.message or "support" in ack.message or ack.message
+    # The stub replies with the rule's reason: which unlock, and that modules would float.
+    assert ack.message.startswith("unlock(['M8', '-x'], ['M7', '+x']): "), ack.message
+    assert "modules would float" in ack.message, ack.message
     after = sim.state()
     assert helpers.as_builtins(after.world) == helpers.as_builtins(before.world)
     # Picking the anchor is never legal.
     ack = sim.command("anchor", msgs.Pick(arm="worker", module="M0", face="-y"))
-    assert ack.code == ReplyCode.INFEASIBLE and "anchor" in ack.message
+    assert ack.code == ReplyCode.INFEASIBLE and ack.message.endswith(": M0 is the anchor")
 
 
 def test_duplicate_id_executes_once(start_sim: Any, feedback_log: Any, plan_steps: Any) -> None:
@@ -50,14 +53,13 @@ def test_duplicate_id_executes_once(start_sim: Any, feedback_log: Any, plan_step
     first = log.terminal("dup")
     again = sim.command("dup", plan_steps[0])
     assert again.code == ReplyCode.REPLAYED
+    assert first.status == msgs.FeedbackStatus.SUCCEEDED
     assert again.feedback is not None and again.feedback.status == first.status
     sim.wait_idle()
     time.sleep(0.2)
     assert sum(f.terminal for f in log.of("dup")) == 1
     sim.proc.terminate()
     sim.proc.wait(timeout=5)
-    import json
-
     report = json.loads(sim.report.read_text())
     assert report["executed"] == ["dup"] and report["violations"] == []
 
