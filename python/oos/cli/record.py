@@ -38,12 +38,11 @@ def run(args: argparse.Namespace) -> int:
     meta = {"servicer_id": args.servicer}
     if args.scenario is not None:
         from oos import kin_core
-        from oos.executive.domain.arm_files import arm_path
         from oos.executive.recording.onboard import scenario_metadata
         from oos.executive.scenario.loader import load_scenario
 
         sc = load_scenario(args.scenario)
-        arm = kin_core.load_arm(arm_path(sc))
+        arm = kin_core.load_arm(sc.arm)
         meta = scenario_metadata(args.scenario, sc.name, arm, args.servicer)
     n = record(
         config_from_args(args), namespace_from_args(args), args.out, meta, not args.no_ground_token

@@ -10,11 +10,9 @@ from pathlib import Path
 from oos import kin_core
 from oos.cli.exit_codes import ExitCode
 from oos.cli.progress import progress_bar
-from oos.data import ARMS
+from oos.data import DEFAULT_ARM, packaged_arm
 from oos.kin_core import workspace
 from oos.kin_core.workspace_check import check_agreement
-
-DEFAULT_ARM = ARMS / "lwr4.yaml"
 
 
 def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -22,7 +20,9 @@ def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) 
     sub = p.add_subparsers(dest="action", required=True, metavar="ACTION")
 
     def common(q: argparse.ArgumentParser) -> None:
-        q.add_argument("--arm", type=Path, default=DEFAULT_ARM, help="arm file (default: LWR 4+)")
+        q.add_argument(
+            "--arm", type=Path, default=packaged_arm(DEFAULT_ARM), help="arm file (default: LWR 4+)"
+        )
         q.add_argument("--edge", type=float, default=0.40, help="cell edge in metres")
         q.add_argument("--db", type=Path, default=None, help="cache file (default: %(default)s)")
         q.add_argument("--force", action="store_true", help="rebuild even when cached")

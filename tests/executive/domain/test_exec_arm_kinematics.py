@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -232,23 +231,6 @@ def test_the_bench_scenarios_plan_and_validate_with_the_real_kinematics(
     assert picks == (2 * move - 1 if reverse else move)
     errors = validate_plan(doc, outcome.steps, **arm_validator_kinematics(fresh, ARM))
     assert errors == []
-
-
-def test_arm_path_resolves_or_names_the_field(tmp_path: Path) -> None:
-    import yaml
-
-    from oos.executive.domain.arm_files import DEFAULT_ARM, arm_path
-    from oos.executive.scenario.loader import parse_scenario
-
-    doc = yaml.safe_load((SCENARIOS / "stack-10-move-1.yaml").read_text())
-    inside = tmp_path / "a" / "b" / "s.yaml"
-    found = arm_path(parse_scenario(doc, str(SCENARIOS / "x.yaml")))
-    assert found.resolve() == (SCENARIOS.parents[1] / doc["arm"]).resolve()
-    del doc["arm"]
-    assert arm_path(parse_scenario(doc, str(inside))) == DEFAULT_ARM
-    doc["arm"] = "nowhere/arm.yaml"
-    with pytest.raises(ValueError, match=r"s\.yaml: arm: no such file"):
-        arm_path(parse_scenario(doc, str(inside)))
 
 
 def test_pose_sets_are_the_model_s_shifted_and_existence_agrees(kin: ArmKinematics) -> None:

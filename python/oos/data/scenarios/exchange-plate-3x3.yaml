@@ -1,7 +1,7 @@
 # oos scenario exchange-plate-3x3
 name: exchange-plate-3x3
 edge: 0.4
-arm: "data/arms/lwr4.yaml"
+arm: lwr4
 modules:
   - {id: M0, cell: [0, 0, 0], orientation: [0, 0, 0]}
   - {id: M1, cell: [1, 0, 0], orientation: [0, 0, 0]}

@@ -1,7 +1,7 @@
 # oos scenario stack-10-move-3-reversed
 name: stack-10-move-3-reversed
 edge: 0.4
-arm: "data/arms/lwr4.yaml"
+arm: lwr4
 modules:
   - {id: M0, cell: [0, 0, 0], orientation: [0, 0, 0]}
   - {id: M1, cell: [1, 0, 0], orientation: [0, 0, 0]}

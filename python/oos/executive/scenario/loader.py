@@ -3,7 +3,8 @@
 Every problem raises `ScenarioError` naming the file, the entry (`modules[3] (M3)`,
 `goal[0]`, `locks[2]`) and the field; nothing is returned half-loaded. Validation order:
 shape of each entry, then cross-references (cells, anchor, locks), then the invariants of
-the start state, then the goals.
+the start state, then the goals. The arm file is found here too (`arm:`, see `_arm`), so a
+loaded scenario names a file that exists.
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ from typing import Any
 
 import yaml
 
+from oos import data
 from oos.executive.scenario.goals import Goal, goal_problems
 from oos.executive.world.geometry import FACE_NAMES, Cell, face_index, rot_from_rpy
 from oos.executive.world.invariants import check_invariants
@@ -31,12 +33,13 @@ class ScenarioError(ValueError):
 
 @dataclass
 class Scenario:
-    """A loaded scenario: the start `state`, the ordered `goals`, and file metadata."""
+    """A loaded scenario: the start `state`, the ordered `goals`, and file metadata; `arm`
+    is the arm file, resolved (`_arm`)."""
 
     name: str
     path: str
     edge: float
-    arm: str | None
+    arm: Path
     state: WorldState
     goals: tuple[Goal, ...]
 
@@ -101,7 +104,8 @@ def _keys(ctx: _Ctx, entry: str, v: Any, allowed: set[str], required: set[str]) 
 
 
 def parse_scenario(doc: Any, path: str = "<scenario>") -> Scenario:
-    """Validate an already-parsed YAML document; `path` only labels error messages."""
+    """Validate an already-parsed YAML document. `path` is the file it came from: errors
+    name it, and a relative `arm:` path is resolved against its folder."""
     ctx = _Ctx(path)
     top = _keys(ctx, "scenario", doc, _TOP_KEYS, {"name", "modules", "anchor", "servicer", "goal"})
     name = top["name"]
@@ -110,9 +114,7 @@ def parse_scenario(doc: Any, path: str = "<scenario>") -> Scenario:
     edge = top.get("edge", 0.40)
     if isinstance(edge, bool) or not isinstance(edge, int | float) or edge <= 0:
         raise ctx.fail("scenario", "edge", f"expected a positive length in metres, got {edge!r}")
-    arm = top.get("arm")
-    if arm is not None and not isinstance(arm, str):
-        raise ctx.fail("scenario", "arm", "expected a path")
+    arm = _arm(ctx, top.get("arm"))
     specs, placements = _modules(ctx, top["modules"])
     anchor = top["anchor"]
     if not isinstance(anchor, str) or anchor not in specs:
@@ -138,6 +140,32 @@ def parse_scenario(doc: Any, path: str = "<scenario>") -> Scenario:
     for i, field, msg in goal_problems(state, goals):
         raise ctx.fail(f"goal[{i}] ({goals[i].module})", field, msg)
     return Scenario(name, path, float(edge), arm, state, goals)
+
+
+def _arm(ctx: _Ctx, raw: Any) -> Path:
+    """The arm file `arm:` names: a packaged arm by name (`lwr4`: a word without `/` and not
+    ending in `.yaml`), else a path, relative to the scenario file's folder; the packaged
+    default when absent. Never looked up in the working directory, so a scenario plans the
+    same wherever it is run from."""
+    if raw is None:
+        return data.packaged_arm(data.DEFAULT_ARM)
+    choices = f"packaged arms: {', '.join(data.arm_names())}"
+    if not isinstance(raw, str) or not raw:
+        raise ctx.fail(
+            "scenario",
+            "arm",
+            f"expected a packaged arm name or an arm file, got {raw!r} ({choices})",
+        )
+    if "/" not in raw and not raw.endswith(".yaml"):
+        if raw not in data.arm_names():
+            raise ctx.fail("scenario", "arm", f"unknown arm {raw!r} ({choices}, or a file path)")
+        return data.packaged_arm(raw)
+    path = Path(raw)
+    if not path.is_absolute():
+        path = (Path(ctx.path).parent / path).resolve()
+    if not path.is_file():
+        raise ctx.fail("scenario", "arm", f"no such file {raw!r} ({path}; {choices})")
+    return path
 
 
 def _modules(ctx: _Ctx, raw: Any) -> tuple[dict[str, ModuleSpec], dict[str, tuple[Cell, int]]]:

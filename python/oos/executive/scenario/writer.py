@@ -30,7 +30,7 @@ def stack_scenario(blocks: int, move: int, reverse: bool = False) -> dict[str, A
     return {
         "name": name,
         "edge": 0.40,
-        "arm": "data/arms/lwr4.yaml",
+        "arm": "lwr4",
         "modules": [
             {"id": f"M{i}", "cell": [i, 0, 0], "orientation": [0, 0, 0]} for i in range(blocks)
         ],
@@ -56,7 +56,7 @@ def exchange_scenario() -> dict[str, Any]:
     return {
         "name": "exchange-plate-3x3",
         "edge": 0.40,
-        "arm": "data/arms/lwr4.yaml",
+        "arm": "lwr4",
         "modules": modules,
         "locks": "all",
         "anchor": "M0",
