@@ -8,7 +8,7 @@ CPP_SRC := $(shell find cpp -type f) CMakeLists.txt
 PY_PKGS := python/oos
 PY_SRC  := $(shell find $(PY_PKGS) -name '*.py' -o -name '*.pyi' | sort)
 
-.PHONY: demo test test-cpp test-py lint bench soak clean setup
+.PHONY: demo test test-cpp test-py lint format-check bench soak clean setup
 
 setup: $(STAMPS)/install
 
@@ -17,19 +17,26 @@ $(STAMPS)/system: tools/setup-system.sh
 	@bash tools/setup-system.sh
 	@touch $@
 
+# Requirements as pyproject.toml lists them (its one list): $(call requires,TABLE.KEY), one a line.
+requires = $(PY) -c 'import functools, sys, tomllib; \
+  print(*functools.reduce(dict.__getitem__, sys.argv[1].split("."), \
+  tomllib.load(open("pyproject.toml", "rb"))), sep="\n")' $(1)
+
+# The build tools: the package is built with --no-build-isolation (no download per build), so
+# the build system's requirements, and CMake and Ninja, live in .venv.
 $(STAMPS)/venv: $(STAMPS)/system pyproject.toml
 	@test -x $(PY) || python3 -m venv .venv
-	@echo "setup: installing Python packages into .venv"
+	@echo "setup: installing the build tools into .venv"
 	@$(PIP) install -q --disable-pip-version-check --upgrade pip
-	@$(PIP) install -q --disable-pip-version-check scikit-build-core pybind11 cmake ninja \
-	  numpy pyyaml msgspec "eclipse-zenoh>=1,<2" mcap foxglove-sdk matplotlib rich \
-	  pytest hypothesis mypy ruff types-PyYAML jsonschema
+	@$(call requires,build-system.requires) | $(PIP) install -q --disable-pip-version-check \
+	  -r /dev/stdin cmake ninja
 	@touch $@
 
-# The package itself (editable): rebuilt when C++ sources change or Python files come or go.
-$(STAMPS)/install: $(STAMPS)/venv $(CPP_SRC) $(STAMPS)/py-files
-	@echo "setup: building and installing oos (C++ core + Python packages)"
-	@$(PIP) install -q --disable-pip-version-check --no-build-isolation --no-deps -e .
+# The package itself (editable) with its dependencies and the dev tools (pyproject.toml's
+# `dev` extra): redone when C++ sources change, Python files come or go, or pyproject changes.
+$(STAMPS)/install: $(STAMPS)/venv $(CPP_SRC) $(STAMPS)/py-files pyproject.toml
+	@echo "setup: building and installing oos (C++ core + Python package)"
+	@$(PIP) install -q --disable-pip-version-check --no-build-isolation -e ".[dev]"
 	@touch $@
 
 # A file listing the Python modules: changes only when one is added or removed.
@@ -56,12 +63,18 @@ lint: $(STAMPS)/install
 	@.venv/bin/ruff format --check .
 	@.venv/bin/mypy
 
+# The C++ against .clang-format (clang-format from PATH; `apt-get install clang-format`).
+format-check:
+	@command -v clang-format > /dev/null || { echo "format-check: clang-format not found"; exit 2; }
+	@clang-format --dry-run --Werror $(filter %.cpp %.hpp,$(CPP_SRC))
+
 demo: $(STAMPS)/install
 	@.venv/bin/oos demo
 
 # The benchmarks also compare with a classical planner (pyperplan, bench/other_planners.py).
-$(STAMPS)/bench-deps: $(STAMPS)/venv
-	@$(PIP) install -q --disable-pip-version-check "pyperplan>=2.1"
+$(STAMPS)/bench-deps: $(STAMPS)/venv pyproject.toml
+	@$(call requires,project.optional-dependencies.bench) | \
+	  $(PIP) install -q --disable-pip-version-check -r /dev/stdin
 	@touch $@
 
 bench: $(STAMPS)/install $(STAMPS)/bench-deps
