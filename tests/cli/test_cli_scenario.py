@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -36,3 +39,21 @@ def test_out_file_and_out_directory(tmp_path: Path, capsys: pytest.CaptureFixtur
     named = tmp_path / "stack-10-move-9-reversed.yaml"
     assert capsys.readouterr().out == f"{named}\n"
     assert named.read_text() == target.read_text()
+
+
+def test_stack_then_plan_from_any_directory(tmp_path: Path, cache_env: dict[str, str]) -> None:
+    """`oos scenario stack ... > s.yaml && oos plan s.yaml` in an empty directory elsewhere:
+    the scenario names its arm by name, so nothing depends on the working directory."""
+    env = {**os.environ, **cache_env}
+    where = tmp_path / "elsewhere"
+    where.mkdir()
+    oos = [sys.executable, "-m", "oos"]
+    stack = subprocess.run([*oos, *STACK], cwd=where, env=env, capture_output=True, timeout=60)
+    assert stack.returncode == 0, stack.stderr
+    (where / "s.yaml").write_bytes(stack.stdout)
+    plan = subprocess.run(
+        [*oos, "plan", "s.yaml"], cwd=where, env=env, capture_output=True, text=True, timeout=120
+    )
+    assert plan.returncode == 0, plan.stderr
+    assert plan.stdout.startswith("plan for stack-10-move-9-reversed: ")
+    assert sorted(p.name for p in where.iterdir()) == ["s.yaml"]
