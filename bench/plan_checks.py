@@ -67,7 +67,7 @@ def to_oos_steps(enc: Encoding, sc: Scenario, plan: Sequence[str]) -> list[dict[
 
 
 def replay_oos(doc: dict[str, Any], steps: Sequence[dict[str, Any]]) -> str | None:
-    """Replays oos steps through the operators (exact section 3 rules, no reachability)
-    and checks goals and an empty arm; None if the plan is valid."""
+    """Replays oos steps through the operators (the rules of docs/domain.md, Operators, no
+    reachability) and checks goals and an empty arm; None if the plan is valid."""
     errors = replay_symbolic(doc, steps)
     return errors[0] if errors else None
