@@ -4,6 +4,6 @@ The arm node (`oos.sim.arm_node`, `oos sim`) stands in for the real arm driver o
 of msgs/README.md: it keeps the true world, re-checks every command with the executive's own
 operator rules, executes it physics-free with simulated durations, and can be told to fail,
 jam, drop the link or crash (`oos.sim.faults`). The link simulator (`oos.sim.link`,
-`oos link`) is a TCP relay that cuts the ground link outside contact windows
-(docs/domain.md#replanning).
+`oos link`) is a TCP relay that cuts or fades the link outside contact windows, with
+latency and rate per direction (docs/domain.md#replanning).
 """

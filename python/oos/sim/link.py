@@ -1,26 +1,28 @@
-"""`oos link`: the ground link simulator, a TCP relay that is cut outside contact windows.
+"""`oos link`: the link simulator, a TCP relay with contact windows, fades, latency and rate.
 
     oos link --listen 7448 --target 127.0.0.1:7447 --schedule passes.yaml
 
 The ground station connects its Zenoh session to `--listen PORT`; every accepted connection
-is relayed byte for byte to `--target` (the executive's Zenoh listen endpoint). Outside a
-contact window every relayed connection is closed and new ones are refused (accepted and
-reset at once), so both Zenoh peers see a real disconnect: their transports die, liveliness
-tokens vanish, and the ground's session reconnects by itself when the next window opens.
-This only works because oos sessions disable scouting and gossip (msgs.session): the ground
-cannot find a way around the relay.
+is relayed to `--target` (the executive's Zenoh listen endpoint), uplink (ground -> onboard)
+and downlink each with their own one-way latency and rate. The schedule (oos.sim.schedule,
+oos/sim/README.md) says when the link is up and how each edge goes: a *cut* resets every
+connection, so both peers see a real disconnect at once; a *fade* forwards nothing and
+closes nothing, so the peers notice only by lease expiry and blocked publishers, and when
+the link comes back what waited is delivered (or, with `up: reset`, the held connections are
+reset then). This only works because oos sessions disable scouting and gossip
+(msgs.session): the ground cannot find a way around the relay.
 
-Schedule (YAML, seconds from the relay's start), either form:
-
-    windows: [{start: 0, end: 5}, {start: 12, end: 1e9}]   # link up inside these
-    blackouts: [{start: 5, duration: 7}]                    # link up except inside these
-
-No schedule = always up. Window changes are printed on stdout (`link: up at 12.00 s`).
+One asyncio loop does everything: edges are timers of that loop (on time to about a
+millisecond on an idle machine; the relay prints how late each one fired), connections to
+the target are made without blocking it, and each direction of each connection is a queue
+of (due time, bytes) drained at its rate. Reading stops while a queue is full (or the link
+fades), so a slow link pushes back on the sender as TCP would.
 """
 
 from __future__ import annotations
 
 import argparse
+import asyncio
 import contextlib
 import signal
 import socket
@@ -28,94 +30,237 @@ import struct
 import sys
 import threading
 import time
+from collections import deque
 from collections.abc import Sequence
-from dataclasses import dataclass
-from pathlib import Path
+from dataclasses import replace
 from types import FrameType
 from typing import Any
 
 from oos.cli.exit_codes import ExitCode
-from oos.executive.scenario.loader import read_yaml
+from oos.sim.schedule import (
+    Direction,
+    Edge,
+    Link,
+    Schedule,
+    ScheduleError,
+    load_schedule,
+    parse_schedule,
+)
 
-POLL = 0.02
-"""Seconds between schedule checks: how late a window edge can cut or restore the link."""
+__all__ = [
+    "Direction",
+    "Relay",
+    "Schedule",
+    "ScheduleError",
+    "build_parser",
+    "link_main",
+    "load_schedule",
+    "parse_schedule",
+]
 
-
-class ScheduleError(ValueError):
-    """A schedule file that cannot be used; the message names the entry."""
-
-
-@dataclass(frozen=True)
-class Schedule:
-    """Contact windows as [start, end) intervals in seconds from the start, sorted."""
-
-    windows: tuple[tuple[float, float], ...] = ((0.0, float("inf")),)
-
-    def up(self, t: float) -> bool:
-        """Whether the link is up `t` s after the start."""
-        return any(s <= t < e for s, e in self.windows)
-
-
-def _num(v: Any, where: str) -> float:
-    if isinstance(v, bool) or not isinstance(v, int | float) or v != v:
-        raise ScheduleError(f"{where}: expected seconds, got {v!r}")
-    return float(v)
-
-
-def parse_schedule(doc: Any, where: str = "schedule") -> Schedule:
-    """A schedule from a parsed YAML document (see the module doc); None = always up."""
-    if doc is None:
-        return Schedule()
-    if (
-        not isinstance(doc, dict)
-        or len(doc) != 1
-        or next(iter(doc)) not in ("windows", "blackouts")
-    ):
-        raise ScheduleError(f"{where}: expected a mapping with one key, windows or blackouts")
-    kind, entries = next(iter(doc.items()))
-    if not isinstance(entries, list):
-        raise ScheduleError(f"{where}: {kind}: expected a list")
-    spans = []
-    for i, e in enumerate(entries):
-        w = f"{where}: {kind}[{i}]"
-        if not isinstance(e, dict) or "start" not in e:
-            raise ScheduleError(f"{w}: expected {{start: S, end: E}} or {{start: S, duration: D}}")
-        start = _num(e["start"], f"{w}: start")
-        end = start + _num(e["duration"], f"{w}: duration") if "duration" in e else None
-        if "end" in e:
-            end = _num(e["end"], f"{w}: end")
-        if end is None or end < start:
-            raise ScheduleError(f"{w}: needs an end (or duration) not before its start")
-        spans.append((start, end))
-    spans.sort()
-    if kind == "windows":
-        return Schedule(tuple(spans))
-    up: list[tuple[float, float]] = []
-    t = 0.0
-    for s, e in spans:
-        if s > t:
-            up.append((t, s))
-        t = max(t, e)
-    up.append((t, float("inf")))
-    return Schedule(tuple(up))
+CONNECT_TIMEOUT = 2.0
+"""Seconds a connection to the target may take before the ground side is reset."""
+SLICE = 0.01
+"""Seconds of traffic a rate-limited direction sends in one write."""
+QUEUE_MIN = 256 * 1024
+"""Bytes a direction holds before it stops reading (more with a long latency x rate)."""
 
 
-def load_schedule(path: str | Path) -> Schedule:
-    """Read a schedule YAML file."""
-    return parse_schedule(read_yaml(path, ScheduleError), str(path))
+class _End(asyncio.Protocol):
+    """One socket of a relayed connection (the ground's or the target's)."""
+
+    def __init__(self, conn: _Conn, side: str) -> None:
+        self.conn = conn
+        self.side = side
+        self.transport: asyncio.Transport | None = None
+        self.paused = False
+
+    def connection_made(self, transport: asyncio.BaseTransport) -> None:
+        assert isinstance(transport, asyncio.Transport)
+        self.transport = transport
+        sock = transport.get_extra_info("socket")
+        if sock is not None:
+            with contextlib.suppress(OSError):
+                sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+        self.conn.made(self)
+
+    def data_received(self, data: bytes) -> None:
+        self.conn.pipe_from(self).push(data)
+
+    def eof_received(self) -> bool:
+        self.conn.closed_by(self)
+        return False
+
+    def connection_lost(self, exc: Exception | None) -> None:
+        self.transport = None
+        self.conn.closed_by(self)
+
+    def pause_writing(self) -> None:
+        self.conn.pipe_to(self).blocked = True
+
+    def resume_writing(self) -> None:
+        pipe = self.conn.pipe_to(self)
+        pipe.blocked = False
+        pipe.kick()
+
+    def reading(self, on: bool) -> None:
+        """Read from this socket or not (a full queue, a fade)."""
+        if self.transport is None or self.transport.is_closing() or self.paused == (not on):
+            return
+        self.paused = not on
+        if on:
+            self.transport.resume_reading()
+        else:
+            self.transport.pause_reading()
+
+    def reset(self) -> None:
+        """Close with RST (linger 0), so the peer learns at once that the link is gone."""
+        t, self.transport = self.transport, None
+        if t is None:
+            return
+        sock = t.get_extra_info("socket")
+        if sock is not None:
+            with contextlib.suppress(OSError):
+                sock.setsockopt(socket.SOL_SOCKET, socket.SO_LINGER, struct.pack("ii", 1, 0))
+        t.abort()
 
 
-def _reset(sock: socket.socket) -> None:
-    """Close with RST (linger 0), so the peer learns at once that the link is gone."""
-    with contextlib.suppress(OSError):
-        sock.setsockopt(socket.SOL_SOCKET, socket.SO_LINGER, struct.pack("ii", 1, 0))
-    with contextlib.suppress(OSError):
-        sock.shutdown(socket.SHUT_RDWR)
-    sock.close()
+class _Pipe:
+    """One direction of one connection: bytes wait `latency` s, then leave at `rate`."""
+
+    def __init__(self, relay: Relay, shape: Direction, src: _End, dst: _End) -> None:
+        self.relay = relay
+        self.shape = shape
+        self.src, self.dst = src, dst
+        self.queue: deque[tuple[float, bytes]] = deque()
+        self.queued = 0
+        self.limit = QUEUE_MIN + int(2 * (shape.rate or 0) * shape.latency)
+        self.free_at = 0.0
+        self.blocked = False
+        self.closing = False
+        self._timer: asyncio.TimerHandle | None = None
+
+    def push(self, data: bytes) -> None:
+        self.queue.append((self.relay.loop.time() + self.shape.latency, data))
+        self.queued += len(data)
+        if self.queued > self.limit:
+            self.src.reading(False)
+        self.kick()
+
+    def kick(self) -> None:
+        """Send what is due, or set a timer for when it will be."""
+        if self._timer is not None:
+            self._timer.cancel()
+            self._timer = None
+        if not self.relay.forwarding or self.blocked or self.dst.transport is None:
+            return
+        loop = self.relay.loop
+        while self.queue:
+            due, data = self.queue[0]
+            at = max(due, self.free_at)
+            if at > loop.time():
+                self._timer = loop.call_at(at, self.kick)
+                return
+            rate = self.shape.rate
+            if rate is not None:
+                n = max(256, int(rate * SLICE))
+                if len(data) > n:
+                    self.queue[0] = (due, data[n:])
+                    data = data[:n]
+                else:
+                    self.queue.popleft()
+                self.free_at = max(loop.time(), self.free_at) + len(data) / rate
+            else:
+                self.queue.popleft()
+            self.queued -= len(data)
+            self.dst.transport.write(data)
+            if self.blocked:
+                break
+        if self.queued <= self.limit // 2 and self.relay.forwarding:
+            self.src.reading(True)
+        if not self.queue and self.closing and self.dst.transport is not None:
+            self.dst.transport.close()  # the peer closed: after what it sent, close this side
+
+    def stop(self) -> None:
+        """Hold everything (a fade): no timer, nothing sent."""
+        if self._timer is not None:
+            self._timer.cancel()
+            self._timer = None
+
+
+class _Conn:
+    """One relayed connection: the ground's socket, the target's, and a pipe each way."""
+
+    def __init__(self, relay: Relay) -> None:
+        self.relay = relay
+        self.ground = _End(self, "ground")
+        self.onboard = _End(self, "onboard")
+        self.up = _Pipe(relay, relay.schedule.uplink, self.ground, self.onboard)
+        self.down = _Pipe(relay, relay.schedule.downlink, self.onboard, self.ground)
+        self.connecting: asyncio.Task[Any] | None = None
+        self.opened = False
+        """A connection to the target was made (it is never made twice)."""
+        self.dead = False
+
+    def pipe_from(self, end: _End) -> _Pipe:
+        return self.up if end is self.ground else self.down
+
+    def pipe_to(self, end: _End) -> _Pipe:
+        return self.down if end is self.ground else self.up
+
+    def made(self, end: _End) -> None:
+        if end is self.ground:
+            self.relay.accepted(self)
+        else:
+            end.reading(self.relay.forwarding)
+            self.up.kick()
+
+    def closed_by(self, end: _End) -> None:
+        """A peer closed its side: deliver what it sent, then close the other side."""
+        if self.dead:
+            return
+        other = self.onboard if end is self.ground else self.ground
+        if end.transport is None and other.transport is None:
+            self.forget()
+            return
+        toward = self.pipe_from(end)
+        toward.closing = True
+        self.pipe_to(end).queue.clear()
+        if other.transport is None and self.connecting is not None:
+            self.reset()  # the target was never reached: nothing to deliver to
+            return
+        toward.kick()
+
+    def reading(self, on: bool) -> None:
+        for end in (self.ground, self.onboard):
+            end.reading(on and self.pipe_from(end).queued <= self.pipe_from(end).limit)
+
+    def resume(self) -> None:
+        self.reading(True)
+        self.up.kick()
+        self.down.kick()
+
+    def hold(self) -> None:
+        self.reading(False)
+        self.up.stop()
+        self.down.stop()
+
+    def reset(self) -> None:
+        if self.connecting is not None:
+            self.connecting.cancel()
+        self.up.stop()
+        self.down.stop()
+        self.ground.reset()
+        self.onboard.reset()
+        self.forget()
+
+    def forget(self) -> None:
+        self.dead = True
+        self.relay.conns.discard(self)
 
 
 class Relay:
-    """Accepts on `listen`, relays to `target`, cuts everything outside the schedule."""
+    """Accepts on `listen`, relays to `target`, and follows the schedule's edges on time."""
 
     def __init__(
         self, listen: tuple[str, int], target: tuple[str, int], schedule: Schedule, out: Any = None
@@ -124,80 +269,117 @@ class Relay:
         self.schedule = schedule
         self.out = out or sys.stdout
         self.server = socket.create_server(listen, reuse_port=False)
-        self.server.settimeout(POLL)
         self.port: int = self.server.getsockname()[1]
         self.stopping = threading.Event()
-        self._pairs: list[tuple[socket.socket, socket.socket]] = []
-        self._lock = threading.Lock()
         self.t0 = time.monotonic()
+        self.link = schedule.link_at(0.0)
+        self.conns: set[_Conn] = set()
+        self.loop: asyncio.AbstractEventLoop
+        self.edges_fired: list[tuple[Edge, float, float]] = []
+        """Every edge carried out: the edge, how late (s) its timer fired, and the
+        `time.monotonic()` when it was carried out."""
 
-    def say(self, text: str) -> None:
+    @property
+    def forwarding(self) -> bool:
+        return self.link is Link.UP
+
+    def say(self, text: str, detail: str = "") -> None:
         """One line of the relay's log on stdout."""
-        print(f"link: {text} at {time.monotonic() - self.t0:.2f} s", file=self.out, flush=True)
+        t = time.monotonic() - self.t0
+        print(f"link: {text} at {t:.2f} s{detail}", file=self.out, flush=True)
 
     def run(self) -> None:
         """Relay until `stopping` is set."""
-        was_up: bool | None = None
+        asyncio.run(self._main())
+
+    async def _main(self) -> None:
+        self.loop = asyncio.get_running_loop()
+        base = self.loop.time() - (time.monotonic() - self.t0)  # the schedule's 0 on loop time
+        print(f"link: schedule clock starts at monotonic {self.t0:.6f}", file=self.out, flush=True)
+        server = await self.loop.create_server(lambda: _Conn(self).ground, sock=self.server)
+        first, *rest = self.schedule.edges
+        self._edge(first, 0.0)
+        for e in rest:
+            if e.at < 1e8:  # a window "until 1e9" has no edge worth a timer
+                self.loop.call_at(base + e.at, self._fire, e, base + e.at)
         try:
             while not self.stopping.is_set():
-                up = self.schedule.up(time.monotonic() - self.t0)
-                if up != was_up:
-                    self.say("up" if up else "down")
-                    if not up:
-                        self.cut()
-                    was_up = up
-                self._accept(up)
+                await asyncio.sleep(0.05)
         finally:
-            self.cut()
+            server.close()
+            for c in list(self.conns):
+                c.reset()
             self.server.close()
 
-    def _accept(self, up: bool) -> None:
-        try:
-            conn, _ = self.server.accept()
-        except TimeoutError:
-            return
-        if not up:
-            _reset(conn)
-            return
-        try:
-            upstream = socket.create_connection(self.target, timeout=2.0)
-        except OSError as e:
-            self.say(f"target {self.target[0]}:{self.target[1]} unreachable ({e})")
-            _reset(conn)
-            return
-        conn.settimeout(None)
-        upstream.settimeout(None)
-        for s in (conn, upstream):
-            s.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
-        with self._lock:
-            self._pairs.append((conn, upstream))
-        for src, dst in ((conn, upstream), (upstream, conn)):
-            threading.Thread(target=self._pump, args=(src, dst), daemon=True).start()
+    def _fire(self, edge: Edge, when: float) -> None:
+        self._edge(edge, self.loop.time() - when)
 
-    def _pump(self, src: socket.socket, dst: socket.socket) -> None:
-        """Copy one direction until either side closes; then close both."""
-        try:
-            while data := src.recv(65536):
-                dst.sendall(data)
-        except OSError:
-            pass
-        self._drop(src, dst)
+    def _edge(self, edge: Edge, late: float) -> None:
+        """Carry out one edge of the schedule."""
+        self.edges_fired.append((edge, late, time.monotonic()))
+        self.link = edge.link
+        note = f" ({late * 1000:.1f} ms late)"
+        if edge.link is Link.UP:
+            held = [c for c in self.conns if not c.dead]
+            if edge.reset and held:
+                for c in held:
+                    c.reset()
+                note = f", {len(held)} held connection(s) reset{note}"
+            self.say("up", note)
+            for c in list(self.conns):
+                if c.connecting is None and not c.opened:
+                    self._connect(c)  # accepted during the fade
+                else:
+                    c.resume()
+        elif edge.link is Link.FADE:
+            self.say("down (fade)", note)
+            for c in list(self.conns):
+                c.hold()
+        else:
+            self.say("down", note)
+            self.cut()
 
-    def _drop(self, a: socket.socket, b: socket.socket) -> None:
-        with self._lock:
-            self._pairs = [p for p in self._pairs if a not in p and b not in p]
-        _reset(a)
-        _reset(b)
+    def accepted(self, conn: _Conn) -> None:
+        """A new ground connection: relay it, hold it (fade) or reset it (cut)."""
+        if self.link is Link.CUT:
+            conn.ground.reset()
+            return
+        self.conns.add(conn)
+        if self.link is Link.FADE:
+            conn.ground.reading(False)
+            return
+        self._connect(conn)
+
+    def _connect(self, conn: _Conn) -> None:
+        conn.ground.reading(False)  # until the target is there
+        conn.connecting = self.loop.create_task(self._open(conn))
+
+    async def _open(self, conn: _Conn) -> None:
+        host, port = self.target
+        try:
+            await asyncio.wait_for(
+                self.loop.create_connection(lambda: conn.onboard, host, port), CONNECT_TIMEOUT
+            )
+        except (OSError, TimeoutError) as e:
+            self.say(f"target {host}:{port} unreachable ({str(e) or 'timeout'})")
+            conn.reset()
+            return
+        finally:
+            conn.connecting = None
+        conn.opened = True
+        if conn.dead:
+            conn.onboard.reset()
+            return
+        conn.reading(self.forwarding)
+        conn.up.kick()
 
     def cut(self) -> None:
-        """Close every relayed connection now."""
-        with self._lock:
-            pairs, self._pairs = self._pairs, []
-        for a, b in pairs:
-            _reset(a)
-            _reset(b)
-        if pairs:
-            self.say(f"cut {len(pairs)} connection(s)")
+        """Reset every relayed connection now."""
+        conns = list(self.conns)
+        for c in conns:
+            c.reset()
+        if conns:
+            self.say(f"cut {len(conns)} connection(s)")
 
 
 def _host_port(text: str, flag: str) -> tuple[str, int]:
@@ -229,9 +411,46 @@ def build_parser() -> argparse.ArgumentParser:
         "--schedule",
         default=None,
         metavar="FILE.yaml",
-        help="contact windows or blackouts (default: always up)",
+        help="contact windows or blackouts, cut or fade edges (default: always up)",
+    )
+    p.add_argument(
+        "--latency",
+        default=None,
+        metavar="S[,S]",
+        help="one-way latency in seconds, uplink[,downlink] (overrides the schedule's)",
+    )
+    p.add_argument(
+        "--rate",
+        default=None,
+        metavar="B[,B]",
+        help="bytes/s, uplink[,downlink] (overrides the schedule's; default unlimited)",
     )
     return p
+
+
+def _pair(text: str, flag: str, positive: bool) -> tuple[float, float]:
+    parts = text.split(",")
+    try:
+        values = [float(x) for x in parts]
+    except ValueError:
+        values = []
+    ok = len(values) in (1, 2) and all(v == v and (v > 0 if positive else v >= 0) for v in values)
+    if not ok:
+        want = "positive numbers" if positive else "seconds >= 0"
+        raise ValueError(f"{flag}: expected one or two {want} (uplink,downlink), got {text!r}")
+    return values[0], values[-1]
+
+
+def shaped(schedule: Schedule, latency: str | None, rate: str | None) -> Schedule:
+    """`schedule` with the `--latency` and `--rate` flags applied (each "up[,down]")."""
+    up, down = schedule.uplink, schedule.downlink
+    if latency is not None:
+        lu, ld = _pair(latency, "--latency", positive=False)
+        up, down = replace(up, latency=lu), replace(down, latency=ld)
+    if rate is not None:
+        ru, rd = _pair(rate, "--rate", positive=True)
+        up, down = replace(up, rate=ru), replace(down, rate=rd)
+    return replace(schedule, uplink=up, downlink=down)
 
 
 def link_main(argv: Sequence[str] | None = None) -> ExitCode:
@@ -242,6 +461,7 @@ def link_main(argv: Sequence[str] | None = None) -> ExitCode:
     `ExitCode.BAD_INPUT`."""
     args = build_parser().parse_args(argv)
     schedule = load_schedule(args.schedule) if args.schedule else Schedule()
+    schedule = shaped(schedule, args.latency, args.rate)
     listen, target = _host_port(args.listen, "--listen"), _host_port(args.target, "--target")
     relay = Relay(listen, target, schedule)
 
