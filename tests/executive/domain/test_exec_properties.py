@@ -1,24 +1,25 @@
 """Property tests: random connected clients (up to 40 modules, random payloads), goals made
 by random legal moves from the start (so a plan exists); every plan must validate.
-Infeasible goals by construction must give "no plan" with a specific reason."""
+Infeasible goals by construction must give "no plan" with a specific reason. The clients
+and goals come from the generator bench/random_tasks.py uses too (`random_clients`)."""
 
 from __future__ import annotations
 
 import os
-from typing import Any
+from collections.abc import Sequence
+from typing import Any, TypeVar
 
-import numpy as np
 from exec_helpers import assert_valid_plan, plan_doc
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from plan_validator import FACES, TOOL, Replay, add
+from plan_validator import Replay, add
+from random_clients import ClientSpec, Move, add_goals, grow_client
 
 from oos.executive.domain import plan_goals
 from oos.executive.htn import Limits
 from oos.executive.scenario import Goal, parse_scenario
 
-ROTS = [[0, 0, 0], [0, 0, 90], [0, 90, 0], [90, 0, 0], [0, 0, 180], [90, 90, 0]]
-DIRS = list(FACES.values())
+T = TypeVar("T")
 SETTINGS = settings(
     # Derandomized so the suite is deterministic; raise OOS_HYPOTHESIS_EXAMPLES and unset
     # OOS_HYPOTHESIS_DERANDOMIZE to explore.
@@ -29,125 +30,39 @@ SETTINGS = settings(
 )
 
 
-def _rpy_of_matrix(r: np.ndarray) -> list[int]:
-    from plan_validator import rotation
+class DrawChooser:
+    """The shared generator's `Chooser` over hypothesis draws (so failures shrink)."""
 
-    for y in (0, 90, 180, 270):
-        for p in (0, 90, 180, 270):
-            for ro in (0, 90, 180, 270):
-                if np.array_equal(rotation([ro, p, y]), r):
-                    return [ro, p, y]
-    raise AssertionError("not a grid rotation")
+    def __init__(self, draw: st.DrawFn) -> None:
+        self.draw = draw
+
+    def integer(self, lo: int, hi: int) -> int:
+        return self.draw(st.integers(lo, hi))
+
+    def choice(self, options: Sequence[T]) -> T:
+        return self.draw(st.sampled_from(options))
+
+    def permutation(self, items: Sequence[T]) -> list[T]:
+        return self.draw(st.permutations(items))
 
 
 @st.composite
 def clients(draw: st.DrawFn, max_modules: int = 40) -> dict[str, Any]:
+    """A random connected client of 3..max_modules modules (unbounded layers, a payload
+    face on a quarter of them), no goals."""
     n = draw(st.integers(3, max_modules))
-    cells = [(0, 0, 0)]
-    taken = {(0, 0, 0)}
-    for _ in range(1, n):
-        frontier = sorted({add(c, d) for c in cells for d in DIRS} - taken)
-        c = draw(st.sampled_from(frontier))
-        cells.append(c)
-        taken.add(c)
-    modules: list[dict[str, Any]] = []
-    for i, c in enumerate(cells):
-        m: dict[str, Any] = {
-            "id": f"M{i}",
-            "cell": list(c),
-            "orientation": draw(st.sampled_from(ROTS)),
-        }
-        modules.append(m)
-    doc: dict[str, Any] = {
-        "name": "random",
-        "modules": modules,
-        "locks": "all",
-        "anchor": "M0",
-        "servicer": {"cell": [0, 0, 30], "offset": [0, 0, 0], "orientation": 0},
-        "goal": [],
-    }
-    w = Replay(doc)
-    for m in modules:
-        if draw(st.integers(0, 3)) == 0:
-            free = [f for f in FACES if add(w.at[m["id"]], w.world(m["id"], f)) not in w.cells]
-            if free:
-                m["payload"] = {draw(st.sampled_from(free)): "camera"}
-    return doc
+    return grow_client(DrawChooser(draw), ClientSpec(n, layers=None, payload_one_in=4))
 
 
-def _legal_moves(w: Replay) -> list[tuple[str, tuple[int, int, int], str]]:
-    """(module, target cell, grasp face) for every legal single move, same orientation."""
-    out = []
-    for m in sorted(w.at):
-        if m == w.anchor or w.empty_around(w.at[m], None) < 3:
-            continue
-        faces = [
-            f for f in FACES if w.interface(m, f) and add(w.at[m], w.world(m, f)) not in w.cells
-        ]
-        if not faces:
-            continue
-        saved = set(w.locks)
-        w.locks = {lk for lk in w.locks if not any(p[0] == m for p in lk)}
-        w.locks.add(frozenset({TOOL, (m, faces[0])}))
-        ok = not w.floating()
-        w.locks = saved
-        if not ok:
-            continue
-        src = w.at[m]
-        del w.cells[src]
-        targets = sorted({add(w.at[o], d) for o in w.cells.values() for d in DIRS} - set(w.cells))
-        for t in targets:
-            if t == src or w.empty_around(t, None) < 3:
-                continue
-            w.cells[t] = m
-            w.at[m] = t
-            good = not _payload_problem(w) and any(w.touching(m, f) for f in FACES)
-            grasp = [f for f in faces if add(t, w.world(m, f)) not in w.cells]
-            del w.cells[t]
-            w.at[m] = src
-            if good and grasp:
-                out.append((m, t, grasp[0]))
-        w.cells[src] = m
-    return out
-
-
-def _payload_problem(w: Replay) -> bool:
-    return any(add(w.at[m], w.world(m, f)) in w.cells for m in w.at for f in w.payload[m])
-
-
-def _apply_move(w: Replay, m: str, t: tuple[int, int, int]) -> None:
-    w.locks = {lk for lk in w.locks if not any(p[0] == m for p in lk)}
-    del w.cells[w.at[m]]
-    w.at[m] = t
-    w.cells[t] = m
-    for f in FACES:
-        other = w.touching(m, f)
-        if other is not None and not any(other in lk for lk in w.locks):
-            w.locks.add(frozenset({(m, f), other}))
-
-
-LAST_WALK: list[tuple[str, tuple[int, int, int]]] = []
+LAST_WALK: list[Move] = []
 """The random moves behind the last generated goal (to debug a planner failure)."""
 
 
 @st.composite
 def solvable(draw: st.DrawFn) -> dict[str, Any]:
+    """A client with goals from 1..6 random legal moves (so a plan exists)."""
     doc = draw(clients())
-    w = Replay(doc)
-    start = dict(w.at)
-    LAST_WALK.clear()
-    for _ in range(draw(st.integers(1, 6))):
-        moves = _legal_moves(w)
-        if not moves:
-            break
-        m, t, _ = draw(st.sampled_from(moves))
-        _apply_move(w, m, t)
-        LAST_WALK.append((m, t))
-    moved = sorted(m for m in w.at if w.at[m] != start[m])
-    order = draw(st.permutations(moved))
-    doc["goal"] = [
-        {"module": m, "cell": list(w.at[m]), "orientation": _rpy_of_matrix(w.rot[m])} for m in order
-    ]
+    LAST_WALK[:] = add_goals(DrawChooser(draw), doc, draw(st.integers(1, 6)))
     return doc
 
 
