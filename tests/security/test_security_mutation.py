@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
 import pytest
 from hypothesis import given, settings
@@ -20,7 +21,7 @@ from oos.security import SecurityAssociationDB, Signer, new_key_file
 
 NS = "oos/servicer1"
 
-COMMANDS = [
+COMMANDS: list[dict[str, Any]] = [
     {"schema": "oos.tc/2", "kind": "pause", "id": "c-1", "sender": None},
     {"schema": "oos.tc/2", "kind": "abort", "id": "c-2", "sender": "Zoë 地上局 🛰"},
     {

@@ -115,3 +115,14 @@ def test_the_default_signer_state_sits_next_to_the_key(key_dir: Path) -> None:
     with Signer.from_key_file(key_dir / "operator.key.json") as s:
         assert s.state_path == key_dir / "operator.key.json.seq.sqlite"
         assert s.state_path.exists()
+
+
+def test_a_signer_reserving_blocks_skips_the_unused_rest_after_a_restart(
+    key_dir: Path, tmp_path: Path, command: Cmd
+) -> None:
+    state, key = tmp_path / "onboard.sqlite", key_dir / "onboard.key.json"
+    with Signer.from_key_file(key, state, clock=None, reserve=10) as s:
+        assert [s.next_seq() for _ in range(12)] == list(range(1, 13))
+        assert s.last_seq == 20  # two blocks reserved on disk
+    with Signer.from_key_file(key, state, clock=None, reserve=10) as again:
+        assert again.next_seq() == 21

@@ -22,7 +22,8 @@ def test_the_window_accepts_exactly_what_a_perfect_memory_would_within_its_reach
         expected = seq not in seen and (seq > highest or highest - seq < SIZE)
         assert win.check(seq).fresh == expected
         if expected:
-            win, _ = win.accepted(seq), seen.add(seq)
+            win = win.accepted(seq)
+            seen.add(seq)
         assert win.highest == max(seen, default=0)
 
 

@@ -73,17 +73,29 @@ def default_state_path(key_file: Path) -> Path:
 
 
 class Signer:
-    """Signs commands with one SA, persisting each sequence number before it is used."""
+    """Signs commands with one SA, persisting each sequence number before it is used.
+
+    `reserve` > 1 reserves numbers in blocks (one commit per block): for a sender that
+    signs often, such as the executive on the arm link. Two processes sharing one state
+    file still never share a number, but with blocks their numbers interleave far apart
+    and the receiver may refuse the older ones as below its window: one process per key.
+    """
 
     def __init__(
         self,
         sa: SecurityAssociation,
         state_path: Path,
         clock: Callable[[], float] | None = time.time,
+        reserve: int = 1,
     ) -> None:
+        if reserve < 1:
+            raise ValueError(f"reserve must be at least 1, got {reserve}")
         self.sa = sa
         self.state_path = Path(state_path)
         self._clock = clock
+        self._reserve = reserve
+        self._next = 1  # next number of the block reserved on disk, up to self._end
+        self._end = 0
         self._conn = open_state_db(self.state_path, _SCHEMA)
         self._lock = threading.Lock()
 
@@ -93,9 +105,11 @@ class Signer:
         key_file: Path,
         state_path: Path | None = None,
         clock: Callable[[], float] | None = time.time,
+        reserve: int = 1,
     ) -> Signer:
         """A signer for the SA in `key_file` (state next to it unless `state_path`)."""
-        return cls(load_key_file(key_file), state_path or default_state_path(key_file), clock)
+        state = state_path or default_state_path(key_file)
+        return cls(load_key_file(key_file), state, clock, reserve)
 
     def close(self) -> None:
         """Close the state database."""
@@ -114,23 +128,34 @@ class Signer:
 
     @property
     def last_seq(self) -> int:
-        """The last sequence number reserved (0 if none)."""
+        """The last number reserved on disk (0 if none); with `reserve` > 1 the numbers of
+        the current block after the last one signed are reserved but not yet used."""
         with self._lock:
             return self._last()
 
     def next_seq(self) -> int:
-        """Reserve the next sequence number; it is on disk when this returns."""
-        floor = int(self._clock() * 1_000_000) if self._clock is not None else 0
-        with self._lock, transaction(self._conn):
-            last = self._last()
-            if last >= SEQ_MAX:
-                raise SequenceExhausted(
-                    f"SPI {self.sa.spi} has used its last sequence number (2^64-1): "
-                    f"make a new key (oos keys new) and retire this one"
-                )
-            seq = min(max(last + 1, floor), SEQ_MAX)
-            self._store(seq)
-        return seq
+        """A number never handed out before; it is reserved on disk when this returns.
+
+        Reserves `reserve` numbers per commit: a block costs one fsync, and after a
+        restart the unused rest of a block is skipped (the receiver accepts the jump).
+        """
+        with self._lock:
+            if self._next <= self._end:
+                self._next += 1
+                return self._next - 1
+            floor = int(self._clock() * 1_000_000) if self._clock is not None else 0
+            with transaction(self._conn):
+                last = self._last()
+                if last >= SEQ_MAX:
+                    raise SequenceExhausted(
+                        f"SPI {self.sa.spi} has used its last sequence number (2^64-1): "
+                        f"make a new key (oos keys new) and retire this one"
+                    )
+                start = min(max(last + 1, floor), SEQ_MAX)
+                end = min(start + self._reserve - 1, SEQ_MAX)
+                self._store(end)
+            self._next, self._end = start + 1, end
+            return start
 
     def advance_to(self, last: int) -> None:
         """Make `last` the last number used, if it is ahead (never moves back).
@@ -143,6 +168,7 @@ class Signer:
         with self._lock, transaction(self._conn):
             if last > self._last():
                 self._store(last)
+                self._next, self._end = 1, 0  # the block in memory is behind: drop it
 
     def sign(self, command: Mapping[str, Any], ns: str) -> dict[str, Any]:
         """`command` signed for `ns` with a fresh sequence number."""
