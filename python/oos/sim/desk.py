@@ -138,6 +138,7 @@ class CommandDesk:
                 self.latest[cmd.id] = self._feedback(cmd.id, FeedbackStatus.RUNNING)
                 self.commands.append(
                     {"n": n, "id": cmd.id, "step": step_dict(cmd.step), "status": "running"}
+                    | {"t": time.time()}  # true time (not the skewed arm clock), for audits
                 )
             else:
                 self.late_busy.append(cmd.id)
@@ -294,6 +295,7 @@ class CommandDesk:
                     if entry["id"] == cid:
                         entry |= {"status": str(status), "code": str(fb.code)}
                         entry |= {"message": fb.message, "applied": applied}
+                        entry["t_end"] = time.time()
                         break
         if terminal:
             self.on_change()
