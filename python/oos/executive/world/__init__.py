@@ -19,19 +19,11 @@ from oos.executive.world.geometry import (
     world_face,
 )
 from oos.executive.world.invariants import check_invariants
+from oos.executive.world.ports import INTERFACE, SERVICER, WORKER_TOOL, ModuleSpec, Port
 from oos.executive.world.pose import POSE_ORIENTATIONS, ServicerPose
-from oos.executive.world.state import (
-    ANCHOR_EDGE,
-    INTERFACE,
-    SERVICER,
-    WORKER_TOOL,
-    ModuleSpec,
-    Port,
-    WorldState,
-)
+from oos.executive.world.state import WorldState
 
 __all__ = [
-    "ANCHOR_EDGE",
     "FACE_NAMES",
     "FACE_VECTORS",
     "INTERFACE",
