@@ -259,3 +259,11 @@ def test_sign_refuses_a_sequence_number_out_of_range(key_dir: Path, command: Cmd
     for seq in (0, -1, 2**64, True):
         with pytest.raises(ValueError, match="seq must be"):
             sign(command("pause"), sa, NS, seq)
+
+
+def test_a_parsed_object_that_is_not_plain_json_is_a_format_error(
+    sadb: SecurityAssociationDB,
+) -> None:
+    bad = {"kind": "abort", "x": float("nan"), "auth": {"spi": 1, "seq": 1, "mac": "0" * 64}}
+    assert sadb.verify(bad, NS).code is ReplyCode.FORMAT_ERROR
+    assert sadb.verify({"kind": object()}, NS).code is ReplyCode.FORMAT_ERROR

@@ -28,7 +28,7 @@ def write_new_secret(path: Path, data: bytes) -> None:
     if path.exists():
         raise SecretFileError(f"{path}: already exists; refusing to overwrite a key")
     directory = path.parent if str(path.parent) else Path(".")
-    directory.mkdir(parents=True, exist_ok=True)
+    directory.mkdir(mode=0o700, parents=True, exist_ok=True)  # a new key directory is private
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=directory)
     try:
         os.fchmod(fd, 0o600)  # mkstemp already uses 0600; state it against any umask

@@ -31,7 +31,7 @@ from types import TracebackType
 from typing import Any
 
 from oos.msgs.codes import ReplyCode
-from oos.security.canonical import compute_mac
+from oos.security.canonical import canonical_bytes, compute_mac
 from oos.security.keys import SecurityAssociation, load_key_files
 from oos.security.roles import action_of, permits
 from oos.security.store import open_state_db, transaction
@@ -117,6 +117,10 @@ class SecurityAssociationDB:
         """
         if isinstance(payload, Mapping):
             command: dict[str, Any] = dict(payload)
+            try:
+                canonical_bytes(command)  # the MAC input must exist
+            except (ValueError, TypeError) as e:
+                return Verdict(ReplyCode.FORMAT_ERROR, f"not plain JSON: {e}", command)
         else:
             parsed = parse_signed(payload)
             if isinstance(parsed, Verdict):
