@@ -34,19 +34,16 @@ from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from typing import Any
 
-from exec_helpers import arm_validator_kinematics
-from plan_validator import validate_plan
+from arm_witness import feasibility, goal_surroundings
 from random_clients import RandomTask
 
 from oos import kin_core
-from oos.executive.domain import planner
+from oos.executive.domain import methods, planner
 from oos.executive.domain.arm_kinematics import ArmKinematics
-from oos.executive.domain.operators import ARM, Operators
 from oos.executive.htn import Limits, engine
-from oos.executive.htn.engine import Failure, Options, Step
+from oos.executive.htn.engine import Failure, Options
 from oos.executive.scenario.loader import parse_scenario
-from oos.executive.world.geometry import FACE_NAMES, neighbour
-from oos.executive.world.state import INTERFACE, WORKER_TOOL, WorldState
+from oos.executive.world.geometry import FACE_NAMES
 
 KinFactory = Callable[[], ArmKinematics]
 
@@ -73,8 +70,10 @@ class CountingKinematics:
         self.edge = inner.edge
         self.arm_file = inner.arm_file
         self.stats: dict[tuple[str, str], list[float]] = defaultdict(lambda: [0, 0, 0.0])
+        self.totals: Counter[str] = Counter()
 
     def _count(self, query: str, yes: bool, t0: float) -> None:
+        self.totals[query] += 1
         s = self.stats[(query, _site())]
         s[0] += 1
         s[1] += yes
@@ -121,6 +120,8 @@ class SearchLog:
         self.failures: dict[str, Counter[str]] = defaultdict(Counter)
         self.backtracks: Counter[str] = Counter()
         self.exhausted = 0
+        self.scans: list[dict[str, Any]] = []
+        self.unobserved: list[str] = []
 
     def wrap(self, name: str, fn: Callable[..., Any]) -> Callable[..., Any]:
         """`fn` counted under `name`: calls, decompositions, Failures, time."""
@@ -145,47 +146,86 @@ class SearchLog:
 
 
 def _task_of(node: Any) -> str:
-    task = node.task if isinstance(node, engine.TreeNode) else node[0]
+    task = node.task if hasattr(node, "task") else node[0]
     return str(task[0]) if task else "root"
+
+
+BACKTRACK = ("_backtrack", "_advance")
+"""The engine's backtracking function, by the names it has had: (stack, ...) -> (found,
+agenda), the choice point used left on top of the stack."""
 
 
 @contextmanager
 def observed(log: SearchLog) -> Iterator[None]:
-    """The planner's search passes, domain and backtracking wrapped to report to `log`."""
-    find_plan, build_domain, advance = planner.find_plan, planner.build_domain, engine._advance
+    """The planner's search passes, domain, backtracking and Get Servicer Position wrapped
+    to report to `log` (what the code no longer has under these names goes unobserved)."""
 
-    def passes(*args: Any, **kw: Any) -> Any:
-        got = find_plan(*args, **kw)
-        log.passes.append(
-            {
-                "expansions": got.expansions,
-                "ms": got.time_ms,
-                "plan": got.plan is not None,
-                "stopped": got.stopped,
-                "failure": got.failure,
-            }
-        )
-        return got
+    def scan(positions: Callable[..., Iterator[Any]]) -> Callable[..., Iterator[Any]]:
+        def counted_scan(state: Any, kin: Any, targets: Any, held: Any) -> Iterator[Any]:
+            """Get Servicer Position, timed and counted per call (per pose asked for)."""
+            rec = {"targets": targets, "held": held, "poses": 0, "ms": 0.0, "fits": 0,
+                   "confirms": 0}  # fmt: skip
+            log.scans.append(rec)
+            poses = positions(state, kin, targets, held)
+            while True:
+                before = dict(kin.totals)
+                t0 = time.perf_counter()
+                p = next(poses, None)
+                rec["ms"] += (time.perf_counter() - t0) * 1e3
+                rec["fits"] += kin.totals["servicer_fits"] - before.get("servicer_fits", 0)
+                rec["confirms"] += kin.totals["confirm"] - before.get("confirm", 0)
+                if p is None:
+                    return
+                rec["poses"] += 1
+                yield p
 
-    def domain(ctx: Any) -> Any:
-        d = build_domain(ctx)
-        d.operators = {n: log.wrap(n, op) for n, op in d.operators.items()}
-        d.methods = {n: [log.wrap(n, m) for m in ms] for n, ms in d.methods.items()}
-        return d
+        return counted_scan
 
-    def backtrack(stack: list[Any], s: Any, state: Any) -> Any:
-        before = len(stack)
-        got = advance(stack, s, state)
-        log.exhausted += before - len(stack)
-        if got[0]:
-            log.backtracks[_task_of(stack[-1].node)] += 1
-        return got
+    def passes(find_plan: Callable[..., Any]) -> Callable[..., Any]:
+        def counted_pass(*args: Any, **kw: Any) -> Any:
+            got = find_plan(*args, **kw)
+            log.passes.append({"expansions": got.expansions, "ms": got.time_ms,
+                               "plan": got.plan is not None, "stopped": got.stopped,
+                               "failure": got.failure})  # fmt: skip
+            return got
 
-    planner.find_plan, planner.build_domain, engine._advance = passes, domain, backtrack
+        return counted_pass
+
+    def domain(build_domain: Callable[..., Any]) -> Callable[..., Any]:
+        def counted_domain(ctx: Any) -> Any:
+            d = build_domain(ctx)
+            d.operators = {n: log.wrap(n, op) for n, op in d.operators.items()}
+            d.methods = {n: [log.wrap(n, m) for m in ms] for n, ms in d.methods.items()}
+            return d
+
+        return counted_domain
+
+    def backtrack(advance: Callable[..., Any]) -> Callable[..., Any]:
+        def counted_backtrack(stack: list[Any], *args: Any) -> Any:
+            before = len(stack)
+            got = advance(stack, *args)
+            log.exhausted += before - len(stack)
+            if got[0]:
+                log.backtracks[_task_of(stack[-1].node)] += 1
+            return got
+
+        return counted_backtrack
+
+    patches = [(planner, "find_plan", passes), (planner, "build_domain", domain),
+               (methods, "servicer_positions", scan)]  # fmt: skip
+    patches += [(engine, name, backtrack) for name in BACKTRACK if hasattr(engine, name)][:1]
+    saved = []
+    for module, name, wrapper in patches:
+        if hasattr(module, name):
+            saved.append((module, name, getattr(module, name)))
+            setattr(module, name, wrapper(getattr(module, name)))
+        else:
+            log.unobserved.append(f"{module.__name__}.{name}")
     try:
         yield
     finally:
-        planner.find_plan, planner.build_domain, engine._advance = find_plan, build_domain, advance
+        for module, name, original in saved:
+            setattr(module, name, original)
 
 
 def _plan(task: RandomTask, kin: Any, limits: Limits | None) -> tuple[float, Any]:
@@ -225,13 +265,14 @@ def profile_task(
     print("\nhottest functions (cProfile, own time):")
     pstats.Stats(prof, stream=sys.stdout).sort_stats("tottime").print_stats(12)
     print("feasibility:")
-    for line in walk_witness(task, kin(), arm):
-        print("  " + line)
+    print(f"  is the walk a plan with the real arm? {feasibility(task, kin, arm, validate=True)}")
     for line in goal_surroundings(task, kin()):
         print("  " + line)
 
 
 def _print_search(log: SearchLog) -> None:
+    if log.unobserved:
+        print(f"\n(not observed, not found in the code: {', '.join(log.unobserved)})")
     print("\nsearch passes (obstacle-chain depth, expansions, ms, result):")
     for depth, p in zip(planner.CHAIN_DEPTHS, log.passes, strict=False):
         result = "plan" if p["plan"] else ("stopped" if p["stopped"] else "failed")
@@ -245,6 +286,19 @@ def _print_search(log: SearchLog) -> None:
     )
     for name, n in log.backtracks.most_common():
         print(f"  {name}: {n}")
+    empty = [r for r in log.scans if r["poses"] == 0]
+    print(
+        f"\nGet Servicer Position: {len(log.scans)} calls, {sum(r['ms'] for r in log.scans):.1f}"
+        f" ms; {len(empty)} found no pose, in {sum(r['ms'] for r in empty):.1f} ms "
+        f"({sum(r['fits'] for r in empty)} body checks, {sum(r['confirms'] for r in empty)} "
+        "IK + collision checks); the costliest:"
+    )
+    for r in sorted(log.scans, key=lambda r: -r["ms"])[:5]:
+        targets = ", ".join(f"{FACE_NAMES[f]} at {list(c)}" for c, f in r["targets"])
+        print(
+            f"  {r['ms']:.1f} ms, {r['poses']} poses given, {r['fits']} body checks, "
+            f"{r['confirms']} IK checks: targets {targets}, held {r['held']}"
+        )
     print("\nmethods and operators (calls, decompositions, failures, inclusive ms):")
     for name, (calls, subs, fails, secs) in sorted(log.calls.items(), key=lambda kv: -kv[1][3]):
         print(
@@ -262,129 +316,3 @@ def _print_kinematics(k: CountingKinematics) -> None:
             f"  {query} at {site}: {calls:.0f} calls, {yes:.0f} yes, {calls - yes:.0f} no, "
             f"{secs * 1e3:.1f} ms"
         )
-
-
-def _pose_counts(
-    kin: ArmKinematics, state: WorldState, cell: Any, face: int, held: str | None
-) -> tuple[list[Any], int, int]:
-    """(poses that fit and confirm, poses the model proposes, poses where the body fits)."""
-    proposed = kin.poses_reaching([(cell, face)])
-    good, fits = [], 0
-    for p in proposed:
-        if not kin.servicer_fits(state, p):
-            continue
-        fits += 1
-        if kin.confirm(state, p, cell, face, held) is not None:
-            good.append(p)
-    return good, len(proposed), fits
-
-
-def _faces(state: WorldState, m: str, target: Any) -> list[int]:
-    """m's interface faces (local) with an empty front here and at `target` (same turn)."""
-    out = []
-    for local in range(6):
-        if state.specs[m].faces[local] != INTERFACE:
-            continue
-        w = state.world_dir(m, local)
-        fronts = (neighbour(state.cell_of[m], w), neighbour(target, w))
-        if all(state.occupant.get(c, m) == m for c in fronts):
-            out.append(local)
-    return out
-
-
-def walk_witness(task: RandomTask, kin: ArmKinematics, arm: kin_core.ArmFile) -> list[str]:
-    """Replay the walk with the planner's operators and the real kinematics (module doc)."""
-    state = parse_scenario(task.doc, "<walk>").state
-    ops = Operators(kin)
-    plan: list[Step] = []
-    lines: list[str] = []
-
-    def apply(task_: tuple[Any, ...]) -> bool:
-        got = getattr(ops, task_[0])(state, *task_[1:])
-        if isinstance(got, Failure):
-            return False
-        plan.append(Step(task_, got.data))
-        return True
-
-    for i, (m, target, _face) in enumerate(task.walk):
-        src, rot = state.cell_of[m], state.rot_of[m]
-        done = False
-        notes = []
-        for local in _faces(state, m, target):
-            w = state.world_dir(m, local)
-            picks, proposed, fits = _pose_counts(kin, state, src, w, None)
-            notes.append(
-                f"pick face {FACE_NAMES[local]}: {proposed} model poses, {fits} fit, "
-                f"{len(picks)} confirm"
-            )
-            if not picks:
-                continue
-            mark, size = state.mark(), len(plan)
-            apply(("position_servicer", picks[0]))
-            apply(("pick", ARM, m, FACE_NAMES[local]))
-            for a, b in state.module_locks(m):
-                apply(("unlock", a, b))
-            places, proposed, fits = _pose_counts(kin, state, target, w, m)
-            notes.append(
-                f"place {list(target)} face {FACE_NAMES[w]}: {proposed} model poses, "
-                f"{fits} fit, {len(places)} confirm"
-            )
-            for p in places:
-                if apply(("position_servicer", p)) and apply(("place", ARM, m, target, rot)):
-                    done = True
-                    break
-            if done:
-                for a, b in state.touching_interfaces(m):
-                    apply(("lock", a, b))
-                apply(("unlock", WORKER_TOOL, (m, FACE_NAMES[local])))
-                break
-            state.undo_to(mark)
-            del plan[size:]
-        if not done:
-            lines.append(
-                f"the walk is no plan with the real kinematics: move {i} ({m} "
-                f"{list(src)} -> {list(target)}): " + "; ".join(notes)
-            )
-            return lines
-    steps = planner.steps_json(plan)
-    errors = validate_plan(task.doc, steps, **arm_validator_kinematics(kin, arm))
-    verdict = "valid" if not errors else f"INVALID: {errors[:2]}"
-    lines.append(
-        f"the walk is a plan with the real kinematics ({len(steps)} steps, "
-        f"{len(task.walk)} picks; independent validator: {verdict}): FEASIBLE"
-    )
-    return lines
-
-
-def goal_surroundings(task: RandomTask, kin: ArmKinematics) -> list[str]:
-    """For each goal: servicer poses reaching a free face of its module in the walk's end
-    state (the goal's final surroundings), as counts."""
-    final = {g["module"]: g["cell"] for g in task.doc["goal"]}
-    doc = {
-        **task.doc,
-        "goal": [],
-        "modules": [{**m, "cell": final.get(m["id"], m["cell"])} for m in task.doc["modules"]],
-    }
-    try:
-        state = parse_scenario(doc, "<goal state>").state
-    except ValueError as e:  # the servicer's start pose may overlap the goal state
-        return [f"goal surroundings not checked: {e}"]
-    lines = []
-    for g in task.doc["goal"]:
-        m = g["module"]
-        cell = state.cell_of[m]
-        faces = _faces(state, m, cell)
-        counts = [
-            (
-                FACE_NAMES[state.world_dir(m, f)],
-                *_pose_counts(kin, state, cell, state.world_dir(m, f), m),
-            )
-            for f in faces
-        ]
-        ok = sum(len(c[1]) for c in counts)
-        detail = ", ".join(f"{f}: {len(c)}/{fit}/{prop}" for f, c, prop, fit in counts)
-        lines.append(
-            f"goal {m} at {list(cell)}: {ok} confirmed poses over free faces "
-            f"(confirm/fit/model per face: {detail or 'no free face'})"
-        )
-    return lines

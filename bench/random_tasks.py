@@ -44,6 +44,7 @@ import re
 import statistics
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
@@ -51,6 +52,7 @@ from typing import Any
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "tests" / "executive"))  # the shared generator, the validator
 
+from arm_witness import ArmWalk, feasibility  # noqa: E402
 from exec_helpers import arm_validator_kinematics  # noqa: E402
 from paper_tables import speed_probe_ms, time_plan  # noqa: E402
 from plan_validator import validate_plan  # noqa: E402
@@ -71,32 +73,35 @@ LAYERS = 5
 PAYLOAD_ONE_IN = 12
 YARDSTICK = (10, 9, False)
 TARGET_P95, TARGET_MAX = 3.0, 10.0
-NAME = re.compile(r"n(\d+)-k(\d+)-s(\d+)$")
+NAME = re.compile(r"n(\d+)-k(\d+)-s(\d+)(-arm)?$")
+KinFactory = Callable[[], ArmKinematics]
 
 
-def task_name(size: int, k: int, seed: int) -> str:
-    return f"n{size}-k{k}-s{seed}"
+def task_name(size: int, k: int, seed: int, arm_walk: bool = False) -> str:
+    return f"n{size}-k{k}-s{seed}" + ("-arm" if arm_walk else "")
 
 
-def make_task(name: str) -> RandomTask:
-    """The task of this name (`n<size>-k<k>-s<seed>`), the same every time."""
+def make_task(name: str, kin: KinFactory) -> RandomTask:
+    """The task of this name (`n<size>-k<k>-s<seed>`, `-arm` for a walk of moves the real
+    arm can make, checked with `kin`), the same every time."""
     got = NAME.match(name)
     if got is None:
-        raise SystemExit(f"{name!r}: a task name is n<size>-k<k>-s<seed>, e.g. n300-k6-s17")
+        raise SystemExit(f"{name!r}: a task name is n<size>-k<k>-s<seed>[-arm], e.g. n300-k6-s17")
     size, k = int(got[1]), int(got[2])
     spec = ClientSpec(size, LAYERS, spares=1 + size // 200, payload_one_in=PAYLOAD_ONE_IN)
-    task = random_task(SeededChooser(name), spec, k, name)
+    admit = (lambda doc: ArmWalk(kin(), doc)) if got[4] else None
+    task = random_task(SeededChooser(name), spec, k, name, admit)
     task.doc.update(edge=0.40, arm="lwr4")
     return task
 
 
-def task_names(tasks: int, seed: int, sizes: list[int], moves: list[int]) -> list[str]:
+def task_names(tasks: int, seed: int, sizes: list[int], moves: list[int], arm: bool) -> list[str]:
     """The run's tasks: sizes fastest, then k, round and round."""
     out = []
     for i in range(tasks):
         size = sizes[i % len(sizes)]
         k = moves[(i // len(sizes)) % len(moves)]
-        out.append(task_name(size, k, seed * 10_000 + i))
+        out.append(task_name(size, k, seed * 10_000 + i, arm))
     return out
 
 
@@ -116,6 +121,9 @@ class Row:
     steps: int = 0
     errors: int = 0
     failure: str | None = None
+    witness: str | None = None
+    """For a task without a valid plan: "yes: ..." if its walk is a plan with the real
+    arm (arm_witness.feasibility), else why not."""
 
 
 class Bench:
@@ -141,7 +149,7 @@ class Bench:
 
     def run(self, name: str, limits: Limits | None) -> Row:
         """Plan one task (timed), validate its plan."""
-        task = make_task(name)
+        task = make_task(name, self.kin)
         doc = task.doc
         size, k = (int(x) for x in NAME.match(name).groups()[:2])  # type: ignore[union-attr]
         sc = parse_scenario(doc, f"<{name}>")
@@ -152,13 +160,15 @@ class Bench:
         row = Row(name, size, k, len(task.walk), len(doc["goal"]), ms, out.expansions, out.ok)
         if out.steps is None:
             row.failure = out.failure
-            return row
-        errors = validate_plan(doc, out.steps, **arm_validator_kinematics(kin, self.arm))
-        row.picks = sum(1 for s in out.steps if s["op"] == "pick")
-        row.steps = len(out.steps)
-        row.errors = len(errors)
-        if errors:
-            row.failure = "INVALID PLAN: " + "; ".join(errors[:3])
+        else:
+            errors = validate_plan(doc, out.steps, **arm_validator_kinematics(kin, self.arm))
+            row.picks = sum(1 for s in out.steps if s["op"] == "pick")
+            row.steps = len(out.steps)
+            row.errors = len(errors)
+            if errors:
+                row.failure = "INVALID PLAN: " + "; ".join(errors[:3])
+        if out.steps is None or row.errors:
+            row.witness = feasibility(task, self.kin, self.arm)
         return row
 
 
@@ -184,9 +194,13 @@ def summary(rows: list[Row], yard: float) -> dict[str, Any]:
         }
     ms = [r.ms for r in rows]
     worst_ratio = max(solved, key=lambda r: r.picks / max(1, r.walked), default=None)
+    unsolved = [r for r in rows if r.witness is not None]
     return {
         "tasks": len(rows),
         "solved": len(solved),
+        "unsolved_feasible": sum(1 for r in unsolved if (r.witness or "").startswith("yes:")),
+        "unsolved_detour": sum(1 for r in unsolved if (r.witness or "").startswith("yes,")),
+        "unsolved_max_ms": max((r.ms for r in unsolved), default=0.0),
         "invalid": sum(1 for r in rows if r.errors),
         "picks": sum(r.picks for r in solved),
         "moves": walked,
@@ -203,6 +217,8 @@ def summary(rows: list[Row], yard: float) -> dict[str, Any]:
         "yardstick_ms": yard,
         "p95_ratio": p95(ms) / yard,
         "max_ratio": max(ms) / yard,
+        "solved_p95_ms": p95([r.ms for r in solved]) if solved else None,
+        "solved_max_ms": max((r.ms for r in solved), default=None),
     }
 
 
@@ -220,6 +236,14 @@ def report(s: dict[str, Any], rows: list[Row], bench: Bench, probes: list[float]
     print()
     share = 100 * s["solved"] / s["tasks"]
     print(f"solved: {s['solved']} / {s['tasks']} ({share:.1f} %), invalid plans: {s['invalid']}")
+    unsolved = s["tasks"] - s["solved"]
+    if unsolved:
+        print(
+            f"without a valid plan: {unsolved}, answered in at most {s['unsolved_max_ms']:.0f} "
+            f"ms; feasible (a witness plan with the real arm): {s['unsolved_feasible']} by their "
+            f"walk, {s['unsolved_detour']} by their walk with a detour (regrasp); the others "
+            "have no witness (below)"
+        )
     ratio = s["picks"] / max(1, s["moves"])
     worst = s["worst_pick_ratio"]
     print(
@@ -248,18 +272,30 @@ def report(s: dict[str, Any], rows: list[Row], bench: Bench, probes: list[float]
     for what, key, target in (("p95", "p95_ratio", TARGET_P95), ("max", "max_ratio", TARGET_MAX)):
         verdict = "ok" if s[key] <= target else "MISSED"
         print(f"{what} / yardstick: {s[key]:.1f}x (target <= {target:.0f}x): {verdict}")
+    if s["solved_p95_ms"] is not None and s["solved"] < s["tasks"]:
+        print(
+            f"solved tasks alone: p95 {s['solved_p95_ms']:.2f} ms = "
+            f"{s['solved_p95_ms'] / yard:.1f}x, max {s['solved_max_ms']:.2f} ms = "
+            f"{s['solved_max_ms'] / yard:.1f}x"
+        )
     print()
     print("slowest tasks (rerun one with --only NAME, look into it with --profile NAME):")
     print("| task | ms | expansions | picks | moves | goals | result |")
     print("| --- | --- | --- | --- | --- | --- | --- |")
     shown = sorted(rows, key=lambda r: -r.ms)[:10]
-    shown += [r for r in rows if (not r.solved or r.errors) and r not in shown]
+    shown += [r for r in rows if r.witness is not None and r not in shown]
     for r in shown:
-        result = "valid" if r.solved and not r.errors else (r.failure or "?")
+        result = "valid" if r.witness is None else (r.failure or "?")
         print(
             f"| {r.name} | {r.ms:.1f} | {r.expansions} | {r.picks} | {r.walked} | {r.goals} | "
             f"{result} |"
         )
+    unsolved = [r for r in rows if r.witness is not None]
+    if unsolved:
+        print()
+        print("without a valid plan: is the walk that made the goals a plan with the real arm?")
+        for r in unsolved:
+            print(f"- {r.name}: {r.witness}")
 
 
 def histogram(rows: list[Row], yard: float, path: Path) -> None:
@@ -309,6 +345,9 @@ def main() -> None:
     parser.add_argument("--sizes", type=_ints, default=list(SIZES), help="client sizes")
     parser.add_argument("--moves", type=_ints, default=list(MOVES), help="moves per task, k")
     parser.add_argument("--limit", type=float, default=None, help="seconds per task")
+    parser.add_argument(
+        "--arm-walk", action="store_true", help="walks of moves the real arm can make (-arm)"
+    )
     parser.add_argument("--only", default=None, help="run only this task (a NAME)")
     parser.add_argument("--profile", default=None, help="profile this task (a NAME)")
     parser.add_argument("--write", type=Path, default=None, help="write the scenarios here")
@@ -322,12 +361,16 @@ def main() -> None:
     if args.profile:
         from plan_profile import profile_task
 
-        profile_task(make_task(args.profile), bench.kin, bench.arm, limits)
+        profile_task(make_task(args.profile, bench.kin), bench.kin, bench.arm, limits)
         return
-    names = [args.only] if args.only else task_names(args.tasks, args.seed, args.sizes, args.moves)
+    names = (
+        [args.only]
+        if args.only
+        else task_names(args.tasks, args.seed, args.sizes, args.moves, args.arm_walk)
+    )
     if args.write:
         for n in names:
-            write_scenario(make_task(n).doc, args.write / f"{n}.yaml")
+            write_scenario(make_task(n, bench.kin).doc, args.write / f"{n}.yaml")
     # Warm up (imports, first C++ calls), then keep what is loaded out of the collector.
     bench.run(task_name(30, 3, 0), limits)
     gc.freeze()

@@ -20,7 +20,8 @@ neighbours, is in front of no payload, leaves the module's own payloads free, gi
 module an interface to lock to and keeps the grasped face's front free. The module keeps
 its orientation. The goals are the final cells of the modules the walk moved, in random
 order, so a symbolic plan exists: `walk_steps` writes the walk itself as plan steps, which
-`validate_plan` accepts.
+`validate_plan` accepts. A caller may also pass an `admit` hook that every move must pass
+(bench/arm_witness.py's `ArmWalk` admits only moves the real arm can make).
 
 Randomness comes only through a `Chooser`, so one generator serves hypothesis (which can
 shrink its draws) and a seeded run alike; the same chooser state gives the same task.
@@ -30,7 +31,7 @@ from __future__ import annotations
 
 import bisect
 import random
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any, NamedTuple, Protocol, TypeVar
 
@@ -258,9 +259,16 @@ class _Walker:
                 w.locks.add(frozenset({(m, f), other}))
 
 
-def random_move(ch: Chooser, walker: _Walker) -> Move | None:
+Admit = Callable[[Move, int], bool]
+"""A further test of a legal move, given the move and how many moves the walk has made."""
+
+
+def random_move(
+    ch: Chooser, walker: _Walker, admit: Admit | None = None, walked: int = 0
+) -> Move | None:
     """A random legal move in the walker's world (a random module that can be picked, then
-    a random cell it can be placed in), or None if there is none."""
+    a random cell it can be placed in) that `admit` also accepts, or None if there is
+    none."""
     movable = walker.movable()
     while movable:
         m = movable.pop(ch.integer(0, len(movable) - 1))
@@ -271,19 +279,22 @@ def random_move(ch: Chooser, walker: _Walker) -> Move | None:
         while targets:
             t = targets.pop(ch.integer(0, len(targets) - 1))
             face = walker.place_face(m, t, faces)
-            if face is not None:
+            if face is not None and (admit is None or admit(Move(m, t, face), walked)):
                 return Move(m, t, face)
     return None
 
 
-def add_goals(ch: Chooser, doc: dict[str, Any], moves: int) -> list[Move]:
-    """Walk up to `moves` random legal moves from `doc`'s start (fewer if none is left) and
-    set `doc["goal"]` to where the moved modules end, in random order; the walk."""
+def add_goals(
+    ch: Chooser, doc: dict[str, Any], moves: int, admit: Admit | None = None
+) -> list[Move]:
+    """Walk up to `moves` random legal moves from `doc`'s start (fewer if none is left),
+    each also accepted by `admit` if given, and set `doc["goal"]` to where the moved modules
+    end, in random order; the walk."""
     walker = _Walker(doc)
     start = dict(walker.w.at)
     walk: list[Move] = []
     for _ in range(moves):
-        move = random_move(ch, walker)
+        move = random_move(ch, walker, admit, len(walk))
         if move is None:
             break
         walker.apply(move)
@@ -298,10 +309,17 @@ def add_goals(ch: Chooser, doc: dict[str, Any], moves: int) -> list[Move]:
     return walk
 
 
-def random_task(ch: Chooser, spec: ClientSpec, moves: int, name: str = "random") -> RandomTask:
-    """A random client of `spec` with goals from `moves` random legal moves."""
+def random_task(
+    ch: Chooser,
+    spec: ClientSpec,
+    moves: int,
+    name: str = "random",
+    admit: Callable[[dict[str, Any]], Admit] | None = None,
+) -> RandomTask:
+    """A random client of `spec` with goals from `moves` random legal moves (each also
+    accepted by `admit(doc)`'s hook, if given)."""
     doc = grow_client(ch, spec, name)
-    walk = add_goals(ch, doc, moves)
+    walk = add_goals(ch, doc, moves, admit(doc) if admit else None)
     return RandomTask(doc, walk)
 
 
