@@ -8,7 +8,7 @@ CPP_SRC := $(shell find cpp -type f) CMakeLists.txt
 PY_PKGS := python/oos
 PY_SRC  := $(shell find $(PY_PKGS) -name '*.py' -o -name '*.pyi' | sort)
 
-.PHONY: demo test test-cpp test-py lint format-check bench soak clean setup
+.PHONY: demo test test-cpp test-py lint format-check bench soak faults clean setup
 
 setup: $(STAMPS)/install
 
@@ -78,10 +78,16 @@ $(STAMPS)/bench-deps: $(STAMPS)/venv pyproject.toml
 	@touch $@
 
 bench: $(STAMPS)/install $(STAMPS)/bench-deps
-	@for b in bench/*.py; do echo "== $$b"; $(PY) $$b || exit 1; done
+	@for b in paper_tables other_planners dispatch record ik workspace random_tasks verify; do \
+	  echo "== bench/$$b.py"; $(PY) bench/$$b.py || exit 1; done
 
 soak: $(STAMPS)/install
 	@$(PY) -m pytest -q -m soak -p no:cacheprovider
+
+# The fault campaign (bench/faults.py): 200 seeded runs of the real processes under faults,
+# about 10 minutes on 2 cores; a table, OUT/results.json and OUT/faults.png in out/faults.
+faults: $(STAMPS)/install
+	@$(PY) bench/faults.py --runs 200 --seed 1 --jobs 2 --out out/faults
 
 clean:
 	rm -rf build $(STAMPS) .venv

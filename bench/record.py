@@ -22,7 +22,8 @@ from oos.deploy.processes import endpoint, free_port, running_nodes
 from oos.executive.recording.mcap_log import read_log
 
 PUBLISHER = r"""
-import sys, time, zenoh, msgs
+import sys, time, zenoh
+from oos import msgs
 from oos.msgs import keys
 from oos.msgs.session import session_config
 port, rate, count = int(sys.argv[1]), float(sys.argv[2]), int(sys.argv[3])

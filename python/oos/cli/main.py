@@ -31,6 +31,7 @@ COMMANDS = (
     "record",
     "replay",
     "workspace",
+    "keys",
     "demo",
 )
 """The commands, in the order `oos --help` lists them; each is the module oos.cli.<name>."""
