@@ -312,6 +312,8 @@ class Run:
                     )
                     del restarts[name]
                     self.fault_ends.append(now)
+                    if name == "exec":
+                        ground.restarted()
                     if name == "sim":
                         crash = None  # once
             if late_busy is not None and self.abort is None and self._late_busy_seen():
@@ -396,20 +398,26 @@ class Run:
     def _inspect(self) -> msgs.StateReply | None:
         """The arm's true world, asked directly on its own port (not through the executive)."""
         conf = session_config(connect=[endpoint(self.ports["inspect"])], lease_ms=self.cfg.lease_ms)
+        end = time.monotonic() + 10.0
         with zenoh.open(conf) as s:
-            for _ in range(20):
+            while time.monotonic() < end:
                 for r in s.get(keys.arm_state("worker", NS), timeout=2.0):
                     if r.ok is not None:
                         return msgs.decode(r.ok.payload.to_bytes(), msgs.StateReply)
-                time.sleep(0.1)
+                time.sleep(0.2)
         return None
 
     def _final_status(self, ground: Ground) -> msgs.Status | None:
-        for _ in range(3):
+        """The executive's own answer to a status query (its telemetry's last word if it
+        gives none within 6 s: noted)."""
+        end, why = time.monotonic() + 6.0, ""
+        while time.monotonic() < end:
             try:
                 return query_status(ground.session, NS, timeout=3.0)
             except (NoReply, Refused) as e:
-                self.out.notes.append(f"status query: {e}")
+                why = str(e)
+                time.sleep(0.3)
+        self.out.notes.append(f"status query: {why}; the last status received is used")
         return ground.status
 
     def _stub_fault_times(self) -> list[float]:

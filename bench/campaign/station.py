@@ -73,6 +73,9 @@ class Ground:
         self.reused: set[int] = set()
         self.status: msgs.Status | None = None  # the latest to arrive
         self.final_at: float | None = None
+        self.not_before = 0.0
+        """Wall time before which a status cannot end the run (an executive restarted then:
+        only its new instance's word counts)."""
         self.bad: list[str] = []
 
     def drain(self, goal_id: str | None) -> None:
@@ -89,12 +92,17 @@ class Ground:
                     self.reused.add(seq)
                 self.by_seq.setdefault(seq, data)
             self.watcher.take(key, data)
-            if isinstance(msg, msgs.Status):
+            if isinstance(msg, msgs.Status) and msg.time >= self.not_before:
                 self.status = msg
                 if msg.goal_id == goal_id and msg.state in FINAL:
                     self.final_at = self.final_at or time.monotonic()
                 elif msg.state not in FINAL:
                     self.final_at = None
+
+    def restarted(self) -> None:
+        """The executive was just restarted: wait for a status of its new instance."""
+        self.not_before = time.time()
+        self.final_at = None
 
     def gaps(self) -> list[int]:
         if not self.by_seq:
