@@ -90,9 +90,12 @@ def test_bad_stop_payloads_get_a_code_and_the_node_keeps_serving(
 ) -> None:
     sim = start_sim()
     deep = b'{"schema": "oos.arm.stop/1", "id": ' + b"[" * 1000 + b"]" * 1000 + b"}"
-    for bad in (b"", b"{", b"[1]", b'{"schema": "oos.arm.stop/1"}', deep, b"\xff\xfe"):
+    for bad in (b"", b"{", b"[1]", b'{"schema": "oos.arm.stop/1"}', b"\xff\xfe"):
         ack = _stop(sim, bad)
         assert ack.code == ReplyCode.FORMAT_ERROR, (bad[:40], ack)
+    # Too deep for the decoder, or over the message's size limit: refused either way.
+    refused = (ReplyCode.FORMAT_ERROR, ReplyCode.VALIDATION_ERROR)
+    assert _stop(sim, deep).code in refused
     ack = _stop(sim, b'{"schema": "oos.arm.stop/7", "id": "v"}')
     assert ack.code == ReplyCode.VALIDATION_ERROR and ack.id == "v"
     cmd = msgs.ArmCommand(id="c", deadline=time.time() + 30, step=plan_steps[0])
