@@ -39,7 +39,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from campaign.checks import NAMES as CHECKS
 from campaign.mix import KINDS, Mix, draw
-from campaign.run import Config, Outcome, Run, kinematics
+from campaign.run import INTERRUPTED, Config, Outcome, Run, kinematics
 
 from oos.data import SCENARIOS
 from oos.executive.domain.planner import plan_scenario
@@ -182,10 +182,13 @@ def main(argv: list[str] | None = None) -> int:
     if args.runs < 1 or args.jobs < 1:
         ap.error("--runs and --jobs must be >= 1")
 
-    def on_term(signum: int, frame: FrameType | None) -> None:
-        raise KeyboardInterrupt  # unwinds every run: their processes are stopped
+    def on_signal(signum: int, frame: FrameType | None) -> None:
+        if not INTERRUPTED.is_set():  # once: a second signal must not cut the clean-up short
+            INTERRUPTED.set()
+            raise KeyboardInterrupt  # every run stops and stops its processes
 
-    signal.signal(signal.SIGTERM, on_term)
+    signal.signal(signal.SIGTERM, on_signal)
+    signal.signal(signal.SIGINT, on_signal)
     args.out.mkdir(parents=True, exist_ok=True)
     t0 = time.monotonic()
     scenarios = plans()
@@ -200,16 +203,15 @@ def main(argv: list[str] | None = None) -> int:
         results.append(r)
         print(line(r, len(results), len(mixes)), flush=True)
 
+    pool = ThreadPoolExecutor(args.jobs)
     try:
-        if args.jobs == 1:
-            for m in mixes:
-                done(one(m, args.out, cfg, args.keep_logs))
-        else:
-            with ThreadPoolExecutor(args.jobs) as pool:
-                for r in pool.map(lambda m: one(m, args.out, cfg, args.keep_logs), mixes):
-                    done(r)
+        for r in pool.map(lambda m: one(m, args.out, cfg, args.keep_logs), mixes):
+            done(r)
     except KeyboardInterrupt:
-        print("interrupted: the table covers the runs that ended", file=sys.stderr)
+        print("interrupted: stopping the runs; the table covers those that ended", file=sys.stderr)
+        INTERRUPTED.set()
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
     results.sort(key=lambda r: r.index)
     wall = time.monotonic() - t0
     text = table(results, args.seed, wall, args.jobs)

@@ -121,6 +121,10 @@ def _terminate(nodes: Nodes, grace: float = 3.0) -> list[str]:
     return [name for name, c in nodes.children.items() if c.poll() is None]
 
 
+INTERRUPTED = threading.Event()
+"""Set to end every run at once (the campaign was interrupted): runs stop waiting, their
+processes are stopped, and they are reported as harness errors."""
+
 _CLOCK = re.compile(r"schedule clock starts at monotonic ([0-9.]+)")
 
 
@@ -222,6 +226,9 @@ class Run:
         end = time.monotonic() + self.cfg.startup_timeout
         clock = None
         while time.monotonic() < end:
+            if INTERRUPTED.is_set():
+                self.out.harness = "interrupted"
+                return None
             ground.drain(None)
             clock = _relay_clock(nodes, "ground_link")
             st = ground.status
@@ -285,6 +292,8 @@ class Run:
         late_busy = self.mix.of("late_busy_abort")
         deadline = tg + self.cfg.timeout
         while time.monotonic() < deadline:
+            if INTERRUPTED.is_set():
+                raise RuntimeError("interrupted")
             now = time.monotonic()
             ground.drain(self.goal_id)
             for a in acts:
