@@ -152,7 +152,8 @@ class _Pipe:
         if self._timer is not None:
             self._timer.cancel()
             self._timer = None
-        if not self.relay.forwarding or self.blocked or self.dst.transport is None:
+        dst = self.dst.transport
+        if not self.relay.forwarding or self.blocked or dst is None or dst.is_closing():
             return
         loop = self.relay.loop
         while self.queue:
@@ -173,7 +174,7 @@ class _Pipe:
             else:
                 self.queue.popleft()
             self.queued -= len(data)
-            self.dst.transport.write(data)
+            dst.write(data)
             if self.blocked:
                 break
         if self.queued <= self.limit // 2 and self.relay.forwarding:
