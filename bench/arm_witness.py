@@ -221,7 +221,7 @@ def walk_witness(
     return Witness(True, f"{len(steps)} steps, {picks} picks{checked}{how}", steps)
 
 
-DETOURS = 20
+DETOURS = 250
 """Temporary cells a witness tries for a move the arm cannot make as it stands."""
 
 

@@ -73,6 +73,26 @@ def test_goals_reached_by_legal_moves_are_planned_and_validate(doc: dict[str, An
     assert_valid_plan(doc, out)
 
 
+@st.composite
+def large_solvable(draw: st.DrawFn) -> dict[str, Any]:
+    """bench/random_tasks.py's kind of task at a size a test can afford: 100..300 modules
+    within five layers, a payload face on about 8 % of them, spares docked, 3..9 moves."""
+    n = draw(st.sampled_from([100, 200, 300]))
+    ch = DrawChooser(draw)
+    doc = grow_client(ch, ClientSpec(n, layers=5, spares=1 + n // 200, payload_one_in=12))
+    LAST_WALK[:] = add_goals(ch, doc, draw(st.integers(3, 9)))
+    return doc
+
+
+@settings(SETTINGS, max_examples=int(os.environ.get("OOS_HYPOTHESIS_LARGE_EXAMPLES", "6")))
+@given(large_solvable())
+def test_large_clients_are_planned_and_validate(doc: dict[str, Any]) -> None:
+    """The same property on clients of a few hundred modules (the fake kinematics: the
+    real arm's tasks are bench/random_tasks.py's)."""
+    out = plan_doc(doc, Limits(max_expansions=20_000, max_seconds=10.0))
+    assert_valid_plan(doc, out)
+
+
 @SETTINGS
 @given(clients(max_modules=25), st.data())
 def test_moving_the_anchor_is_infeasible(doc: dict[str, Any], data: st.DataObject) -> None:
