@@ -56,7 +56,8 @@ def load_goal(path: Path, goal_id: str) -> msgs.Goal:
 def send(
     session: zenoh.Session, ns: str, tc: msgs.Telecommand, timeout: float = REPLY_TIMEOUT_S
 ) -> msgs.Ack:
-    """Sends a telecommand and returns the executive's coded reply (TIMEOUT if none)."""
+    """Sends a telecommand and returns the executive's coded reply (TIMEOUT if none; an error
+    reply keeps its code, its message says it came as an error)."""
     for reply in session.get(
         keys.tc(ns),
         payload=msgs.encode(tc),
@@ -65,7 +66,22 @@ def send(
     ):
         if reply.ok is not None:
             return msgs.decode(reply.ok.payload.to_bytes(), msgs.Ack)
+        if reply.err is not None:
+            return _error_reply(tc, reply.err.payload.to_bytes())
     return msgs.Ack(id=tc.id, code=msgs.ReplyCode.TIMEOUT, message="no reply from the executive")
+
+
+def _error_reply(tc: msgs.Telecommand, data: bytes) -> msgs.Ack:
+    """An error reply as an Ack: its own code when it carries an Ack, else EXECUTION_ERROR."""
+    try:
+        ack = msgs.decode(data, msgs.Ack)
+    except msgs.DecodeError:
+        text = data[:200].decode(errors="replace")
+        return msgs.Ack(
+            id=tc.id, code=msgs.ReplyCode.EXECUTION_ERROR, message=f"error reply: {text}"
+        )
+    code = msgs.ReplyCode.EXECUTION_ERROR if ack.code == msgs.ReplyCode.OK else ack.code
+    return msgs.Ack(id=tc.id, code=code, message=f"error reply: {ack.message}")
 
 
 def query_status(session: zenoh.Session, ns: str, timeout: float = REPLY_TIMEOUT_S) -> msgs.Status:

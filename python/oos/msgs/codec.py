@@ -15,12 +15,18 @@ it could still be read, so the sender can match the refusal to its command.)
 
 Encoder and decoders are msgspec instances built once (a decoder per target type, cached),
 because the executive decodes every feedback and status on the hot path.
+
+Before any decoding, the payload's size is checked against its message type's limit
+(`MAX_BYTES`, VALIDATION_ERROR) and its nesting against `MAX_DEPTH` (FORMAT_ERROR), so a huge
+or deeply nested payload costs a length check and one scan, never a decode
+(msgs/README.md, "Size limits").
 """
 
 from __future__ import annotations
 
 import functools
 import re
+import typing
 from typing import Any, TypeVar, overload
 
 import msgspec
@@ -30,7 +36,29 @@ from oos.msgs.codes import ReplyCode
 from oos.msgs.tc import Telecommand
 from oos.msgs.validate import MAX_ID_LENGTH, FieldError
 
-__all__ = ["DecodeError", "decode", "decode_tc", "encode"]
+__all__ = ["DEFAULT_MAX_BYTES", "MAX_BYTES", "MAX_DEPTH", "DecodeError", "decode", "decode_tc",
+           "encode"]  # fmt: skip
+
+KIB = 1024
+MAX_BYTES: dict[str, int] = {
+    "oos.tc/1": 64 * KIB,
+    "oos.ack/1": 16 * KIB,
+    "oos.arm.cmd/1": 16 * KIB,
+    "oos.arm.feedback/1": 8 * KIB,
+    "oos.arm.stop/1": 1 * KIB,
+    "oos.arm.state_request/1": 1 * KIB,
+    "oos.arm.state/1": 1024 * KIB,
+    "oos.tm.status/1": 16 * KIB,
+    "oos.tm.event/1": 8 * KIB,
+    "oos.tm.world/1": 1024 * KIB,
+    "oos.plan/1": 4096 * KIB,
+}
+"""Largest payload accepted per schema (bytes of JSON), checked before decoding."""
+DEFAULT_MAX_BYTES = 1024 * KIB
+"""The limit for a schema not in MAX_BYTES."""
+MAX_DEPTH = 32
+"""Deepest nesting of JSON arrays and objects accepted (the contract needs 6)."""
+_TOKENS = re.compile(rb'"(?:[^"\\]|\\.)*"|[\[\]{}]')
 
 M = TypeVar("M", bound=Message)
 
@@ -64,7 +92,7 @@ def _request_id(data: bytes | bytearray | memoryview) -> str | None:
     """The `id` of a payload that failed to decode, if it is a usable id, else None."""
     try:
         found = _HEADER.decode(data).id
-    except msgspec.MsgspecError:
+    except (msgspec.MsgspecError, RecursionError):
         return None
     if isinstance(found, str) and found and found == found.strip() and len(found) <= MAX_ID_LENGTH:
         return found
@@ -84,6 +112,45 @@ def _decoder(type_: Any) -> msgspec.json.Decoder[Any]:
     return msgspec.json.Decoder(type_)
 
 
+@functools.cache
+def _limit(type_: Any) -> tuple[int, str]:
+    """The byte limit of a message type (of a union: its largest member's) and its name."""
+    members = typing.get_args(type_) or (type_,)
+    schemas = [getattr(m, "SCHEMA", "") for m in members]
+    limit = max(MAX_BYTES.get(s, DEFAULT_MAX_BYTES) for s in schemas)
+    return limit, " | ".join(sorted(set(schemas))) or "message"
+
+
+def _too_deep(data: bytes) -> bool:
+    """Arrays and objects nested deeper than MAX_DEPTH (strings skipped whole)."""
+    if data.count(b"[") + data.count(b"{") <= MAX_DEPTH:
+        return False
+    depth = 0
+    for m in _TOKENS.finditer(data):
+        c = m.group()[0]
+        if c in b"[{":
+            depth += 1
+            if depth > MAX_DEPTH:
+                return True
+        elif c in b"]}":
+            depth -= 1
+    return False
+
+
+def _check_bounds(data: bytes | bytearray | memoryview, type_: object) -> bytes:
+    """The payload as bytes, if within its type's size limit and MAX_DEPTH; else raises."""
+    raw = bytes(data)
+    limit, name = _limit(type_)
+    if len(raw) > limit:
+        raise DecodeError(
+            ReplyCode.VALIDATION_ERROR, "$",
+            f"payload of {len(raw)} bytes is over the limit of {limit} bytes for {name}",
+        )  # fmt: skip
+    if _too_deep(raw):
+        raise DecodeError(ReplyCode.FORMAT_ERROR, "$", f"nested deeper than {MAX_DEPTH} levels")
+    return raw
+
+
 @overload
 def decode(data: bytes | bytearray | memoryview, type_: type[M]) -> M: ...
 @overload
@@ -93,8 +160,10 @@ def decode(data: bytes | bytearray | memoryview, type_: object) -> Any:
     union such as `Telecommand`; prefer `decode_tc` for that, it is typed).
 
     Raises `DecodeError` with FORMAT_ERROR (not JSON, wrong type, unknown or missing field,
-    unknown tag) or VALIDATION_ERROR (a value out of range, unknown schema version).
+    unknown tag, nested deeper than MAX_DEPTH) or VALIDATION_ERROR (a value out of range,
+    unknown schema version, a payload over its MAX_BYTES).
     """
+    data = _check_bounds(data, type_)
     try:
         msg = _decoder(type_).decode(data)
     except msgspec.ValidationError as exc:

@@ -17,9 +17,26 @@ import msgspec
 from oos.msgs import validate as v
 from oos.msgs.base import Cell, Id, Message, Orientation, Part
 
-__all__ = ["TC_SCHEMA", "Abort", "Goal", "Pause", "Placement", "Resume", "Telecommand"]
+__all__ = [
+    "MAX_GOAL_ID_LENGTH",
+    "MAX_PLACEMENTS",
+    "TC_SCHEMA",
+    "Abort",
+    "Goal",
+    "Pause",
+    "Placement",
+    "Resume",
+    "Telecommand",
+]
 
 TC_SCHEMA = "oos.tc/1"
+
+MAX_GOAL_ID_LENGTH = v.MAX_ID_LENGTH - 16
+"""Longest goal id: the executive's arm command ids are `<goal id>/<n>` (and its stops
+`<goal id>/stop-<n>`), which must stay within MAX_ID_LENGTH."""
+
+MAX_PLACEMENTS = 256
+"""Most placements in one goal (a bound on the work before the first check answers)."""
 
 
 class Placement(Part, frozen=True, kw_only=True):
@@ -50,14 +67,29 @@ class _Telecommand(Message, frozen=True, kw_only=True):
 
 class Goal(_Telecommand, frozen=True, kw_only=True, tag_field="kind", tag="goal"):
     """Reach a state with all `placements` at once (docs/domain.md#files). Their order is the
-    order the planner takes them up, not a hard order. Replaces no running goal: BUSY."""
+    order the planner takes them up, not a hard order. Replaces no running goal: BUSY.
+    Its id is at most MAX_GOAL_ID_LENGTH characters."""
 
-    placements: Annotated[tuple[Placement, ...], msgspec.Meta(extra_json_schema={"minItems": 1})]
+    placements: Annotated[
+        tuple[Placement, ...],
+        msgspec.Meta(extra_json_schema={"minItems": 1, "maxItems": MAX_PLACEMENTS}),
+    ]
 
     def _check(self) -> None:
         super()._check()
+        if len(self.id) > MAX_GOAL_ID_LENGTH:
+            raise v.FieldError(
+                "id",
+                f"of a goal must be at most {MAX_GOAL_ID_LENGTH} characters (arm command ids "
+                f"are <goal id>/<n>), got {len(self.id)}",
+            )
         if not self.placements:
             raise v.FieldError("placements", "must name at least one placement")
+        if len(self.placements) > MAX_PLACEMENTS:
+            raise v.FieldError(
+                "placements",
+                f"must name at most {MAX_PLACEMENTS} placements, got {len(self.placements)}",
+            )
         v.check_distinct("placements", (p.module for p in self.placements))
         v.check_distinct("placements", (p.cell for p in self.placements))
 

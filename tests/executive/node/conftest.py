@@ -1,7 +1,9 @@
-"""Fixtures for the executive core tests: real kinematics (workspace model built once)."""
+"""Fixtures for the executive core tests: real kinematics (workspace model built once), and
+the node tests' own helper modules on the import path (`core_driver`)."""
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 import pytest
@@ -10,6 +12,10 @@ from oos import kin_core
 from oos.data import ARMS, SCENARIOS
 from oos.executive.domain.arm_kinematics import ArmKinematics
 from oos.kin_core import workspace
+
+HERE = Path(__file__).resolve().parent
+if str(HERE) not in sys.path:
+    sys.path.insert(0, str(HERE))
 
 
 @pytest.fixture(scope="session")
