@@ -68,8 +68,9 @@ class Arm:
         self.executed.append(cmd.id)
         return msgs.ArmFeedback(id=cmd.id, time=now, status=msgs.FeedbackStatus.SUCCEEDED, arm=arm)
 
-    def state(self, now: float) -> msgs.StateReply:
+    def state(self, now: float, rid: str | None = None) -> msgs.StateReply:
         return msgs.StateReply(
+            id=rid,
             time=now,
             arm=msgs.ArmState(grasped=world_snapshot(self.truth).grasped),
             world=world_snapshot(self.truth),
@@ -77,12 +78,20 @@ class Arm:
 
 
 def drive(core: ExecutiveCore, arm: Arm, outputs: list[Output], limit: int = 500) -> list[Publish]:
-    """Carries out outputs until none are left, as the node would; returns all telemetry."""
+    """Carries out outputs until none are left and nothing is due, as the node would (a tick
+    whenever the core has something due); returns all telemetry."""
     published: list[Publish] = []
     queue = list(outputs)
     now = 1000.0
-    while queue and limit > 0:
+    while limit > 0:
         limit -= 1
+        if not queue:
+            due = core.wake_at()
+            if due == float("inf"):
+                break
+            now = max(now, due)
+            queue += core.on_tick(now)
+            continue
         o = queue.pop(0)
         now += 1.0
         if isinstance(o, Publish):
@@ -93,7 +102,7 @@ def drive(core: ExecutiveCore, arm: Arm, outputs: list[Output], limit: int = 500
             )
             queue += core.on_feedback(arm.run(o.command, now), now)
         elif isinstance(o, QueryArmState):
-            queue += core.on_arm_state(arm.state(now), now)
+            queue += core.on_arm_state(arm.state(now, o.request.id), now)
     return published
 
 
@@ -119,7 +128,7 @@ def test_goal_is_reached_and_model_matches_truth(
     ack, out = core.on_telecommand(goal_of(scenarios / "exchange-plate-3x3.yaml"), 1000.0)
     assert ack.code == msgs.ReplyCode.OK
     published = drive(core, arm, out)
-    assert core.progress.state == S.DONE
+    assert core.state == S.DONE
     assert differences(core.model, world_snapshot(arm.truth)) == []
     seqs = [p.message.seq for p in published]
     assert seqs == sorted(seqs) and len(set(seqs)) == len(seqs)
@@ -134,7 +143,7 @@ def test_failed_operator_leads_to_a_replan_that_reaches_the_goal(
     published = drive(core, arm, out)
     kinds = [p.message.kind for p in published if isinstance(p.message, msgs.Event)]
     assert "step_failed" in kinds and "replan" in kinds
-    assert core.progress.state == S.DONE and core.progress.replans == 1
+    assert core.state == S.DONE and core.progress.replans == 1
     assert differences(core.model, world_snapshot(arm.truth)) == []
 
 
@@ -148,7 +157,7 @@ def test_ungraspable_face_is_avoided_after_the_fault(
     core2, arm = setup(path, arm_kinematics, ungraspable=(first_pick["module"], first_pick["face"]))
     _, out = core2.on_telecommand(goal_of(path), 1000.0)
     drive(core2, arm, out)
-    assert core2.progress.state == S.DONE
+    assert core2.state == S.DONE
     picks = [(s["module"], s["face"]) for s in core2.progress.plan if s["op"] == "pick"]
     assert (first_pick["module"], first_pick["face"]) not in picks
 
@@ -161,7 +170,7 @@ def test_jammed_lock_is_never_planned_open(arm_kinematics: ArmKinematics, scenar
     ack, _ = core.on_telecommand(goal_of(path), 1000.0)
     # M9 hangs from its only lock, which cannot open: the goal that moves M9 has no plan.
     assert ack.code == msgs.ReplyCode.INFEASIBLE
-    assert core.progress.state == S.HOLDING_SAFE and "no plan" in core.progress.detail
+    assert core.state == S.HOLDING_SAFE and "no plan" in core.progress.detail
 
 
 def test_bad_and_busy_goals_get_codes(arm_kinematics: ArmKinematics, scenarios: Path) -> None:
@@ -187,29 +196,38 @@ def test_link_loss_waits_then_reconciles_and_completes(
     core, arm = setup(path, arm_kinematics)
     _, out = core.on_telecommand(goal_of(path), 1000.0)
     dispatch = next(o for o in out if isinstance(o, Dispatch))
+    core.on_ack(
+        dispatch.command.id, msgs.Ack(id=dispatch.command.id, code=msgs.ReplyCode.OK), 1000.5
+    )
     arm.run(dispatch.command, 1001.0)  # the arm executes it, but the feedback is lost
     lost = core.on_link("arm-worker", False, 1002.0)
-    assert core.progress.state == S.WAITING_LINK
+    assert core.state == S.EXECUTING  # not yet: a loss counts once it has lasted
+    lost += core.on_tick(1002.0 + core.timing.link_debounce)
+    assert core.state == S.WAITING_LINK
     assert not any(isinstance(o, Dispatch) for o in lost)
     back = core.on_link("arm-worker", True, 1010.0)
     assert any(isinstance(o, QueryArmState) for o in back)
     drive(core, arm, back)
-    assert core.progress.state == S.DONE
+    assert core.state == S.DONE
     assert differences(core.model, world_snapshot(arm.truth)) == []
 
 
-def test_a_missed_deadline_acts_once_then_is_no_longer_overdue(
+def test_a_missed_deadline_acts_once_then_waits_for_the_read(
     arm_kinematics: ArmKinematics, scenarios: Path
 ) -> None:
     path = scenarios / "stack-10-move-3.yaml"
     core, _ = setup(path, arm_kinematics)
-    core.on_telecommand(goal_of(path), 1000.0)
-    deadline = core.progress.pending["deadline"]  # type: ignore[index]
-    assert not core.overdue(deadline - 0.1)
-    assert core.overdue(deadline + 0.1)
-    core.on_tick(deadline + 0.1)  # no feedback in time: wait for the link, keep the plan
-    assert core.progress.state == S.WAITING_LINK and core.progress.pending is not None
-    assert not core.overdue(deadline + 5.0)  # the node must not tick on every loop pass now
+    _, out = core.on_telecommand(goal_of(path), 1000.0)
+    cid = next(o for o in out if isinstance(o, Dispatch)).command.id
+    core.on_ack(cid, msgs.Ack(id=cid, code=msgs.ReplyCode.OK), 1000.1)
+    assert core.arm.pending is not None
+    deadline = core.arm.pending.deadline
+    assert core.wake_at() == deadline  # the node ticks then, not on every loop pass
+    out = core.on_tick(deadline + 0.1)  # no feedback in time: read the arm, plan kept
+    assert any(isinstance(o, QueryArmState) for o in out)
+    assert core.state == S.PLANNING and core.arm.pending is not None
+    assert core.wake_at() == deadline + 0.1 + core.timing.read_timeout
+    assert core.on_tick(deadline + 1.0) == []
 
 
 def test_decisions_are_deterministic(arm_kinematics: ArmKinematics, scenarios: Path) -> None:

@@ -17,9 +17,9 @@ from typing import Any
 
 from oos.executive.domain.kinematics import Kinematics
 from oos.executive.node.core import ExecutiveCore
-from oos.executive.node.executive_node import output_record
+from oos.executive.node.decider import output_record
 from oos.executive.node.inputs import Input, feed
-from oos.executive.recording.mcap_log import Record, metadata, read_log
+from oos.executive.recording.mcap_log import Record, TruncatedLog, metadata, read_log
 from oos.msgs import keys
 
 
@@ -68,7 +68,7 @@ def verify(path: Path, core: ExecutiveCore) -> VerifyReport:
     for r in records:
         if not r.topic.startswith("exec/in/"):
             continue
-        item = Input(r.topic.removeprefix("exec/in/"), r.log_time / 1e9, r.data)
+        item = Input(r.topic.removeprefix("exec/in/"), r.log_time / 10**9, r.data)  # exact
         report.inputs += 1
         last_input = (
             f"{item.kind} at {item.time:.3f}: {item.payload[:160].decode(errors='replace')}"
@@ -99,10 +99,23 @@ def core_for(path: Path, kinematics: Kinematics | None = None) -> ExecutiveCore:
     meta = metadata(path)
     if "scenario" not in meta:
         raise ValueError(f"{path}: not an onboard recording of `oos exec --record` (no scenario)")
-    if meta.get("restored") == "yes":
+    if _restored(path, meta):
         raise ValueError(
             f"{path}: the executive resumed from a state file; verify needs a run from its scenario"
         )
     scenario = load_scenario(meta["scenario"])
     kin = kinematics or kinematics_for(scenario)
     return ExecutiveCore(scenario.state, kin, scenario.name, float(meta.get("step_timeout", "30")))
+
+
+def _restored(path: Path, meta: dict[str, str]) -> bool:
+    """Did the recorded executive resume from a state file? Its start input says so (a state
+    file that existed but was set aside was not resumed); older recordings have only the
+    metadata."""
+    try:
+        for r in read_log(path):
+            if r.topic == "exec/in/start":
+                return bool(json.loads(r.data or b"{}").get("restored", False))
+    except TruncatedLog:
+        pass
+    return meta.get("restored") == "yes"
