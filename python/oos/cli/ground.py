@@ -20,6 +20,7 @@ import zenoh
 
 from oos import msgs
 from oos.cli.exit_codes import CommandError, ExitCode
+from oos.ground.fleet import add_fleet_arguments, selection
 from oos.msgs.session import add_session_arguments, config_from_args, namespace_from_args
 
 
@@ -40,11 +41,14 @@ def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) 
     fl.add_argument("--out", type=Path, required=True)
     add_session_arguments(fl)
     fl.set_defaults(run=run_fetch_log)
-    st = sub.add_parser("status", help="ask the executive for its current status")
+    st = sub.add_parser(
+        "status", help="ask the executive for its current status", conflict_handler="resolve"
+    )
     st.add_argument("--timeout", type=float, default=5.0, help="seconds to wait for the answer")
     add_session_arguments(st)
+    add_fleet_arguments(st)
     st.set_defaults(run=run_status)
-    w = sub.add_parser("watch", help="show live status and events")
+    w = sub.add_parser("watch", help="show live status and events", conflict_handler="resolve")
     w.add_argument(
         "--until",
         choices=["done", "never"],
@@ -59,6 +63,7 @@ def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) 
     )
     w.add_argument("--foxglove-port", type=int, default=8765)
     add_session_arguments(w)
+    add_fleet_arguments(w)
     w.set_defaults(run=run_watch)
 
 
@@ -112,9 +117,13 @@ def run_fetch_log(args: argparse.Namespace) -> int:
 
 
 def run_status(args: argparse.Namespace) -> int:
-    """Asks the executive for its status (a query: no `ground` token, nothing buffered)."""
+    """Asks the executive for its status (a query: no `ground` token, nothing buffered);
+    with several `--servicer` or `--all`, every one, side by side."""
     from oos.ground.station import StationError, describe_status, query_status
 
+    chosen = selection(args)
+    if chosen is None or len(chosen) > 1:
+        return _status_fleet(args, chosen)
     with zenoh.open(config_from_args(args)) as session:
         try:
             st = query_status(session, namespace_from_args(args), args.timeout)
@@ -124,10 +133,55 @@ def run_status(args: argparse.Namespace) -> int:
     return ExitCode.OK
 
 
+def _status_fleet(args: argparse.Namespace, chosen: list[str] | None) -> int:
+    from rich.console import Console
+
+    from oos.ground.fleet import query_fleet, routers_seen, side_by_side
+
+    with zenoh.open(config_from_args(args)) as session:
+        statuses = query_fleet(session, chosen, args.timeout)
+        routers = routers_seen(session, min(args.timeout, 2.0))
+    if not statuses:
+        raise CommandError(ExitCode.ERROR, "no executive is reachable")
+    shown: dict[str, msgs.Status | str | None] = dict(statuses)
+    extra = {"routers": [", ".join(routers.get(s, [])) or "-" for s in shown]}
+    Console().print(side_by_side(shown, extra))
+    if not any(isinstance(st, msgs.Status) for st in statuses.values()):
+        raise CommandError(ExitCode.ERROR, "no executive answered")
+    return ExitCode.OK
+
+
+def _watch_fleet(args: argparse.Namespace, chosen: list[str] | None) -> int:
+    from rich.console import Console
+
+    from oos.ground.fleet import FleetStation, FleetView, follow_fleet
+
+    view = FleetView()
+    with zenoh.open(config_from_args(args)) as session:
+        station = FleetStation(session, chosen)
+        try:
+            finished = follow_fleet(station, view, Console(), args.timeout, args.until == "done")
+        finally:
+            station.close()
+    if not finished:
+        raise CommandError(ExitCode.ERROR, f"timed out after {args.timeout:g} s")
+    for s, w in sorted(view.watchers.items()):
+        if w.status is not None:
+            print(f"final {s}: {w.status.state} ({w.status.detail})")
+    return ExitCode.OK
+
+
 def run_watch(args: argparse.Namespace) -> int:
     """Events and a progress bar until the goal ends or Ctrl-C; with `--foxglove`, also a
-    Foxglove WebSocket server showing the client in 3D live."""
+    Foxglove WebSocket server showing the client in 3D live. With several `--servicer` or
+    `--all`: a table, one column per servicer, until every goal ends."""
     from rich.console import Console
+
+    chosen = selection(args)
+    if chosen is None or len(chosen) > 1:
+        if args.foxglove:
+            raise ValueError("--foxglove shows one servicer: give one --servicer")
+        return _watch_fleet(args, chosen)
 
     from oos.ground.watcher import GroundWatcher, follow
     from oos.msgs import keys

@@ -27,12 +27,14 @@ COMMANDS = (
     "exec",
     "sim",
     "link",
+    "router",
     "ground",
     "record",
     "replay",
     "workspace",
     "keys",
     "demo",
+    "deploy",
 )
 """The commands, in the order `oos --help` lists them; each is the module oos.cli.<name>."""
 

@@ -2,7 +2,8 @@
 
 Holds the `ground` liveliness token unless `--no-ground-token` (so the executive sends its
 telemetry, as to any ground station) and writes every sample, liveliness included, to MCAP
-until Ctrl-C.
+until Ctrl-C. With several `--servicer` or `--all` it records the fleet in one file, each
+servicer on its own key expressions (`oos/<id>/...`).
 """
 
 from __future__ import annotations
@@ -11,11 +12,16 @@ import argparse
 from pathlib import Path
 
 from oos.cli.exit_codes import ExitCode
+from oos.ground.fleet import add_fleet_arguments, selection
 from oos.msgs.session import add_session_arguments, config_from_args, namespace_from_args
 
 
 def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    r = subparsers.add_parser("record", help="record the namespace to MCAP (a ground recorder)")
+    r = subparsers.add_parser(
+        "record",
+        help="record the namespace to MCAP (a ground recorder)",
+        conflict_handler="resolve",
+    )
     r.add_argument("--out", type=Path, required=True)
     r.add_argument(
         "--scenario",
@@ -29,12 +35,25 @@ def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) 
         help="do not count as a ground station (the executive then buffers)",
     )
     add_session_arguments(r)
+    add_fleet_arguments(r)
     r.set_defaults(run=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    from oos.executive.recording.recorder import record
+    from oos.executive.recording.recorder import record, record_fleet
+    from oos.msgs import keys
 
+    chosen = selection(args)
+    if chosen is None or len(chosen) > 1:
+        if args.scenario is not None:
+            raise ValueError("--scenario names one servicer's run: give one --servicer")
+        namespaces = None if chosen is None else [keys.namespace(s) for s in chosen]
+        meta = {"servicer_id": "all" if chosen is None else ",".join(chosen)}
+        n = record_fleet(
+            config_from_args(args), namespaces, args.out, meta, not args.no_ground_token
+        )
+        print(f"recorded {n} messages to {args.out}")
+        return ExitCode.OK
     meta = {"servicer_id": args.servicer}
     if args.scenario is not None:
         from oos import kin_core

@@ -38,14 +38,19 @@ class Nodes:
         self.children: dict[str, subprocess.Popen[bytes]] = {}
 
     def start(
-        self, name: str, args: Sequence[str], env: dict[str, str] | None = None
+        self,
+        name: str,
+        args: Sequence[str],
+        env: dict[str, str] | None = None,
+        prefix: Sequence[str] = (),
     ) -> subprocess.Popen[bytes]:
-        """Starts `python -m oos ARGS` as `name`, logging to <logs>/<name>.log."""
+        """Starts `python -m oos ARGS` as `name`, logging to <logs>/<name>.log; `prefix` goes
+        before it (`ip netns exec NS`: a command that execs the rest in the same process)."""
         self.logs.mkdir(parents=True, exist_ok=True)
         log = open(self.logs / f"{name}.log", "ab")  # noqa: SIM115 (closed with the child)
         full_env = {**os.environ, "PYTHONUNBUFFERED": "1", **(env or {})}
         child = subprocess.Popen(
-            [sys.executable, "-m", "oos", *args],
+            [*prefix, sys.executable, "-m", "oos", *args],
             stdout=log,
             stderr=subprocess.STDOUT,
             stdin=subprocess.DEVNULL,

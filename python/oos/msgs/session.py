@@ -3,15 +3,16 @@
 Every Zenoh node (`oos exec`, `oos sim`, `oos ground`, `oos record`, `oos replay`, `oos demo`'s
 ground station) takes the same flags from `add_session_arguments`: `--servicer` (the key
 namespace `oos/<id>`), `--connect` and `--listen` (Zenoh endpoints such as
-`tcp/127.0.0.1:7447`), `--lease-ms` and `--zenoh-config`. It opens its session with
+`tcp/127.0.0.1:7447`), `--mode` (`peer`, the default, or `client` of one Zenoh router:
+`oos router`), `--lease-ms` and `--zenoh-config`. It opens its session with
 `zenoh.open(config_from_args(args))` inside a `with` block, and builds its keys under
 `namespace_from_args(args)`. `oos link` is no Zenoh node but a TCP relay: its `--listen`
 takes `[HOST:]PORT`.
 
-Defaults: peer mode, multicast scouting and gossip off, so a node talks only to the
-endpoints it is given (the link simulator depends on that: the ground must not find the
-onboard side behind its back), and a short lease so that a crashed peer is noticed within
-about a second.
+Defaults: peer mode (a client talks only through the router it connects to), multicast
+scouting and gossip off, so a node talks only to the endpoints it is given (the link
+simulator depends on that: the ground must not find the onboard side behind its back), and
+a short lease so that a crashed peer is noticed within about a second.
 """
 
 from __future__ import annotations
@@ -25,6 +26,8 @@ import zenoh
 from oos.msgs.keys import namespace
 
 DEFAULT_LEASE_MS = 1000
+MODES = ("peer", "client")
+"""The modes a node may take; `oos router` opens its session in `"router"` mode."""
 
 
 def add_session_arguments(parser: argparse.ArgumentParser) -> None:
@@ -51,6 +54,13 @@ def add_session_arguments(parser: argparse.ArgumentParser) -> None:
         help="endpoint to listen on (repeatable)",
     )
     g.add_argument(
+        "--mode",
+        choices=MODES,
+        default="peer",
+        help="peer (default): talk to the endpoints given; client: of the one Zenoh router "
+        "that --connect names (oos router)",
+    )
+    g.add_argument(
         "--lease-ms",
         type=int,
         default=DEFAULT_LEASE_MS,
@@ -69,10 +79,14 @@ def session_config(
     listen: Sequence[str] = (),
     lease_ms: int = DEFAULT_LEASE_MS,
     config_file: str | None = None,
+    mode: str = "peer",
 ) -> zenoh.Config:
-    """A peer-mode config talking only to the given endpoints."""
+    """A config (peer mode unless said: `client`, or `router` for `oos router`) talking only
+    to the given endpoints."""
+    if mode not in (*MODES, "router"):
+        raise ValueError(f"zenoh mode: expected peer, client or router, got {mode!r}")
     conf = zenoh.Config.from_file(config_file) if config_file else zenoh.Config()
-    conf.insert_json5("mode", '"peer"')
+    conf.insert_json5("mode", json.dumps(mode))
     conf.insert_json5("scouting/multicast/enabled", "false")
     conf.insert_json5("scouting/gossip/enabled", "false")
     conf.insert_json5("connect/endpoints", json.dumps(list(connect)))
@@ -92,7 +106,8 @@ def session_config(
 
 def config_from_args(args: argparse.Namespace) -> zenoh.Config:
     """The session config for a node started with the shared flags."""
-    return session_config(args.connect, args.listen, args.lease_ms, args.zenoh_config)
+    mode = getattr(args, "mode", "peer")
+    return session_config(args.connect, args.listen, args.lease_ms, args.zenoh_config, mode)
 
 
 def namespace_from_args(args: argparse.Namespace) -> str:
