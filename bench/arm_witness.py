@@ -33,12 +33,13 @@ from random_clients import Move, RandomTask
 from oos import kin_core
 from oos.executive.domain import planner
 from oos.executive.domain.arm_kinematics import ArmKinematics
-from oos.executive.domain.operators import ARM, Operators
+from oos.executive.domain.operators import Operators
 from oos.executive.htn.engine import Failure, Step
 from oos.executive.scenario.loader import parse_scenario
 from oos.executive.world.geometry import FACE_NAMES, Cell, neighbour
 from oos.executive.world.pose import ServicerPose
 from oos.executive.world.state import INTERFACE, WORKER_TOOL, WorldState
+from oos.msgs import WORKER_ARM
 
 
 @dataclass
@@ -124,7 +125,9 @@ class ArmMoves:
             mark, size = state.mark(), len(self.plan)
             pick = PoseScan(self.kin, state, state.cell_of[m], w, None)
             for p in pick:
-                if self._apply(("position_servicer", p)) and self._apply(("pick", ARM, m, face)):
+                if self._apply(("position_servicer", p)) and self._apply(
+                    ("pick", WORKER_ARM, m, face)
+                ):
                     break
                 self._undo(mark, size)
             else:
@@ -139,7 +142,7 @@ class ArmMoves:
             for p in place:
                 if (
                     self._apply(("position_servicer", p))
-                    and self._apply(("place", ARM, m, target, rot))
+                    and self._apply(("place", WORKER_ARM, m, target, rot))
                     and all(self._apply(("lock", a, b)) for a, b in state.touching_interfaces(m))
                     and self._apply(("unlock", WORKER_TOOL, (m, face)))
                 ):

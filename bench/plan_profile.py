@@ -103,6 +103,9 @@ class CountingKinematics:
         self._count("servicer_fits", got, t0)
         return got
 
+    def body_cells(self, pose: Any) -> Any:
+        return self.inner.body_cells(pose)
+
 
 def _reason(text: str) -> str:
     """A failure reason with its numbers and cells blanked, so like reasons count as one."""
@@ -145,6 +148,26 @@ class SearchLog:
         return counted
 
 
+SCENE_REACH = 4
+"""Cells on each axis around a target whose occupants count as its scene (the arm's reach
+is about two cells, its servicer body one more)."""
+
+
+def _scene_near(state: Any, targets: Any) -> tuple[Any, ...]:
+    """The occupied cells (and who is in them) within SCENE_REACH of the first target: what
+    a failing Get Servicer Position depends on, as a key."""
+    (x, y, z), _ = targets[0]
+    n = SCENE_REACH
+    occ = state.occupant
+    return tuple(
+        (c, occ[c])
+        for i in range(x - n, x + n + 1)
+        for j in range(y - n, y + n + 1)
+        for k in range(z - n, z + n + 1)
+        if (c := (i, j, k)) in occ
+    )
+
+
 def _task_of(node: Any) -> str:
     task = node.task if hasattr(node, "task") else node[0]
     return str(task[0]) if task else "root"
@@ -175,6 +198,8 @@ def observed(log: SearchLog) -> Iterator[None]:
                 rec["fits"] += kin.totals["servicer_fits"] - before.get("servicer_fits", 0)
                 rec["confirms"] += kin.totals["confirm"] - before.get("confirm", 0)
                 if p is None:
+                    if rec["poses"] == 0:
+                        rec["scene"] = _scene_near(state, targets)
                     return
                 rec["poses"] += 1
                 yield p
@@ -292,6 +317,12 @@ def _print_search(log: SearchLog) -> None:
         f" ms; {len(empty)} found no pose, in {sum(r['ms'] for r in empty):.1f} ms "
         f"({sum(r['fits'] for r in empty)} body checks, {sum(r['confirms'] for r in empty)} "
         "IK + collision checks); the costliest:"
+    )
+    distinct = {(r["targets"], r["held"]) for r in empty}
+    scenes = {(r["targets"], r["held"], r["scene"]) for r in empty}
+    print(
+        f"  the {len(empty)} without a pose: {len(distinct)} distinct (targets, held), "
+        f"{len(scenes)} distinct with the scene within {SCENE_REACH} cells of the target"
     )
     for r in sorted(log.scans, key=lambda r: -r["ms"])[:5]:
         targets = ", ".join(f"{FACE_NAMES[f]} at {list(c)}" for c, f in r["targets"])

@@ -309,7 +309,7 @@ def histogram(rows: list[Row], yard: float, path: Path) -> None:
     sizes = sorted({r.size for r in rows})
     lo = min(min(r.ms for r in rows), yard) * 0.8
     hi = max(max(r.ms for r in rows), 10 * yard) * 1.25
-    bins = np.logspace(math.log10(lo), math.log10(hi), 40)
+    bins = np.logspace(math.log10(lo), math.log10(hi), 40).tolist()
     fig, ax = plt.subplots(figsize=(8, 4.5))
     ax.hist(
         [[r.ms for r in rows if r.size == n] for n in sizes],
