@@ -31,9 +31,8 @@ import numpy as np
 
 from oos.kin_core._core import WorkspaceBuildParameters, WorkspaceModel, WorkspaceModelBuilder
 from oos.kin_core.arm_file import ArmFile
+from oos.msgs.names import FACES as FACES  # face index -> name, for this module's callers
 
-FACES = ("+x", "-x", "+y", "-y", "+z", "-z")
-"""Face index -> name; a face's index is also its world direction's index."""
 FACE_DIRECTIONS = ((1, 0, 0), (-1, 0, 0), (0, 1, 0), (0, -1, 0), (0, 0, 1), (0, 0, -1))
 MODEL_VERSION = 2  # bump when the build's meaning or storage changes: old rows are ignored
 

@@ -14,6 +14,8 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable, Sequence
 
+from oos.msgs.names import FACES, GRIPPER_FACE
+
 __all__ = [
     "FACES",
     "GRIPPER_FACE",
@@ -33,12 +35,6 @@ __all__ = [
     "check_schema",
     "check_unit_interval",
 ]
-
-FACES = ("+x", "-x", "+y", "-y", "+z", "-z")
-"""The six local faces of a module (docs/domain.md)."""
-
-GRIPPER_FACE = "tool"
-"""The face name of an arm's gripper interface: `["worker", "tool"]`."""
 
 MAX_ID_LENGTH = 128
 """Longest id (command, goal, module, arm, sender) accepted, to bound memory per message."""

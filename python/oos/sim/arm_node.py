@@ -42,7 +42,7 @@ from oos.sim.truth import GroundTruth
 
 log = logging.getLogger("oos.sim.arm")
 
-ARM = "worker"
+ARM = msgs.WORKER_ARM
 ALIVE_NODE = "arm-worker"
 """Liveliness node name of the stub (`--alive-name` changes it)."""
 

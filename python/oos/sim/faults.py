@@ -15,8 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from oos.executive.scenario.loader import read_yaml
-from oos.msgs import ReplyCode
-from oos.msgs.validate import FACES
+from oos.msgs import FACES, GRIPPER_FACE, WORKER_ARM, ReplyCode
 
 Port = tuple[str, str]
 LockKey = frozenset[Port]
@@ -82,7 +81,7 @@ def _port(v: Any, where: str) -> Port:
         or not all(isinstance(x, str) and x for x in v)
     ):
         raise FaultError(f"{where}: expected [module, face], got {v!r}")
-    if v[1] not in FACES and tuple(v) != ("worker", "tool"):
+    if v[1] not in FACES and tuple(v) != (WORKER_ARM, GRIPPER_FACE):
         raise FaultError(f"{where}: unknown face {v[1]!r} (one of {' '.join(FACES)})")
     return (v[0], v[1])
 

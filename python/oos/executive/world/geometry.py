@@ -15,11 +15,13 @@ from collections.abc import Callable, Sequence
 from itertools import product
 from typing import Final
 
+from oos.msgs.names import FACES
+
 Cell = tuple[int, int, int]
 Face = int
 Matrix = tuple[tuple[int, int, int], tuple[int, int, int], tuple[int, int, int]]
 
-FACE_NAMES: Final = ("+x", "-x", "+y", "-y", "+z", "-z")
+FACE_NAMES: Final = FACES
 FACE_VECTORS: Final[tuple[Cell, ...]] = (
     (1, 0, 0),
     (-1, 0, 0),

@@ -11,12 +11,13 @@ from dataclasses import dataclass
 from functools import cached_property
 
 from oos.executive.world.geometry import Face
+from oos.msgs.names import GRIPPER_FACE, WORKER_ARM
 
 Port = tuple[str, str]
 INTERFACE = "interface"
 SERVICER = "servicer"
-WORKER_TOOL: Port = ("worker", "tool")
-RESERVED_IDS = frozenset({"worker", SERVICER})
+WORKER_TOOL: Port = (WORKER_ARM, GRIPPER_FACE)
+RESERVED_IDS = frozenset({WORKER_ARM, SERVICER})
 """Names no module may have: the arm's and the servicer's lock-graph node."""
 
 
