@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import random
+from typing import Any
 
 import pytest
 from exec_helpers import assert_valid_plan, ops, plan_doc
@@ -242,3 +243,30 @@ def test_a_plan_rounds_its_joints_as_each_step_would() -> None:
     ragged = [*plan, Step(("pick", "worker", "M2", "+y"), (("joints", (0.1234567,)),))]
     assert steps_json(ragged) == [*one_by_one, step_json(ragged[-1])]
     assert steps_json(ragged)[-1]["joints"] == [0.123457]
+
+
+def test_a_place_refused_for_the_servicer_body_changes_nothing() -> None:
+    """place checks the servicer body before it moves the module: a target that the body
+    occupies (every other precondition met) is refused with the state as it was."""
+    from oos.executive.domain import SymbolicKinematics
+    from oos.executive.domain.operators import Operators
+    from oos.executive.world.geometry import Cell
+
+    target: Cell = (-1, 0, 0)
+
+    class BodyAtTarget(SymbolicKinematics):
+        def body_cells(self, pose: ServicerPose) -> list[Cell]:
+            return [target]
+
+        def servicer_fits(self, state: Any, pose: ServicerPose) -> bool:
+            return all(c not in state.occupant for c in self.body_cells(pose))
+
+    st = parse_scenario(stack_scenario(10, 1)).state
+    ops_ = Operators(BodyAtTarget())
+    assert ops_.pick(st, "worker", "M9", "+y")
+    assert ops_.unlock(st, ("M9", "-x"), ("M8", "+x"))
+    before = (st.mark(), dict(st.cell_of), dict(st.occupant), dict(st.moved))
+    got = ops_.place(st, "worker", "M9", target, 0)
+    assert not got and "servicer body" in got.reason
+    assert (st.mark(), st.cell_of, st.occupant, st.moved) == before
+    assert ops_.place(st, "worker", "M9", (10, 0, 0), 0)  # outside the body: placed

@@ -67,6 +67,7 @@ class ArmKinematics:
         self._reachable = reachable_targets(model)
         self._relative = model_answers(model)
         self._mirror: OccupancyMirror | None = None
+        self._body: dict[int, tuple[Cell, ...]] = {}  # body_cells' offsets, per pose kind
 
     # -- the workspace model -------------------------------------------------------------
     def poses_reaching(self, targets: Sequence[Target]) -> Sequence[ServicerPose]:
@@ -167,6 +168,11 @@ class ArmKinematics:
         """Cells the servicer body occupies: those whose cube its bounding box reaches into by
         more than the contact tolerance (flush is not inside), in cell order (what
         `servicer_fits` checks; plan validators ask it too)."""
+        kind = pose_kind(pose)
+        offsets = self._body.get(kind)
+        if offsets is None:  # (read from kin_core once per kind: every place asks)
+            offsets = self._body[kind] = tuple(
+                (d[0], d[1], d[2]) for d in self.confirmer.body_cells(kind)
+            )
         c = pose.cell
-        offsets = self.confirmer.body_cells(pose_kind(pose))
         return [(c[0] + i, c[1] + j, c[2] + k) for i, j, k in offsets]

@@ -44,6 +44,11 @@ class Kinematics(Protocol):
         """The servicer body at `pose` overlaps no module."""
         ...
 
+    def body_cells(self, pose: ServicerPose) -> Sequence[Cell]:
+        """The cells the servicer body at `pose` occupies: `servicer_fits` is true exactly
+        when none of them holds a module."""
+        ...
+
 
 def memoised(kin: Kinematics) -> Kinematics:
     """`kin` itself if it keeps its own scene-independent answers (it says so with a true
@@ -91,6 +96,10 @@ class CachedKinematics:
         """Uncached `Kinematics.servicer_fits`."""
         return self.inner.servicer_fits(state, pose)
 
+    def body_cells(self, pose: ServicerPose) -> Sequence[Cell]:
+        """`Kinematics.body_cells`."""
+        return self.inner.body_cells(pose)
+
 
 class SymbolicKinematics:
     """Kinematics that accept every pose and face: the symbolic rules of docs/domain.md
@@ -115,3 +124,7 @@ class SymbolicKinematics:
     def servicer_fits(self, state: WorldState, pose: ServicerPose) -> bool:
         """Always."""
         return True
+
+    def body_cells(self, pose: ServicerPose) -> Sequence[Cell]:
+        """None: the symbolic servicer has no body."""
+        return ()

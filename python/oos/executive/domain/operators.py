@@ -11,7 +11,9 @@ Notes on reading the preconditions:
   configuration, and the next `place` re-confirms IK + collision at the target. Checking the
   transfer motion itself belongs to motion planning (paper section 4).
 - Invariant 1 is kept by `place` too: the target may not be in front of a payload, the held
-  module's own payloads must face empty cells, and the servicer body must still fit.
+  module's own payloads must face empty cells, and the target may not be one of the cells
+  the servicer body occupies (the body fits before the place, as `position_servicer` and the
+  planner's start check keep it, and the place only adds the target to the occupied cells).
 """
 
 from __future__ import annotations
@@ -21,14 +23,14 @@ from oos.executive.htn.engine import Failure, Success
 from oos.executive.world.geometry import FACE_NAMES, Cell, neighbour, rpy_of, world_face
 from oos.executive.world.pose import ServicerPose
 from oos.executive.world.state import WORKER_TOOL, Neighbours, Port, WorldState
+from oos.msgs.names import WORKER_ARM
 
-ARM = "worker"
 APPLIED = Success()
 """What an operator without step data returns (immutable, so one serves every step)."""
 
 
 class Operators:
-    """The operators bound to one `Kinematics`; register them with `declare(domain)`."""
+    """The operators bound to one `Kinematics` (`methods.build_domain` declares them)."""
 
     def __init__(self, kin: Kinematics) -> None:
         self.kin = kin
@@ -44,7 +46,7 @@ class Operators:
         """pick(arm, module, face): arm empty, not the anchor, interface with an empty front,
         three empty neighbours, reachable (workspace model, then IK + collision)."""
         what = f"pick({arm}, {module}, {face})"
-        if arm != ARM:
+        if arm != WORKER_ARM:
             return Failure(f"{what}: unknown arm {arm!r}")
         held = state.taken()
         if held is not None:
@@ -72,12 +74,13 @@ class Operators:
         self, state: WorldState, arm: str, module: str, cell: Cell, rot: int
     ) -> Success | Failure:
         """place(arm, cell, orientation) of the held `module`: no module locks left, target
-        empty with three empty neighbours, gripper cell empty, payload rules, reachable."""
+        empty with three empty neighbours, gripper cell empty, payload rules, reachable, the
+        target outside the servicer body."""
 
         def what() -> str:  # formatted only for a refusal: most places succeed
             return f"place({arm}, {module}, {list(cell)}, {list(rpy_of(rot))})"
 
-        if arm != ARM or state.taken() != module:
+        if arm != WORKER_ARM or state.taken() != module:
             return Failure(f"{what()}: the arm does not hold {module}")
         locks = state.module_locks(module)
         if locks:
@@ -91,9 +94,9 @@ class Operators:
         joints = self._reach(state, cell, w, module)
         if isinstance(joints, Failure):
             return Failure(f"{what()}: {joints.reason}")
-        state.move_module(module, cell, rot)
-        if not self.kin.servicer_fits(state, state.pose):
+        if cell in self.kin.body_cells(state.pose):
             return Failure(f"{what()}: the module would overlap the servicer body")
+        state.move_module(module, cell, rot)
         return Success((("joints", joints),))
 
     def lock(self, state: WorldState, a: Port, b: Port) -> Success | Failure:
