@@ -23,6 +23,7 @@ decision sees the state the previous clearing left.
 from __future__ import annotations
 
 from collections.abc import Iterator
+from functools import partial
 from itertools import islice
 
 from oos.executive.domain.heuristics import (
@@ -31,7 +32,7 @@ from oos.executive.domain.heuristics import (
     servicer_positions,
 )
 from oos.executive.domain.kinematics import Target
-from oos.executive.domain.operators import ARM, Operators, place_problem
+from oos.executive.domain.operators import Operators, place_problem
 from oos.executive.htn.engine import Domain, Failure, Options, Task
 from oos.executive.scenario.goals import Goal
 from oos.executive.world.geometry import (
@@ -42,6 +43,7 @@ from oos.executive.world.geometry import (
     world_faces,
 )
 from oos.executive.world.state import INTERFACE, WORKER_TOOL, Neighbours, WorldState
+from oos.msgs.names import WORKER_ARM
 
 Decomposition = list[Task] | Options | Failure
 
@@ -76,59 +78,29 @@ class Methods:
 
     # ---------------------------------------------------------------- Process Goal
     def m_process_goal(self, state: WorldState) -> Decomposition:
-        """Move the next unmet goal module. Goals are ranked by these flags, most
-        important first, file order breaking ties (the list order is not a hard order,
-        docs/domain.md#files); a goal is worse if
-        - it has nothing to lock to yet, or its payload would face a module;
-        - it could lock only to modules that still have to move;
-        - it would touch a module that still has to move (and hinder its pick);
-        - it would wall in another pending goal cell (so goals fill from the inside out);
-        - its module cannot be picked straight away (blocked, or others hang from it).
-        After all goals, one more option puts a displaced non-goal module back home."""
+        """Move the next unmet goal module, best ranked first (`_goal_runs`); after all
+        goals, one more option puts a displaced non-goal module back home. With a module in
+        the gripper, first put that down (`_put_down_held`)."""
         held = state.taken()
         if held is not None:
             return self._put_down_held(state, held)
         pending = [g for g in self.ctx.order if not self.ctx.satisfied(state, g.module)]
         if not pending:
             return []
+        runs = self._goal_runs(state, pending)
+        back = self._move_one_back(state)
+        first = tuple(self._goal_moves(state, runs[0]))
+        return Options(first, partial(self._later_goal_moves, state, runs[1:], back))
 
+    def _goal_runs(self, state: WorldState, pending: list[Goal]) -> list[list[Goal]]:
+        """The pending goals ranked by the flags of `_goal_flags`, most important first,
+        file order breaking ties (the list order is not a hard order, docs/domain.md#files),
+        in runs of equal flags. The fifth flag (`_pickable_later`) ranks within a run, and
+        is worked out only for the runs that backtracking reaches."""
         pending_cells = {g.cell for g in pending}
         pending_modules = {g.module for g in pending}
-
-        def group(g: Goal) -> tuple[bool, ...]:
-            # (Plain loops rather than any(...): this runs for every pending goal each time.)
-            m, cell, rot = g.module, g.cell, g.rot
-            occupants = state.around(cell)
-            supports = {b[0] for _, b in state.touching_interfaces(m, cell, rot, occupants)}
-            stays = False
-            for o in supports:
-                if self.ctx.satisfied(state, o):
-                    stays = True
-                    break
-            pending_near = pending_modules.intersection(occupants)
-            pending_near.discard(m)
-            walls_in = False
-            for c in ring(cell):
-                if c in pending_cells and state.empty_neighbours(c, ignore=m) <= 3:
-                    walls_in = True
-                    break
-            return (
-                not supports
-                or bool(self._payload_blockers(state, m, cell, rot))
-                or bool(self._payloads_facing(state, cell, m, occupants)),
-                not stays,
-                bool(pending_near),
-                walls_in,
-            )
-
-        def pickable_later(g: Goal) -> bool:  # the last flag; its cost grows with what hangs
-            m = g.module
-            return state.empty_neighbours(state.cell_of[m]) < 3 or state.has_dependents(m)
-
-        # Sorted by all five flags, stable (file order within a group); the last flag is
-        # worked out only for the groups of the first four that backtracking reaches.
-        keyed = [(group(g), g) for g in pending]
-        keyed.sort(key=lambda kg: kg[0])
+        keyed = [(self._goal_flags(state, g, pending_cells, pending_modules), g) for g in pending]
+        keyed.sort(key=lambda kg: kg[0])  # stable: file order within a run
         runs: list[list[Goal]] = []
         last: tuple[bool, ...] | None = None
         for k, g in keyed:
@@ -136,25 +108,67 @@ class Methods:
                 runs.append([])
                 last = k
             runs[-1].append(g)
+        return runs
 
-        def moves(run: list[Goal]) -> list[list[Task]]:
-            ranked = sorted(run, key=pickable_later)
-            return [[("move", g.module, g.cell, g.rot), ("process_goal",)] for g in ranked]
+    def _goal_flags(
+        self, state: WorldState, g: Goal, pending_cells: set[Cell], pending_modules: set[str]
+    ) -> tuple[bool, bool, bool, bool]:
+        """What makes a goal worse, most important first: it has nothing to lock to yet, or
+        its payload would face a module; it could lock only to modules that still have to
+        move; it would touch a module that still has to move (and hinder its pick); it would
+        wall in another pending goal cell (so goals fill from the inside out)."""
+        # (Plain loops rather than any(...): this runs for every pending goal each time.)
+        m, cell, rot = g.module, g.cell, g.rot
+        occupants = state.around(cell)
+        supports = {b[0] for _, b in state.touching_interfaces(m, cell, rot, occupants)}
+        stays = False
+        for o in supports:
+            if self.ctx.satisfied(state, o):
+                stays = True
+                break
+        pending_near = pending_modules.intersection(occupants)
+        pending_near.discard(m)
+        walls_in = False
+        for c in ring(cell):
+            if c in pending_cells and state.empty_neighbours(c, ignore=m) <= 3:
+                walls_in = True
+                break
+        return (
+            not supports
+            or bool(self._payload_blockers(state, m, cell, rot))
+            or bool(self._payloads_facing(state, cell, m, occupants)),
+            not stays,
+            bool(pending_near),
+            walls_in,
+        )
 
-        # Last resort: a displaced non-goal module may be the support a goal is missing,
-        # so put one back (if its home is free) and carry on.
-        back: list[list[Task]] = []
+    def _pickable_later(self, state: WorldState, g: Goal) -> bool:
+        """The fifth flag: the goal's module cannot be picked straight away (blocked, or
+        others hang from it); its cost grows with what hangs, hence asked last."""
+        m = g.module
+        return state.empty_neighbours(state.cell_of[m]) < 3 or state.has_dependents(m)
+
+    def _goal_moves(self, state: WorldState, run: list[Goal]) -> list[list[Task]]:
+        """One option per goal of a run, modules that can be picked straight away first."""
+        ranked = sorted(run, key=partial(self._pickable_later, state))
+        return [[("move", g.module, g.cell, g.rot), ("process_goal",)] for g in ranked]
+
+    def _later_goal_moves(
+        self, state: WorldState, runs: list[list[Goal]], back: list[list[Task]]
+    ) -> Iterator[list[Task]]:
+        """The options after the first run's, when backtracking asks for them (in the state
+        `m_process_goal` saw): the other runs' goals, then the move back."""
+        for run in runs:
+            yield from self._goal_moves(state, run)
+        yield from back
+
+    def _move_one_back(self, state: WorldState) -> list[list[Task]]:
+        """The last resort: a displaced non-goal module may be the support a goal is
+        missing, so put one back (if its home is free) and carry on."""
         for m in state.moved:
             if m not in self.ctx.goals and state.home[m][0] not in state.occupant:
-                back.append([("move_back", m), ("process_goal",)])
-                break
-
-        def rest() -> Iterator[list[Task]]:
-            for run in runs[1:]:
-                yield from moves(run)
-            yield from back
-
-        return Options(tuple(moves(runs[0])), rest)
+                return [[("move_back", m), ("process_goal",)]]
+        return []
 
     def _put_down_held(self, state: WorldState, held: str) -> Decomposition:
         """Planning can start with a module in the gripper (a replan after a failed
@@ -422,7 +436,7 @@ class Methods:
             choices.append(
                 [
                     ("position_for", tuple(targets), None),
-                    ("pick", ARM, m, FACE_NAMES[local]),
+                    ("pick", WORKER_ARM, m, FACE_NAMES[local]),
                     *unlocks,
                 ]
             )
@@ -455,7 +469,7 @@ class Methods:
                 return Failure(f"place {m}: only busy modules to lock to at {list(cell)}")
         return [
             ("position_for", (target,), m),
-            ("place", ARM, m, cell, rot),
+            ("place", WORKER_ARM, m, cell, rot),
             *[("lock_m", a, b) for a, b in pairs],
             ("unlock_m", WORKER_TOOL, (m, FACE_NAMES[grasped])),
         ]
