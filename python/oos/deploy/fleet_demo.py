@@ -54,6 +54,22 @@ def wait_executives(running: Running, timeout: float) -> None:
             time.sleep(0.5)
 
 
+def wait_ground_sees(running: Running, timeout: float) -> None:
+    """Until the ground host reaches every executive (a status query answered through the
+    ground router and the space link). CommandError on timeout."""
+    host = ground_host(running.dep)
+    flags = running.client_flags(host)
+    end = time.monotonic() + timeout
+    for s in running.dep.servicers:
+        while running.oos(host, ["ground", "status", "--servicer", s, "--timeout", "2", *flags],
+                          timeout=30).returncode != 0:  # fmt: skip
+            if time.monotonic() > end:
+                raise CommandError(
+                    ExitCode.ERROR, f"the ground does not reach {s} within {timeout:g} s"
+                )
+            time.sleep(0.3)
+
+
 def fleet_telemetry(recording: Path) -> dict[str, GroundWatcher]:
     """Each servicer's telemetry in a fleet recording, as a ground station takes it."""
     from oos.executive.recording.mcap_log import read_all
@@ -94,6 +110,7 @@ def run_fleet_demo(file: Path | None, out: Path, local: bool, timeout: float) ->
         for ln in dep.of_kind("link"):
             running.start_node(ln.name)
         console.print(f"space links up: {_blackouts(dep)}")
+        wait_ground_sees(running, 30)
         flags = running.client_flags(ground)
         watch = running.popen(ground, ["ground", "watch", "--all", "--until", "done",
                                        "--timeout", str(timeout), *flags])  # fmt: skip
