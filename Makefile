@@ -8,7 +8,7 @@ CPP_SRC := $(shell find cpp -type f) CMakeLists.txt
 PY_PKGS := python/oos
 PY_SRC  := $(shell find $(PY_PKGS) -name '*.py' -o -name '*.pyi' | sort)
 
-.PHONY: demo test test-cpp test-py lint format-check bench soak faults clean setup
+.PHONY: demo demo-fleet test test-cpp test-py lint format-check bench soak faults clean setup
 
 setup: $(STAMPS)/install
 
@@ -70,6 +70,11 @@ format-check:
 
 demo: $(STAMPS)/install
 	@.venv/bin/oos demo
+
+# Two servicers exchanging a module at once through one ground router, in one network
+# namespace per host (as root; local processes elsewhere), one blackout across both.
+demo-fleet: $(STAMPS)/install
+	@.venv/bin/oos deploy demo
 
 # The benchmarks also compare with a classical planner (pyperplan, bench/other_planners.py).
 $(STAMPS)/bench-deps: $(STAMPS)/venv pyproject.toml
