@@ -70,7 +70,18 @@ ArmModel::ArmModel(ArmDescription description) : description_(std::move(descript
   chain_.addSegment(KDL::Segment(description_.tool.name, KDL::Joint(KDL::Joint::None),
                                  KDL::Frame(kdl_vector(description_.tool.translation))));
   reach_ += description_.tool.translation.norm();
+  for (int i = 0; i <= n; ++i) {
+    const bool tool = i == n;
+    const double radius = tool ? description_.tool.radius : description_.segments[i].radius;
+    const Eigen::Vector3d& t = tool ? description_.tool.translation : description_.segments[i].translation;
+    if (radius > 0.0 && t.norm() > 1e-9) capsule_segments_.push_back(i);
+  }
   prepare_wrist_test();
+}
+
+const std::string& ArmModel::segment_name(int i) const {
+  if (i < 0 || i > dof()) throw InputError("segment index: expected 0.." + std::to_string(dof()) + ", got " + std::to_string(i));
+  return i == dof() ? description_.tool.name : description_.segments[static_cast<std::size_t>(i)].name;
 }
 
 namespace {
@@ -163,19 +174,19 @@ Eigen::Isometry3d ArmModel::forward(const Eigen::VectorXd& q) const {
 std::vector<LinkCapsule> ArmModel::capsules(const Eigen::VectorXd& q) const {
   check_joints(q);
   std::vector<LinkCapsule> out;
-  out.reserve(chain_.getNrOfSegments());
+  out.reserve(capsule_segments_.size());
   KDL::Frame f = KDL::Frame::Identity();
   const unsigned int n = chain_.getNrOfSegments();
-  for (unsigned int i = 0; i < n; ++i) {
+  auto next = capsule_segments_.begin();
+  for (unsigned int i = 0; i < n && next != capsule_segments_.end(); ++i) {
     const double qi = i < static_cast<unsigned int>(dof()) ? q(i) : 0.0;
     const KDL::Vector a = f.p;
     f = f * chain_.getSegment(i).pose(qi);
+    if (static_cast<int>(i) != *next) continue;
     const double radius = i < static_cast<unsigned int>(dof()) ? description_.segments[i].radius
                                                                : description_.tool.radius;
-    if (radius > 0.0 && (f.p - a).Norm() > 1e-9) {
-      out.push_back({Eigen::Vector3d(a.x(), a.y(), a.z()), Eigen::Vector3d(f.p.x(), f.p.y(), f.p.z()),
-                     radius});
-    }
+    out.push_back({Eigen::Vector3d(a.x(), a.y(), a.z()), Eigen::Vector3d(f.p.x(), f.p.y(), f.p.z()), radius});
+    ++next;
   }
   return out;
 }

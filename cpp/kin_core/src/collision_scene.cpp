@@ -1,5 +1,6 @@
 #include "kin_core/collision_scene.hpp"
 
+#include <algorithm>
 #include <limits>
 
 #include "kin_core/errors.hpp"
@@ -7,8 +8,11 @@
 namespace kin_core {
 namespace {
 
-// Tag of a scene box, stored in FCL's user data (the address of the int in Box).
-int tag_of(const fcl::CollisionObjectd* o) { return *static_cast<const int*>(o->getUserData()); }
+// Label of a scene box, stored in FCL's user data (the address of the label in Box).
+const CollisionScene::BoxLabel& label_of(const fcl::CollisionObjectd* o) {
+  return *static_cast<const CollisionScene::BoxLabel*>(o->getUserData());
+}
+int tag_of(const fcl::CollisionObjectd* o) { return label_of(o).tag; }
 
 struct CollideQuery {
   int ignore_tag;
@@ -46,6 +50,46 @@ bool distance_callback(fcl::CollisionObjectd* a, fcl::CollisionObjectd* b, void*
   return q->best <= 0.0;
 }
 
+struct OverlapQuery {
+  const std::vector<int>* tags;
+  bool only;  // count only boxes tagged in `tags` (else: all but those)
+  int lowest = -1;
+};
+
+bool overlap_callback(fcl::CollisionObjectd* a, fcl::CollisionObjectd* b, void* data) {
+  auto* q = static_cast<OverlapQuery*>(data);
+  const fcl::CollisionObjectd* scene = a->getUserData() ? a : b;
+  const CollisionScene::BoxLabel& label = label_of(scene);
+  const bool listed = std::find(q->tags->begin(), q->tags->end(), label.tag) != q->tags->end();
+  if (listed != q->only) return false;
+  if (q->lowest >= 0 && label.id > q->lowest) return false;  // cannot lower the answer
+  fcl::CollisionRequestd request;
+  fcl::CollisionResultd result;
+  if (fcl::collide(a, b, request, result) > 0) q->lowest = label.id;
+  return false;  // every candidate is looked at: the answer is the lowest id, whatever the tree
+}
+
+bool overlap(const fcl::CollisionObjectd& a, const fcl::CollisionObjectd& b) {
+  fcl::CollisionRequestd request;
+  fcl::CollisionResultd result;
+  return fcl::collide(&a, &b, request, result) > 0;
+}
+
+// The rigid transform that takes FCL's capsule (axis z, centred) onto the segment a-b.
+Eigen::Isometry3d capsule_pose(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+  t.linear() = Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), b - a).toRotationMatrix();
+  t.translation() = 0.5 * (a + b);
+  return t;
+}
+
+void place(fcl::CollisionObjectd& o, const Eigen::Isometry3d& t) {
+  o.setTransform(t);
+  o.computeAABB();  // FCL's broad phase reads the AABB, which setTransform does not update
+}
+
+const std::vector<int> kNoTags;
+
 void check_box(const Eigen::Vector3d& center, const Eigen::Vector3d& size) {
   if (!center.allFinite()) throw InputError("box center: every entry must be finite");
   if (!size.allFinite() || (size.array() <= 0).any()) {
@@ -70,11 +114,11 @@ int CollisionScene::add_box(const Eigen::Vector3d& center, const Eigen::Vector3d
   const int id = next_id_++;
   const Eigen::Vector3d shrunk = (size.array() - 2 * kContactTolerance).max(kContactTolerance).matrix();
   auto geometry = std::make_shared<fcl::Boxd>(shrunk);
-  Box b{std::make_unique<fcl::CollisionObjectd>(geometry), tag, 0.5 * shrunk};
+  Box b{std::make_unique<fcl::CollisionObjectd>(geometry), {id, tag}, 0.5 * shrunk};
   b.object->setTranslation(center);
   b.object->computeAABB();
   auto& stored = boxes_.emplace(id, std::move(b)).first->second;
-  stored.object->setUserData(&stored.tag);
+  stored.object->setUserData(&stored.label);
   manager_->registerObject(stored.object.get());  // inserts into the tree: no rebuild needed
   return id;
 }
@@ -104,7 +148,7 @@ void CollisionScene::move_boxes(const std::vector<BoxMove>& moves) {
     Box& b = box(m.id);
     b.object->setTranslation(m.center);
     b.object->computeAABB();
-    b.tag = m.tag;
+    b.label.tag = m.tag;
     moved.push_back(b.object.get());
   }
   manager_->update(moved);
@@ -114,6 +158,134 @@ void CollisionScene::remove_box(int id) {
   Box& b = box(id);
   manager_->unregisterObject(b.object.get());
   boxes_.erase(id);
+}
+
+GraspedModule GraspedModule::held_at(const ArmModel& arm, const Eigen::Isometry3d& base, const Eigen::VectorXd& q,
+                                     const Eigen::Vector3d& center, const Eigen::Vector3d& size, int tag) {
+  check_box(center, size);
+  GraspedModule g;
+  g.pose_in_tool = (base * arm.forward(q)).inverse() * Eigen::Translation3d(center);
+  g.size = size;
+  g.tag = tag;
+  return g;
+}
+
+void GraspedModule::check() const {
+  if (!size.allFinite() || (size.array() <= 0).any()) {
+    throw InputError("grasped module size: expected three positive lengths");
+  }
+  const Eigen::Matrix3d r = pose_in_tool.linear();
+  if (!pose_in_tool.matrix().allFinite() || !(r.transpose() * r).isApprox(Eigen::Matrix3d::Identity(), 1e-6) ||
+      r.determinant() < 0) {
+    throw InputError("grasped module pose_in_tool: expected a finite rigid transform");
+  }
+}
+
+ArmCollisionProbe::ArmCollisionProbe(const ArmModel& arm, MotionContacts contacts) : contacts_(std::move(contacts)) {
+  const Eigen::VectorXd zero = Eigen::VectorXd::Zero(arm.dof());
+  const std::vector<LinkCapsule> capsules = arm.capsules(zero);
+  const std::vector<int>& segments = arm.capsule_segments();
+  for (std::size_t i = 0; i < capsules.size(); ++i) {
+    const LinkCapsule& c = capsules[i];
+    const double length = (c.b - c.a).norm();
+    links_.push_back(std::make_unique<fcl::CollisionObjectd>(std::make_shared<fcl::Capsuled>(c.radius, length)));
+    if (segments[i] == arm.dof()) {
+      tool_capsule_ = static_cast<int>(i);
+      tool_stub_length_ = length - c.radius;
+      if (tool_stub_length_ > 1e-9) {
+        tool_stub_ = std::make_unique<fcl::CollisionObjectd>(std::make_shared<fcl::Capsuled>(c.radius, tool_stub_length_));
+      }
+    }
+  }
+  if (contacts_.grasped) {
+    contacts_.grasped->check();
+    const Eigen::Vector3d shrunk =
+        (contacts_.grasped->size.array() - 2 * kContactTolerance).max(kContactTolerance).matrix();
+    grasped_ = std::make_unique<fcl::CollisionObjectd>(std::make_shared<fcl::Boxd>(shrunk));
+  }
+  body_ = std::make_unique<fcl::CollisionObjectd>(std::make_shared<fcl::Boxd>(arm.description().servicer_body.size));
+}
+
+int CollisionScene::tag(int id) const {
+  auto it = boxes_.find(id);
+  if (it == boxes_.end()) throw InputError("box id " + std::to_string(id) + ": no such box");
+  return it->second.label.tag;
+}
+
+int CollisionScene::lowest_overlapping_box(fcl::CollisionObjectd& object, const std::vector<int>& tags,
+                                           bool only) const {
+  OverlapQuery query{&tags, only};
+  manager_->collide(&object, &query, overlap_callback);
+  return query.lowest;
+}
+
+std::optional<Collision> CollisionScene::first_collision(const Eigen::Isometry3d& base, const Eigen::VectorXd& q,
+                                                         const MotionContacts& contacts) const {
+  ArmCollisionProbe probe(*arm_, contacts);
+  return first_collision(base, q, probe);
+}
+
+std::optional<Collision> CollisionScene::first_collision(const Eigen::Isometry3d& base, const Eigen::VectorXd& q,
+                                                         ArmCollisionProbe& probe) const {
+  const std::vector<LinkCapsule> capsules = arm_->capsules(q);
+  if (capsules.size() != probe.links_.size()) throw InputError("probe: made for another arm");
+  const std::vector<int>& touched = probe.contacts_.touched;
+  const BoxDescription& body = arm_->description().servicer_body;
+  place(*probe.body_, base * Eigen::Translation3d(body.center));
+  const auto box_hit = [this](int part, int id) {
+    Collision c;
+    c.part = part;
+    c.obstacle = Collision::Obstacle::kBox;
+    c.box_id = id;
+    c.tag = boxes_.at(id).label.tag;
+    return c;
+  };
+  for (std::size_t i = 0; i < capsules.size(); ++i) {
+    const Eigen::Vector3d a = base * capsules[i].a;
+    const Eigen::Vector3d b = base * capsules[i].b;
+    fcl::CollisionObjectd& link = *probe.links_[i];
+    place(link, capsule_pose(a, b));
+    const bool tool = static_cast<int>(i) == probe.tool_capsule_;
+    // The tool's whole capsule against the boxes of untouched modules; its stub against
+    // the touched ones (its tip may enter them).
+    int id = lowest_overlapping_box(link, tool ? touched : kNoTags, false);
+    if (tool && probe.tool_stub_ && !touched.empty()) {
+      const Eigen::Vector3d b_stub = b - capsules[i].radius * (b - a).normalized();
+      place(*probe.tool_stub_, capsule_pose(a, b_stub));
+      const int stub = lowest_overlapping_box(*probe.tool_stub_, touched, true);
+      if (stub >= 0 && (id < 0 || stub < id)) id = stub;
+    }
+    if (id >= 0) return box_hit(static_cast<int>(i), id);
+    if (static_cast<int>(i) >= arm_->first_capsule_checked_against_body() && overlap(link, *probe.body_)) {
+      Collision c;
+      c.part = static_cast<int>(i);
+      c.obstacle = Collision::Obstacle::kServicerBody;
+      return c;
+    }
+  }
+  if (probe.grasped_) {
+    fcl::CollisionObjectd& held = *probe.grasped_;
+    place(held, base * arm_->forward(q) * probe.contacts_.grasped->pose_in_tool);
+    const int id = lowest_overlapping_box(held, kNoTags, false);
+    Collision c;
+    if (id >= 0) c = box_hit(Collision::kGraspedPart, id);
+    c.part = Collision::kGraspedPart;
+    c.grasped_tag = probe.contacts_.grasped->tag;
+    if (id >= 0) return c;
+    if (overlap(held, *probe.body_)) {
+      c.obstacle = Collision::Obstacle::kServicerBody;
+      return c;
+    }
+    for (std::size_t i = 0; i < capsules.size(); ++i) {
+      if (static_cast<int>(i) == probe.tool_capsule_) continue;  // the tool holds it
+      if (overlap(held, *probe.links_[i])) {
+        c.obstacle = Collision::Obstacle::kLink;
+        c.link = static_cast<int>(i);
+        return c;
+      }
+    }
+  }
+  return std::nullopt;
 }
 
 std::vector<std::unique_ptr<fcl::CollisionObjectd>> CollisionScene::link_objects(
@@ -167,7 +339,7 @@ std::vector<CollisionScene::Bounds> CollisionScene::bounds() const {
   out.reserve(boxes_.size());
   for (const auto& [id, b] : boxes_) {
     const Eigen::Vector3d c = b.object->getTranslation();
-    out.push_back({Eigen::AlignedBox3d(c - b.half, c + b.half), b.tag});
+    out.push_back({Eigen::AlignedBox3d(c - b.half, c + b.half), b.label.tag});
   }
   return out;
 }

@@ -69,6 +69,12 @@ class ArmModel {
   Eigen::Isometry3d forward(const Eigen::VectorXd& q) const;
   /// The capsules of all links with a radius, in the base frame, base to tool.
   std::vector<LinkCapsule> capsules(const Eigen::VectorXd& q) const;
+  /// For each capsule of capsules(), the segment it belongs to (0 .. dof() - 1, or dof() for
+  /// the tool): a segment has a capsule when its radius is positive and its translation is
+  /// not zero, in every configuration.
+  const std::vector<int>& capsule_segments() const { return capsule_segments_; }
+  /// The name of segment `i` (0 .. dof() - 1), or of the tool for i == dof().
+  const std::string& segment_name(int i) const;
   /// A necessary condition for reaching `target` (gripper frame, base frame): for an arm whose
   /// first three and last three joint axes meet in a shoulder and a wrist point (the LWR and
   /// the iiwa), the shoulder-wrist distance must lie in what the elbow joint can make. Always
@@ -91,6 +97,7 @@ class ArmModel {
   Eigen::VectorXd lower_;
   Eigen::VectorXd upper_;
   double reach_ = 0.0;
+  std::vector<int> capsule_segments_;
   // The shoulder-wrist reach test of may_reach(); active only when has_wrist_test_.
   void prepare_wrist_test();
   bool has_wrist_test_ = false;
