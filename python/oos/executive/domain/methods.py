@@ -3,6 +3,7 @@
 Task names (compound unless noted):
     process_goal()                       Process Goal: take the unmet goals up one by one
     restore(skipped)                     put temporarily displaced non-goal modules back
+                                         (these two: `goal_methods.py`, the rest here)
     move(m, cell, rot)                   Move: clear obstacles, then Pick and Place
     move_somewhere(m, busy_m, busy_c, depth)  Move Somewhere: clear, Pick, Place Somewhere
     move_back(m)                         a Move home that clears nothing (cheap or nothing)
@@ -23,9 +24,15 @@ decision sees the state the previous clearing left.
 from __future__ import annotations
 
 from collections.abc import Iterator
-from functools import partial
 from itertools import islice
 
+from oos.executive.domain.common import (
+    attachable,
+    payload_blockers,
+    payloads_facing,
+    unlock_all,
+)
+from oos.executive.domain.goal_methods import GoalMethods
 from oos.executive.domain.heuristics import (
     PlanContext,
     get_place_position,
@@ -34,7 +41,6 @@ from oos.executive.domain.heuristics import (
 from oos.executive.domain.kinematics import Target
 from oos.executive.domain.operators import Operators, place_problem
 from oos.executive.htn.engine import Domain, Failure, Options, Task
-from oos.executive.scenario.goals import Goal
 from oos.executive.world.geometry import (
     FACE_NAMES,
     Cell,
@@ -54,9 +60,10 @@ def build_domain(ctx: PlanContext) -> Domain:
     ops = Operators(ctx.kin)
     for name in ("position_servicer", "pick", "place", "lock", "unlock"):
         d.declare_operator(name, getattr(ops, name))
+    g = GoalMethods(ctx)
+    d.declare_methods("process_goal", g.m_process_goal)
+    d.declare_methods("restore", g.m_restore)
     m = Methods(ctx)
-    d.declare_methods("process_goal", m.m_process_goal)
-    d.declare_methods("restore", m.m_restore)
     d.declare_methods("move", m.m_move)
     d.declare_methods("move_somewhere", m.m_move_somewhere)
     d.declare_methods("move_back", m.m_move_back)
@@ -70,156 +77,11 @@ def build_domain(ctx: PlanContext) -> Domain:
 
 
 class Methods:
-    """Method functions; `ctx` carries goals, kinematics and breadth limits."""
+    """The methods that move modules; `ctx` carries goals, kinematics and breadth limits."""
 
     def __init__(self, ctx: PlanContext) -> None:
         self.ctx = ctx
         self.kin = ctx.kin
-
-    # ---------------------------------------------------------------- Process Goal
-    def m_process_goal(self, state: WorldState) -> Decomposition:
-        """Move the next unmet goal module, best ranked first (`_goal_runs`); after all
-        goals, one more option puts a displaced non-goal module back home. With a module in
-        the gripper, first put that down (`_put_down_held`)."""
-        held = state.taken()
-        if held is not None:
-            return self._put_down_held(state, held)
-        pending = [g for g in self.ctx.order if not self.ctx.satisfied(state, g.module)]
-        if not pending:
-            return []
-        runs = self._goal_runs(state, pending)
-        back = self._move_one_back(state)
-        first = tuple(self._goal_moves(state, runs[0]))
-        return Options(first, partial(self._later_goal_moves, state, runs[1:], back))
-
-    def _goal_runs(self, state: WorldState, pending: list[Goal]) -> list[list[Goal]]:
-        """The pending goals ranked by the flags of `_goal_flags`, most important first,
-        file order breaking ties (the list order is not a hard order, docs/domain.md#files),
-        in runs of equal flags. The fifth flag (`_pickable_later`) ranks within a run, and
-        is worked out only for the runs that backtracking reaches."""
-        pending_cells = {g.cell for g in pending}
-        pending_modules = {g.module for g in pending}
-        keyed = [(self._goal_flags(state, g, pending_cells, pending_modules), g) for g in pending]
-        keyed.sort(key=lambda kg: kg[0])  # stable: file order within a run
-        runs: list[list[Goal]] = []
-        last: tuple[bool, ...] | None = None
-        for k, g in keyed:
-            if k != last:
-                runs.append([])
-                last = k
-            runs[-1].append(g)
-        return runs
-
-    def _goal_flags(
-        self, state: WorldState, g: Goal, pending_cells: set[Cell], pending_modules: set[str]
-    ) -> tuple[bool, bool, bool, bool]:
-        """What makes a goal worse, most important first: it has nothing to lock to yet, or
-        its payload would face a module; it could lock only to modules that still have to
-        move; it would touch a module that still has to move (and hinder its pick); it would
-        wall in another pending goal cell (so goals fill from the inside out)."""
-        # (Plain loops rather than any(...): this runs for every pending goal each time.)
-        m, cell, rot = g.module, g.cell, g.rot
-        occupants = state.around(cell)
-        supports = {b[0] for _, b in state.touching_interfaces(m, cell, rot, occupants)}
-        stays = False
-        for o in supports:
-            if self.ctx.satisfied(state, o):
-                stays = True
-                break
-        pending_near = pending_modules.intersection(occupants)
-        pending_near.discard(m)
-        walls_in = False
-        for c in ring(cell):
-            if c in pending_cells and state.empty_neighbours(c, ignore=m) <= 3:
-                walls_in = True
-                break
-        return (
-            not supports
-            or bool(self._payload_blockers(state, m, cell, rot))
-            or bool(self._payloads_facing(state, cell, m, occupants)),
-            not stays,
-            bool(pending_near),
-            walls_in,
-        )
-
-    def _pickable_later(self, state: WorldState, g: Goal) -> bool:
-        """The fifth flag: the goal's module cannot be picked straight away (blocked, or
-        others hang from it); its cost grows with what hangs, hence asked last."""
-        m = g.module
-        return state.empty_neighbours(state.cell_of[m]) < 3 or state.has_dependents(m)
-
-    def _goal_moves(self, state: WorldState, run: list[Goal]) -> list[list[Task]]:
-        """One option per goal of a run, modules that can be picked straight away first."""
-        ranked = sorted(run, key=partial(self._pickable_later, state))
-        return [[("move", g.module, g.cell, g.rot), ("process_goal",)] for g in ranked]
-
-    def _later_goal_moves(
-        self, state: WorldState, runs: list[list[Goal]], back: list[list[Task]]
-    ) -> Iterator[list[Task]]:
-        """The options after the first run's, when backtracking asks for them (in the state
-        `m_process_goal` saw): the other runs' goals, then the move back."""
-        for run in runs:
-            yield from self._goal_moves(state, run)
-        yield from back
-
-    def _move_one_back(self, state: WorldState) -> list[list[Task]]:
-        """The last resort: a displaced non-goal module may be the support a goal is
-        missing, so put one back (if its home is free) and carry on."""
-        for m in state.moved:
-            if m not in self.ctx.goals and state.home[m][0] not in state.occupant:
-                return [[("move_back", m), ("process_goal",)]]
-        return []
-
-    def _put_down_held(self, state: WorldState, held: str) -> Decomposition:
-        """Planning can start with a module in the gripper (a replan after a failed
-        operator): take it to its goal, or release it where it stands if that is its goal
-        or home, or put it back home, or somewhere; then carry on."""
-        goal = self.ctx.goals.get(held)
-        here = (state.cell_of[held], state.rot_of[held])
-        choices: list[list[Task]] = []
-        if (goal is not None and here == (goal.cell, goal.rot)) or (
-            goal is None and here == state.home[held]
-        ):
-            choices.append([*self._release(state, held), ("process_goal",)])
-        if goal is not None:
-            choices.append([("move", held, goal.cell, goal.rot), ("process_goal",)])
-        else:
-            cell, rot = state.home[held]
-            if state.occupant.get(cell, held) == held and here != state.home[held]:
-                choices.append([*self._unlock_all(state, held), ("place_m", held, cell, rot),
-                                ("process_goal",)])  # fmt: skip
-        choices.append(
-            [*self._unlock_all(state, held), ("place_somewhere", held, (), ()), ("process_goal",)]
-        )
-        return Options(tuple(choices))
-
-    def _unlock_all(self, state: WorldState, m: str) -> list[Task]:
-        return [("unlock_m", a, b) for a, b in state.module_locks(m)]
-
-    def _release(self, state: WorldState, m: str) -> list[Task]:
-        """Lock the held module where it stands and open the gripper."""
-        grasped = state.grasped_face()
-        pairs = state.touching_interfaces(m)
-        return [
-            *[("lock_m", a, b) for a, b in pairs],
-            ("unlock_m", WORKER_TOOL, (m, FACE_NAMES[grasped or 0])),
-        ]
-
-    def _attachable(self, state: WorldState, m: str, cell: Cell, rot: int) -> bool:
-        return bool(state.touching_interfaces(m, cell, rot))
-
-    def m_restore(self, state: WorldState, skipped: tuple[str, ...]) -> Decomposition:
-        """Put displaced non-goal modules back home when that needs no further clearing;
-        a module that cannot go straight back stays where it is."""
-        for m in state.moved:
-            if (
-                m in self.ctx.goals
-                or m in skipped
-                or ((state.cell_of[m], state.rot_of[m]) == state.home[m])
-            ):
-                continue
-            return Options(([("move_back", m), ("restore", skipped)], [("restore", (*skipped, m))]))
-        return []
 
     # ---------------------------------------------------------------- Move / Move Somewhere
     def m_move(self, state: WorldState, m: str, cell: Cell, rot: int) -> Decomposition:
@@ -230,15 +92,15 @@ class Methods:
             return []
         if m == state.anchor:
             return Failure(f"move: {m} is the anchor and never moves")
-        if state.anchor in self._payloads_facing(state, cell, m):  # the anchor never moves
+        if state.anchor in payloads_facing(state, cell, m):  # the anchor never moves
             blocked = state.payload_facing(cell, ignore=m)
             return Failure(f"move {m}: goal cell {list(cell)} must stay empty: {blocked}")
-        if not self._attachable(state, m, cell, rot):
+        if not attachable(state, m, cell, rot):
             return Failure(f"move {m}: no interface to lock to next to {list(cell)} yet")
         busy_m = (m,)
         busy_c = (cell, *ring(cell), *ring(state.cell_of[m]))
         if state.taken() == m:
-            return [*self._unlock_all(state, m), ("place_m", m, cell, rot)]
+            return [*unlock_all(state, m), ("place_m", m, cell, rot)]
         clear = self._obstacles(state, m, busy_m, busy_c, target=(cell, rot), depth=1)
         if clear is not None:
             return _then(clear, ("move", m, cell, rot))
@@ -292,11 +154,11 @@ class Methods:
                 return self._clear(
                     (occ,), busy_m, busy_c, state, f"{occ} occupies the goal cell", depth
                 )
-            facing = self._payloads_facing(state, target[0], m)
+            facing = payloads_facing(state, target[0], m)
             if facing:
                 why = f"payloads of {list(facing)} face the goal cell"
                 return self._clear(facing, busy_m, busy_c, state, why, depth)
-            facing = self._payload_blockers(state, m, *target)
+            facing = payload_blockers(state, m, *target)
             if facing:
                 return self._clear(
                     facing, busy_m, busy_c, state, f"{list(facing)} face the payload of {m}", depth
@@ -339,18 +201,6 @@ class Methods:
             ranked = self._rank(state, walls, target[0])
             return self._clear(ranked, busy_m, busy_c, state, "goal enclosed", depth)
         return None
-
-    def _payloads_facing(
-        self, state: WorldState, cell: Cell, m: str, around: Neighbours | None = None
-    ) -> tuple[str, ...]:
-        """Modules (other than m) whose payload faces `cell`: they must move first."""
-        facing = state.payloads_toward(cell, m, around)
-        return tuple([o for o, _ in facing]) if facing else ()
-
-    def _payload_blockers(self, state: WorldState, m: str, cell: Cell, rot: int) -> tuple[str, ...]:
-        """Modules standing where m's payloads would face once m is at (cell, rot)."""
-        blocked = state.payloads_blocked(m, cell, rot)
-        return tuple([o for _, o in blocked]) if blocked else ()
 
     def _grasp_faces(
         self,
@@ -487,7 +337,7 @@ class Methods:
             goal is not None
             and goal.cell not in busy_c
             and place_problem(state, m, goal.cell, goal.rot) is None
-            and self._attachable(state, m, goal.cell, goal.rot)
+            and attachable(state, m, goal.cell, goal.rot)
         ):
             got = self._place(state, m, goal.cell, goal.rot, None)
             if isinstance(got, list):
