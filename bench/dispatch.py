@@ -38,46 +38,51 @@ NS = "oos/servicer1"
 def round_trips(n: int, logs: Path) -> list[float]:
     """Milliseconds from sending each command to its accepting Ack."""
     port = free_port()
-    pose = pose_message(load_scenario(SCENARIO).state.pose)
-    out: list[float] = []
     with running_nodes(logs) as nodes:
         nodes.start(
             "sim", ["sim", "--scenario", str(SCENARIO), "--listen", endpoint(port), "--speed", "0"]
         )
         with zenoh.open(session_config(connect=[endpoint(port)])) as s:
-            fb = s.declare_subscriber(keys.arm_feedback("worker", NS))
-            alive = s.liveliness()
-            assert wait_for(
-                lambda: any(
-                    r.ok is not None for r in alive.get(keys.alive("arm-worker", NS), timeout=1)
-                ),
-                60,
+            return measure_round_trips(s, n)
+
+
+def measure_round_trips(s: zenoh.Session, n: int, ns: str = NS) -> list[float]:
+    """Over an open session that reaches the arm stub of `ns` (running SCENARIO at speed
+    0), directly or through routers: milliseconds from each command to its accepting Ack,
+    after 20 not counted."""
+    pose = pose_message(load_scenario(SCENARIO).state.pose)
+    out: list[float] = []
+    fb = s.declare_subscriber(keys.arm_feedback("worker", ns))
+    alive = s.liveliness()
+    assert wait_for(
+        lambda: any(r.ok is not None for r in alive.get(keys.alive("arm-worker", ns), timeout=1)),
+        60,
+    )
+    for i in range(n + 20):
+        cmd = msgs.ArmCommand(
+            id=f"bench-{i}",
+            deadline=time.time() + 30,
+            step=msgs.PositionServicer(pose=pose),
+        )
+        t = time.perf_counter()
+        replies = list(
+            s.get(
+                keys.arm_cmd("worker", ns),
+                payload=msgs.encode(cmd),
+                timeout=5,
+                congestion_control=zenoh.CongestionControl.BLOCK,
             )
-            for i in range(n + 20):
-                cmd = msgs.ArmCommand(
-                    id=f"bench-{i}",
-                    deadline=time.time() + 30,
-                    step=msgs.PositionServicer(pose=pose),
-                )
-                t = time.perf_counter()
-                replies = list(
-                    s.get(
-                        keys.arm_cmd("worker", NS),
-                        payload=msgs.encode(cmd),
-                        timeout=5,
-                        congestion_control=zenoh.CongestionControl.BLOCK,
-                    )
-                )
-                dt = (time.perf_counter() - t) * 1e3
-                ack = msgs.decode(replies[0].ok.payload.to_bytes(), msgs.Ack)  # type: ignore[union-attr]
-                assert ack.code == msgs.ReplyCode.OK, ack
-                if i >= 20:  # warm-up excluded
-                    out.append(dt)
-                while True:  # wait for its terminal feedback before the next command
-                    sample = fb.recv()
-                    f = msgs.decode(sample.payload.to_bytes(), msgs.ArmFeedback)
-                    if f.id == cmd.id and f.terminal:
-                        break
+        )
+        dt = (time.perf_counter() - t) * 1e3
+        ack = msgs.decode(replies[0].ok.payload.to_bytes(), msgs.Ack)  # type: ignore[union-attr]
+        assert ack.code == msgs.ReplyCode.OK, ack
+        if i >= 20:  # warm-up excluded
+            out.append(dt)
+        while True:  # wait for its terminal feedback before the next command
+            sample = fb.recv()
+            f = msgs.decode(sample.payload.to_bytes(), msgs.ArmFeedback)
+            if f.id == cmd.id and f.terminal:
+                break
     return out
 
 
