@@ -1,5 +1,6 @@
 """Two servicers at once through one ground router: each executive gets its own goal and
-runs only its own arm; the fleet view and the fleet recording keep them apart."""
+runs only its own arm; the fleet view and the fleet recording keep them apart, and the
+fleet recording verifies each executive (`oos replay --verify`)."""
 
 from __future__ import annotations
 
@@ -12,6 +13,7 @@ from deploy_helpers import Fleet, fleet_doc, start_fleet, unique
 from oos import msgs
 from oos.deploy.fleet_demo import fleet_telemetry
 from oos.executive.recording.mcap_log import read_all
+from oos.ground.fleet_recording import onboard_servicers, verify_fleet
 
 pytestmark = pytest.mark.usefixtures("netns_permitted", "workspace_built")
 
@@ -35,7 +37,11 @@ def test_two_servicers_at_once_do_not_see_each_others_commands(
     assert "final servicer1: done" in text and "final servicer2: done" in text, text
     code, text = fleet.ground_cmd("status", "--all")
     assert code == 0 and "servicer1" in text and "servicer2" in text, text
-    fleet.running.stop_node("recorder")
+    fleet.running.stop_node("recorder")  # it adds each executive's onboard recording
+    assert onboard_servicers(fleet.recording()) == {"servicer1": None, "servicer2": None}
+    said: list[str] = []
+    assert verify_fleet(fleet.recording(), said.append), said
+    assert [line.split(":")[0] for line in said] == list(SERVICERS)
     telemetry = fleet_telemetry(fleet.recording())
     for s in SERVICERS:
         other = next(x for x in SERVICERS if x != s)

@@ -53,6 +53,12 @@ def run(args: argparse.Namespace) -> int:
         return ExitCode.OK
     if args.verify:
         from oos.executive.recording.verify import core_for, verify
+        from oos.ground.fleet_recording import is_fleet_recording, verify_fleet
+
+        if is_fleet_recording(args.file):  # every executive of a fleet recording
+            if not verify_fleet(args.file):
+                raise CommandError(ExitCode.ERROR, f"{args.file}: not every executive verified")
+            return ExitCode.OK
 
         report = verify(args.file, core_for(args.file))
         print(

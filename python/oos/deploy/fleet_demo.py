@@ -131,16 +131,13 @@ def run_fleet_demo(file: Path | None, out: Path, local: bool, timeout: float) ->
             to = str((out / f"{s}-fetched.mcap").resolve())
             r = running.oos(ground, ["ground", "fetch-log", "--servicer", s, "--out", to, *flags])
             console.print(f"fetch-log {s}: {(r.stdout or r.stderr).strip()}")
-        # Verified below from each executive's own file, complete once the executive stops.
-        logs = {ex.servicer: running.layout.dir(ex) / f"{ex.name}.mcap"
-                for ex in dep.of_kind("executive")}  # fmt: skip
         reports = {ex.servicer: running.layout.dir(ex) / f"{ex.name}-report.json"
                    for ex in dep.of_kind("arm")}  # fmt: skip
         recorder = next((n for n in dep.of_kind("recorder")), None)
         recording = running.layout.dir(recorder) / str(recorder.file) if recorder else None
         if recorder is not None:
             running.stop_node(recorder.name)  # its file complete, with its summary
-    return _summary(dep, console, watched, logs, reports, recording, out)
+    return _summary(dep, console, watched, reports, recording, out)
 
 
 def _submit(running: Running, host: str, servicer: str, flags: list[str]) -> tuple[int, str]:
@@ -174,14 +171,13 @@ def _summary(
     dep: Deployment,
     console: Console,
     watched: int,
-    logs: dict[str | None, Path],
     reports: dict[str | None, Path],
     recording: Path | None,
     out: Path,
 ) -> int:
     import json
 
-    from oos.executive.recording.verify import core_for, verify
+    from oos.ground.fleet_recording import verify_fleet
 
     tele = fleet_telemetry(recording) if recording and recording.exists() else {}
     ok = watched == 0
@@ -195,26 +191,20 @@ def _summary(
         truth = msgspec.convert(rep["world"], msgs.WorldSnapshot) if "world" in rep else None
         agree = _same_modules(truth, after)
         ground = [e.message for e in w.events if e.kind in LINK_EVENTS and "ground" in e.message]
-        verified = False
-        if logs[s].exists():
-            try:
-                report = verify(logs[s], core_for(logs[s]))
-                verified = report.ok
-                what = "same decisions" if report.ok else f"DIVERGES at output {report.divergence}"
-            except ValueError as e:
-                what = f"cannot verify: {e}"
-        else:
-            what = "no onboard recording fetched"
         done = st is not None and st.state == msgs.ExecState.DONE
         ops, replans = len(rep.get("executed", [])), st.replans if st else 0
         tm = f"telemetry {len(w.seen)} messages, {len(w.gaps())} missing"
         console.print(f"  {s}: {st.state if st else 'no status'}, {ops} operators, {replans} "
                       f"replans; {tm}")  # fmt: skip
         console.print(f"    ground link seen onboard: {'; '.join(ground) or 'no blackout'}")
-        console.print(f"    arm ground truth {'equals' if agree else 'DIFFERS FROM'} the model; "
-                      f"onboard recording {logs[s]}: {what}")  # fmt: skip
-        ok = ok and done and agree and verified and not w.gaps() and bool(ground)
-    console.print(f"  fleet recording: {recording}; logs: {out / 'deploy' / 'logs'}")
+        console.print(f"    arm ground truth {'equals' if agree else 'DIFFERS FROM'} the model")
+        ok = ok and done and agree and not w.gaps() and bool(ground)
+    console.print(f"  fleet recording: {recording}; oos replay --verify of each executive in it:")
+    verified = recording is not None and verify_fleet(
+        recording, lambda t: console.print(f"    {t}")
+    )
+    console.print(f"  logs: {out / 'deploy' / 'logs'}")
+    ok = ok and verified
     if not ok:
         raise CommandError(ExitCode.ERROR, f"the fleet did not end as expected; see {out}")
     return ExitCode.OK

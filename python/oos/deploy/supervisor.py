@@ -135,7 +135,10 @@ class Running:
         return ended
 
     def close(self) -> None:
-        """Stops every node, removes the namespaces and the state file."""
+        """Stops every node (the ground first, the routers last: a fleet recorder still
+        reaches the executives), removes the namespaces and the state file."""
+        for n in reversed(start_order(self.dep)):
+            self.nodes.stop(n.name)
         self.nodes.stop_all()
         if self.namespaces:
             netns.remove(self.namespaces)

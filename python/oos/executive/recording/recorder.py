@@ -7,7 +7,9 @@ channel in the main loop (no work in Zenoh callbacks) and written with the time 
 (log time; foxglove's writer keeps no separate publish time).
 
 `record_fleet` records several servicers, or every one (`oos record --all`), into one file:
-each keeps its own key expressions (`oos/<id>/...`), so the file tells them apart.
+each keeps its own key expressions (`oos/<id>/...`), so the file tells them apart; when it
+stops it adds each executive's onboard recording (ground.fleet_recording), so that `oos
+replay --verify` checks every executive from the one file.
 """
 
 from __future__ import annotations
@@ -75,8 +77,10 @@ def record_fleet(
                 for s in selectors
             ]
             tokens: dict[str, zenoh.LivelinessToken] = {}
+            seen: dict[str, None] = dict.fromkeys(namespaces or ())
 
             def hold_ground(ns: str) -> None:
+                seen[ns] = None
                 if as_ground and ns not in tokens:
                     tokens[ns] = session.liveliness().declare_token(keys.alive("ground", ns))
 
@@ -104,6 +108,11 @@ def record_fleet(
                     last_flush = time.monotonic()
                 if not got:
                     time.sleep(0.0005)
+            if len(seen) > 1 or namespaces is None:  # a fleet: its executives' own recordings
+                from oos.ground.fleet_recording import embed_onboard
+
+                for line in embed_onboard(log, session, [ns.split("/", 1)[1] for ns in seen]):
+                    print(f"record: {line}", flush=True)
             for token in tokens.values():
                 token.undeclare()  # type: ignore[no-untyped-call]
     finally:
