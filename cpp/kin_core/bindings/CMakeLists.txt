@@ -9,6 +9,9 @@ pybind11_add_module(_core
   bind_collision_scene.cpp
   bind_workspace.cpp
   bind_grasp_confirmer.cpp
+  bind_joint_path_checker.cpp
+  bind_joint_path_planner.cpp
+  bind_module_boxes.cpp
 )
 target_link_libraries(_core PRIVATE kin_core)
 install(TARGETS _core DESTINATION oos/kin_core)

@@ -7,6 +7,51 @@ namespace kin_core::bindings {
 
 void init_collision_scene(py::module_& m) {
   m.attr("NO_TAG") = kNoTag;
+  py::class_<GraspedModule>(m, "GraspedModule",
+                            "A module held by the gripper: a box fixed to the gripper (tool tip) frame.")
+      .def(py::init([](const Eigen::Matrix4d& pose_in_tool, const Eigen::Vector3d& size, int tag) {
+             GraspedModule g;
+             g.pose_in_tool = checked_pose(pose_in_tool, "pose_in_tool");
+             g.size = size;
+             g.tag = tag;
+             g.check();
+             return g;
+           }),
+           py::arg("pose_in_tool"), py::arg("size"), py::arg("tag") = kNoTag,
+           "The box's centre and axes in the gripper frame (4, 4), its size (3,), metres, and its module.")
+      .def_static(
+          "held_at",
+          [](const ArmModel& arm, const Eigen::Matrix4d& base, const Eigen::VectorXd& q, const Eigen::Vector3d& center,
+             const Eigen::Vector3d& size, int tag) {
+            return GraspedModule::held_at(arm, checked_pose(base, "base"), q, center, size, tag);
+          },
+          py::arg("arm"), py::arg("base"), py::arg("q"), py::arg("center"), py::arg("size"), py::arg("tag") = kNoTag,
+          "The module whose axis-aligned box (client frame: centre (3,), size (3,)) the gripper of the arm at "
+          "q (dof,) mounted at base (4, 4) holds.")
+      .def_property_readonly("pose_in_tool", [](const GraspedModule& g) { return Eigen::Matrix4d(g.pose_in_tool.matrix()); })
+      .def_readonly("size", &GraspedModule::size)
+      .def_readonly("tag", &GraspedModule::tag);
+
+  py::class_<Collision>(m, "Collision", "What collided with what in one configuration.")
+      .def_readonly("part", &Collision::part, "Index into ArmModel.capsules, or -1 for the grasped module.")
+      .def_property_readonly(
+          "obstacle",
+          [](const Collision& c) {
+            switch (c.obstacle) {
+              case Collision::Obstacle::kBox:
+                return "box";
+              case Collision::Obstacle::kServicerBody:
+                return "servicer_body";
+              case Collision::Obstacle::kLink:
+                return "link";
+            }
+            return "box";
+          },
+          "'box', 'servicer_body' or 'link' (the grasped module against a link).")
+      .def_readonly("box_id", &Collision::box_id, "The box (lowest id of those overlapped), or -1.")
+      .def_readonly("tag", &Collision::tag, "That box's tag (the module), or NO_TAG.")
+      .def_readonly("link", &Collision::link, "Obstacle 'link': the capsule index, else -1.")
+      .def_readonly("grasped_tag", &Collision::grasped_tag, "Part -1: the grasped module's tag.");
   py::class_<CollisionScene>(m, "CollisionScene",
                              "Obstacle boxes (client frame) against the arm's link capsules (FCL).")
       .def(py::init<std::shared_ptr<const ArmModel>>(), py::arg("arm"))
@@ -42,6 +87,21 @@ void init_collision_scene(py::module_& m) {
             return s.body_collides(checked_pose(base, "base"));
           },
           py::arg("base"), "True when the servicer body mounted at base (4, 4) overlaps a box.")
+      .def(
+          "first_collision",
+          [](const CollisionScene& s, const Eigen::Matrix4d& base, const Eigen::VectorXd& q,
+             const std::optional<GraspedModule>& grasped, const std::vector<int>& touched) {
+            const Eigen::Isometry3d b = checked_pose(base, "base");
+            MotionContacts contacts{grasped, touched};
+            py::gil_scoped_release release;
+            return s.first_collision(b, q, contacts);
+          },
+          py::arg("base"), py::arg("q"), py::arg("grasped") = py::none(), py::arg("touched") = std::vector<int>{},
+          "The first collision (Collision) of the arm at q (dof,) mounted at base (4, 4), or None: links base "
+          "to tool against the boxes and the servicer body, then the grasped module (GraspedModule) against "
+          "boxes, body and links but the tool. The tool's tip may enter boxes tagged in touched, one tool "
+          "radius deep.")
+      .def("tag", &CollisionScene::tag, py::arg("id"), "The tag of box id.")
       .def(
           "are_collision_free",
           [](const CollisionScene& s, const Eigen::Matrix4d& base, const RowMatrixXd& qs, int ignore_tag,

@@ -11,6 +11,7 @@
 
 #include "kin_core/errors.hpp"
 #include "kin_core/ik_solver_pos_lma_jl.hpp"
+#include "kin_core/joint_path_checker.hpp"
 
 namespace kin_core::bindings {
 
@@ -21,6 +22,29 @@ void init_ik(py::module_& m);
 void init_collision_scene(py::module_& m);
 void init_workspace(py::module_& m);
 void init_grasp_confirmer(py::module_& m);
+void init_joint_path_checker(py::module_& m);
+void init_joint_path_planner(py::module_& m);
+void init_module_boxes(py::module_& m);
+
+/// A JointPathCheck with the names Python shows, in the checker's words (Python's JointPathCheck).
+struct JointPathCheckView {
+  JointPathCheck check;
+  std::string part;         ///< "link e1", "grasped module 3", "joint a2"; "" when free
+  std::string obstacle;     ///< "module 7", "servicer body", "link e1", "joint limits"; "" when free
+  std::string description;  ///< JointPathChecker::describe
+};
+
+inline JointPathCheckView view_of(const JointPathChecker& checker, const JointPathCheck& r) {
+  JointPathCheckView v{r, "", "", checker.describe(r)};
+  if (r.outcome == JointPathCheck::Outcome::kCollision) {
+    v.part = checker.part_name(r.collision);
+    v.obstacle = checker.obstacle_name(r.collision);
+  } else if (r.outcome == JointPathCheck::Outcome::kJointLimit) {
+    v.part = "joint " + checker.arm().segment_name(r.joint);
+    v.obstacle = "joint limits";
+  }
+  return v;
+}
 
 /// The shape of `a` as Python writes it: "(4, 2)", "(3,)", "()".
 inline std::string shape_text(const py::array& a) {

@@ -21,8 +21,9 @@ double farthest_corner(const GraspedModule& g) {
   return best;
 }
 
-// Sample k of n on the segment q0 -> q1.
+// Sample k of n on the segment q0 -> q1 (the last is q1 itself, not q0 + (q1 - q0)).
 Eigen::VectorXd at(const Eigen::VectorXd& q0, const Eigen::VectorXd& q1, long k, long n) {
+  if (k == n) return q1;
   const double t = static_cast<double>(k) / static_cast<double>(n);
   return q0 + t * (q1 - q0);
 }

@@ -6,6 +6,9 @@ How to call it::
     ik = kin_core.IkSolver(arm.model)
     result = ik.solve(arm.model.forward(q), seed=np.zeros(arm.model.dof))
 
+An arm motion: `JointPathChecker.check` a joint path in a `CollisionScene` (built from a
+`CellOccupancy` by `add_module_boxes`), or let `JointPathPlanner.plan` find one.
+
 The compiled module `kin_core._core` is private; everything public is re-exported here.
 """
 
@@ -16,12 +19,19 @@ from oos.kin_core._core import (
     ArmModel,
     BoxDescription,
     CellOccupancy,
+    Collision,
     CollisionScene,
     GraspConfirmer,
+    GraspedModule,
     IkOptions,
     IkResult,
     IkSolver,
     InputError,
+    JointPathCheck,
+    JointPathChecker,
+    JointPathPlan,
+    JointPathPlanner,
+    JointPathPlannerOptions,
     PoseGrid,
     SegmentDescription,
     ToolDescription,
@@ -29,9 +39,11 @@ from oos.kin_core._core import (
     WorkspaceBuildStats,
     WorkspaceModel,
     WorkspaceModelBuilder,
+    add_module_boxes,
     base_transform,
     check_reach_batch,
     face_target,
+    motion_radius_cells,
 )
 from oos.kin_core.arm_file import ArmFile, ArmFileError, load_arm
 
@@ -44,12 +56,19 @@ __all__ = [
     "ArmModel",
     "BoxDescription",
     "CellOccupancy",
+    "Collision",
     "CollisionScene",
     "GraspConfirmer",
+    "GraspedModule",
     "IkOptions",
     "IkResult",
     "IkSolver",
     "InputError",
+    "JointPathCheck",
+    "JointPathChecker",
+    "JointPathPlan",
+    "JointPathPlanner",
+    "JointPathPlannerOptions",
     "PoseGrid",
     "SegmentDescription",
     "ToolDescription",
@@ -57,8 +76,10 @@ __all__ = [
     "WorkspaceBuildStats",
     "WorkspaceModel",
     "WorkspaceModelBuilder",
+    "add_module_boxes",
     "base_transform",
     "check_reach_batch",
     "face_target",
     "load_arm",
+    "motion_radius_cells",
 ]
