@@ -12,7 +12,14 @@ takes `[HOST:]PORT`.
 Defaults: peer mode (a client talks only through the router it connects to), multicast
 scouting and gossip off, so a node talks only to the endpoints it is given (the link
 simulator depends on that: the ground must not find the onboard side behind its back), and
-a short lease so that a crashed peer is noticed within about a second.
+a lease of 2 s with 4 keep-alives per lease. The lease is how long a silent peer counts as
+alive: a peer stopped for longer (a starved process) loses its session and the queries it
+had open. Measured with an executive stopped (SIGSTOP) for a while every 4 s under a ground
+station's stream of telecommands: a 1 s lease lost 21 of 400 telecommands to 1.2 s stops, a
+2 s lease none to 1.5 s stops, a 3 s lease none to 2.2 s stops; with 16 busy processes on 2
+cores (stalls of at most 0.2 s) no lease lost any. 2 s survives stalls seven times the
+longest a CPU-starved process showed, and still notices a crashed peer within 2 s
+(`make soak` keeps it so: tests/executive/node/test_exec_presence_soak.py).
 """
 
 from __future__ import annotations
@@ -25,7 +32,7 @@ import zenoh
 
 from oos.msgs.keys import namespace
 
-DEFAULT_LEASE_MS = 1000
+DEFAULT_LEASE_MS = 2000
 MODES = ("peer", "client")
 """The modes a node may take; `oos router` opens its session in `"router"` mode."""
 
