@@ -4,7 +4,8 @@
 set -euo pipefail
 
 # OMPL (libompl-dev): the sampling planner of arm motions (kin_core's JointPathPlanner).
-packages=(libeigen3-dev liborocos-kdl-dev libfcl-dev libompl-dev g++ make)
+# iproute2: `ip netns`, for `oos deploy netns` and tests/deploy.
+packages=(libeigen3-dev liborocos-kdl-dev libfcl-dev libompl-dev g++ make iproute2)
 # Debian's own python3 needs venv and headers as packages; other Pythons bring them along.
 if ! python3 -c 'import ensurepip, venv' 2>/dev/null; then packages+=(python3-venv); fi
 if ! python3 -c 'import sysconfig, os, sys; sys.exit(not os.path.exists(sysconfig.get_paths()["include"] + "/Python.h"))'; then
