@@ -14,13 +14,14 @@ from oos.deploy.fleet_demo import fleet_telemetry
 
 pytestmark = pytest.mark.usefixtures("netns_permitted", "workspace_built")
 
-BLACKOUT = {"blackouts": [{"start": 4, "duration": 5}]}
+BLACKOUT = {"blackouts": [{"start": 8, "duration": 5}]}
+"""After the goal is sent (a few seconds after the link starts), while it runs (speed 2)."""
 
 
 @pytest.fixture(scope="module")
 def run(tmp_path_factory: pytest.TempPathFactory) -> Iterator[dict[str, Any]]:
     tmp = tmp_path_factory.mktemp("space-link")
-    for fleet in start_fleet(tmp, fleet_doc(unique("sl"), schedule=BLACKOUT)):
+    for fleet in start_fleet(tmp, fleet_doc(unique("sl"), schedule=BLACKOUT, speed=2)):
         fleet.submit("servicer1", "exchange-1")
         code, text = fleet.ground_cmd(
             "watch", "--servicer", "servicer1", "--until", "done", "--timeout", "120", timeout=150
@@ -54,4 +55,4 @@ def test_a_contact_gap_buffers_telemetry_and_delivers_all_of_it(run: dict[str, A
 
 def test_the_schedule_was_the_one_the_relay_ran(run: dict[str, Any]) -> None:
     log = run["fleet"].log("space-servicer1")
-    assert "link: down at 4.00 s" in log and "link: up at 9.00 s" in log, log
+    assert "link: down at 8.00 s" in log and "link: up at 13.00 s" in log, log

@@ -110,11 +110,10 @@ def run_fleet_demo(file: Path | None, out: Path, local: bool, timeout: float) ->
         for ln in dep.of_kind("link"):
             running.start_node(ln.name)
         console.print(f"space links up: {_blackouts(dep)}")
-        wait_ground_sees(running, 30)
         flags = running.client_flags(ground)
         watch = running.popen(ground, ["ground", "watch", "--all", "--until", "done",
                                        "--timeout", str(timeout), *flags])  # fmt: skip
-        time.sleep(1.0)
+        wait_ground_sees(running, 30)  # then the goals at once, before the blackout
         with ThreadPoolExecutor(len(servicers)) as pool:
             acks = list(pool.map(lambda s: _submit(running, ground, s, flags), servicers))
         for s, (code, text) in zip(servicers, acks, strict=True):

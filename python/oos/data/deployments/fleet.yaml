@@ -13,13 +13,13 @@ hosts:
       port: 7461
       target: servicer1
       latency: 0.05
-      schedule: {blackouts: [{start: 4, duration: 5}]}
+      schedule: {blackouts: [{start: 7, duration: 5}]}
     - kind: link
       name: space2
       port: 7462
       target: servicer2
       latency: 0.05
-      schedule: {blackouts: [{start: 4, duration: 5}]}
+      schedule: {blackouts: [{start: 7, duration: 5}]}
     - {kind: recorder, name: recorder, servicers: all, file: fleet.mcap}
   servicer1-obc:
     - {kind: router, name: servicer1, port: 7451, servicers: [servicer1]}
