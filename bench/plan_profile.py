@@ -103,8 +103,8 @@ class CountingKinematics:
         self._count("servicer_fits", got, t0)
         return got
 
-    def body_cells(self, pose: Any) -> Any:
-        return self.inner.body_cells(pose)
+    def body_occupies(self, pose: Any, cell: Any) -> bool:
+        return bool(self.inner.body_occupies(pose, cell))
 
 
 def _reason(text: str) -> str:

@@ -88,8 +88,8 @@ class FakeKinematics:
         self.calls["servicer_fits"] += 1
         return all(c not in state.occupant for c in body_cells(pose))
 
-    def body_cells(self, pose: ServicerPose) -> list[Cell]:
-        return body_cells(pose)
+    def body_occupies(self, pose: ServicerPose, cell: Cell) -> bool:
+        return cell in body_cells(pose)
 
     def confirm(
         self, state: WorldState, pose: ServicerPose, cell: Cell, face: Face, held: str | None

@@ -116,8 +116,8 @@ def test_servicer_body_must_not_overlap_a_module(kin: ArmKinematics) -> None:
 def test_the_body_cells_are_those_the_validator_works_out_itself(kin: ArmKinematics) -> None:
     """The planner's body cells (C++, from the pose kinds' base frames) and the plan
     validator's (numpy, from the pose definition and the arm file's body box) agree for
-    every pose kind at cells on both sides of zero, and the body fits exactly where no
-    module stands in them."""
+    every pose kind at cells on both sides of zero, the body fits exactly where no module
+    stands in them, and body_occupies answers for exactly those cells."""
     body = ARM.model.description.servicer_body
     validator = servicer_body_cells(tuple(body.center), tuple(body.size), kin.edge)
     state = load_scenario(SCENARIOS / "stack-10-move-1.yaml").state
@@ -127,6 +127,8 @@ def test_the_body_cells_are_those_the_validator_works_out_itself(kin: ArmKinemat
             cells = kin.body_cells(pose)
             assert cells == validator(pose.to_json()), pose
             assert kin.servicer_fits(state, pose) == all(c not in state.occupant for c in cells)
+            near = [(x + i, j, k) for i in range(-4, 5) for j in range(-5, 4) for k in range(-5, 4)]
+            assert [c for c in near if kin.body_occupies(pose, c)] == sorted(cells), pose
 
 
 class _CountingConfirmer:

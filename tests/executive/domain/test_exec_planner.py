@@ -255,11 +255,11 @@ def test_a_place_refused_for_the_servicer_body_changes_nothing() -> None:
     target: Cell = (-1, 0, 0)
 
     class BodyAtTarget(SymbolicKinematics):
-        def body_cells(self, pose: ServicerPose) -> list[Cell]:
-            return [target]
+        def body_occupies(self, pose: ServicerPose, cell: Cell) -> bool:
+            return cell == target
 
         def servicer_fits(self, state: Any, pose: ServicerPose) -> bool:
-            return all(c not in state.occupant for c in self.body_cells(pose))
+            return target not in state.occupant
 
     st = parse_scenario(stack_scenario(10, 1)).state
     ops_ = Operators(BodyAtTarget())

@@ -67,7 +67,7 @@ class ArmKinematics:
         self._reachable = reachable_targets(model)
         self._relative = model_answers(model)
         self._mirror: OccupancyMirror | None = None
-        self._body: dict[int, tuple[Cell, ...]] = {}  # body_cells' offsets, per pose kind
+        self._body: dict[int, frozenset[Cell]] = {}  # _body_offsets' answers
 
     # -- the workspace model -------------------------------------------------------------
     def poses_reaching(self, targets: Sequence[Target]) -> Sequence[ServicerPose]:
@@ -168,11 +168,20 @@ class ArmKinematics:
         """Cells the servicer body occupies: those whose cube its bounding box reaches into by
         more than the contact tolerance (flush is not inside), in cell order (what
         `servicer_fits` checks; plan validators ask it too)."""
-        kind = pose_kind(pose)
-        offsets = self._body.get(kind)
-        if offsets is None:  # (read from kin_core once per kind: every place asks)
-            offsets = self._body[kind] = tuple(
-                (d[0], d[1], d[2]) for d in self.confirmer.body_cells(kind)
-            )
         c = pose.cell
+        offsets = self.confirmer.body_cells(pose_kind(pose))
         return [(c[0] + i, c[1] + j, c[2] + k) for i, j, k in offsets]
+
+    def body_occupies(self, pose: ServicerPose, cell: Cell) -> bool:
+        """`cell` is one of `body_cells(pose)`: a lookup of its offset from the pose's cell
+        among the body's offsets for the pose's kind (read from kin_core once per kind)."""
+        c = pose.cell
+        return (cell[0] - c[0], cell[1] - c[1], cell[2] - c[2]) in self._body_offsets(pose)
+
+    def _body_offsets(self, pose: ServicerPose) -> frozenset[Cell]:
+        kind = pose_kind(pose)
+        got = self._body.get(kind)
+        if got is None:
+            cells = self.confirmer.body_cells(kind)
+            got = self._body[kind] = frozenset((d[0], d[1], d[2]) for d in cells)
+        return got

@@ -44,9 +44,9 @@ class Kinematics(Protocol):
         """The servicer body at `pose` overlaps no module."""
         ...
 
-    def body_cells(self, pose: ServicerPose) -> Sequence[Cell]:
-        """The cells the servicer body at `pose` occupies: `servicer_fits` is true exactly
-        when none of them holds a module."""
+    def body_occupies(self, pose: ServicerPose, cell: Cell) -> bool:
+        """The servicer body at `pose` occupies `cell`: `servicer_fits` is true exactly when
+        no module stands in such a cell."""
         ...
 
 
@@ -96,9 +96,9 @@ class CachedKinematics:
         """Uncached `Kinematics.servicer_fits`."""
         return self.inner.servicer_fits(state, pose)
 
-    def body_cells(self, pose: ServicerPose) -> Sequence[Cell]:
-        """`Kinematics.body_cells`."""
-        return self.inner.body_cells(pose)
+    def body_occupies(self, pose: ServicerPose, cell: Cell) -> bool:
+        """`Kinematics.body_occupies`."""
+        return self.inner.body_occupies(pose, cell)
 
 
 class SymbolicKinematics:
@@ -125,6 +125,6 @@ class SymbolicKinematics:
         """Always."""
         return True
 
-    def body_cells(self, pose: ServicerPose) -> Sequence[Cell]:
-        """None: the symbolic servicer has no body."""
-        return ()
+    def body_occupies(self, pose: ServicerPose, cell: Cell) -> bool:
+        """Never: the symbolic servicer has no body."""
+        return False

@@ -94,7 +94,7 @@ class Operators:
         joints = self._reach(state, cell, w, module)
         if isinstance(joints, Failure):
             return Failure(f"{what()}: {joints.reason}")
-        if cell in self.kin.body_cells(state.pose):
+        if self.kin.body_occupies(state.pose, cell):
             return Failure(f"{what()}: the module would overlap the servicer body")
         state.move_module(module, cell, rot)
         return Success((("joints", joints),))

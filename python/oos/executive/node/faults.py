@@ -60,8 +60,8 @@ class FaultAwareKinematics:
     def servicer_fits(self, state: WorldState, pose: ServicerPose) -> bool:
         return self.inner.servicer_fits(state, pose)
 
-    def body_cells(self, pose: ServicerPose) -> Sequence[Cell]:
-        return self.inner.body_cells(pose)
+    def body_occupies(self, pose: ServicerPose, cell: Cell) -> bool:
+        return self.inner.body_occupies(pose, cell)
 
     def _ungraspable(self, state: WorldState, module: str, world: Face) -> bool:
         local = FACE_NAMES[state.face_toward(module, world)]
