@@ -12,7 +12,7 @@ from fake_kinematics import FakeKinematics
 from plan_validator import wasted_work
 
 from oos.executive.domain import PLAN_SCHEMA, plan_document, plan_goals, step_json, steps_json
-from oos.executive.htn.engine import Step
+from oos.executive.htn import Step
 from oos.executive.scenario import Goal, exchange_scenario, parse_scenario, stack_scenario
 from oos.executive.world import ServicerPose, check_invariants
 
@@ -207,7 +207,7 @@ def test_a_task_after_ranked_alternatives_follows_the_later_ones_too() -> None:
     """`_then` (clear an obstacle, then go on) keeps the alternatives an Options works out
     only on backtracking, each followed by the task."""
     from oos.executive.domain.methods import _then
-    from oos.executive.htn.engine import Failure, Options
+    from oos.executive.htn import Failure, Options
 
     first = Options(([("a",)],), lambda: iter([[("b",)], [("c",)]]))
     got = _then(first, ("go",))

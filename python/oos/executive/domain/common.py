@@ -3,7 +3,7 @@ the task lists that open a module's locks or release the gripper."""
 
 from __future__ import annotations
 
-from oos.executive.htn.engine import Task
+from oos.executive.htn import Task
 from oos.executive.world.geometry import FACE_NAMES, Cell
 from oos.executive.world.state import WORKER_TOOL, Neighbours, WorldState
 

@@ -18,7 +18,7 @@ from oos.executive.domain.common import (
     unlock_all,
 )
 from oos.executive.domain.heuristics import PlanContext
-from oos.executive.htn.engine import Failure, Options, Task
+from oos.executive.htn import Failure, Options, Task
 from oos.executive.scenario.goals import Goal
 from oos.executive.world.geometry import Cell, ring
 from oos.executive.world.state import WorldState

@@ -40,7 +40,7 @@ from oos.executive.domain.heuristics import (
 )
 from oos.executive.domain.kinematics import Target
 from oos.executive.domain.operators import Operators, place_problem
-from oos.executive.htn.engine import Domain, Failure, Options, Task
+from oos.executive.htn import Domain, Failure, Options, Task
 from oos.executive.world.geometry import (
     FACE_NAMES,
     Cell,

@@ -19,7 +19,7 @@ Notes on reading the preconditions:
 from __future__ import annotations
 
 from oos.executive.domain.kinematics import Kinematics
-from oos.executive.htn.engine import Failure, Success
+from oos.executive.htn import Failure, Success
 from oos.executive.world.geometry import FACE_NAMES, Cell, neighbour, rpy_of, world_face
 from oos.executive.world.pose import ServicerPose
 from oos.executive.world.state import WORKER_TOOL, Neighbours, Port, WorldState

@@ -17,7 +17,7 @@ from numpy.typing import NDArray
 from oos.executive.domain.heuristics import PlanContext
 from oos.executive.domain.kinematics import Kinematics, memoised
 from oos.executive.domain.methods import build_domain
-from oos.executive.htn.engine import Limits, Step, TreeNode, collector_paused, find_plan, task_text
+from oos.executive.htn import Limits, Step, TreeNode, collector_paused, find_plan, task_text
 from oos.executive.scenario.goals import Goal, goal_problems
 from oos.executive.scenario.loader import Scenario
 from oos.executive.world.geometry import rpy_of

@@ -15,7 +15,7 @@ import msgspec
 from oos import msgs
 from oos.executive.domain.kinematics import SymbolicKinematics
 from oos.executive.domain.operators import Operators
-from oos.executive.htn.engine import Failure, Success
+from oos.executive.htn import Failure, Success
 from oos.executive.scenario.loader import parse_scenario
 from oos.executive.world.geometry import as_cell, rot_from_rpy
 from oos.executive.world.snapshot import pose_from_message

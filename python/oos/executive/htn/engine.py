@@ -18,13 +18,13 @@ Why it is built this way:
   Python's recursion limit and limits are checked in one loop.
 - No state copies: the state must offer `mark() -> int` and `undo_to(int)`; the engine
   marks before each choice and each operator and undoes on backtracking.
+- One node representation: a task on the agenda is a `Node`, `(task, the node it came
+  from)`, a tuple that is freed as soon as the search lets go of it. A failure path is read
+  up its links. The whole decomposition tree is recorded only when asked for (`keep_tree`,
+  for `oos plan --explain`) and turned into `TreeNode`s once the search ends.
 - Explanations: operators and methods fail with a `Failure(reason)`; the engine keeps the
-  failure that happened furthest into the plan, with the chain of tasks above it. The whole
-  decomposition tree is kept only when asked for (`keep_tree`, for `oos plan --explain`):
-  a node and its children refer to each other, so a kept tree is work for Python's cyclic
-  collector once the search ends (a few per cent of a plan). Otherwise each task carries only
-  its trail, `(task, the trail of the task it came from)`: a tuple, freed as soon as the
-  search lets go of it, and a tenth of a TreeNode to make.
+  failure that happened furthest into the plan, with the chain of tasks above it.
+- Expansions (operators applied and methods asked) are counted in one place, `_Search.ask`.
 - Deterministic: no sets, no clocks in decisions (the time limit only stops the search).
 """
 
@@ -32,98 +32,39 @@ from __future__ import annotations
 
 import gc
 import time
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, field
-from typing import Any, NamedTuple, Protocol
+from typing import Any
 
-Task = tuple[Any, ...]
-"""A task: `(name, *args)`; args must be immutable (they are shared between choices)."""
+from oos.executive.htn.domain import (
+    Choice,
+    Domain,
+    Failure,
+    Method,
+    Operator,
+    Options,
+    Step,
+    Success,
+    Task,
+    Undoable,
+)
+from oos.executive.htn.tree import TreeNode, task_text
 
-
-class Undoable(Protocol):
-    """What the engine needs from a state."""
-
-    def mark(self) -> int: ...
-    def undo_to(self, mark: int) -> None: ...
-
-
-@dataclass(frozen=True)
-class Failure:
-    """Why an operator or method does not apply; `reason` is a sentence for a user."""
-
-    reason: str
-
-    def __bool__(self) -> bool:
-        return False
-
-
-class Success(NamedTuple):
-    """An operator applied; `data` is extra plan-step content (e.g. joint angles).
-
-    `Success`, `Options` and `Step` are made by the hundred per plan: as immutable named
-    tuples they cost a fraction of a frozen dataclass."""
-
-    data: tuple[tuple[str, Any], ...] = ()
-
-
-class Options(NamedTuple):
-    """Alternative decompositions of one task, best first.
-
-    `more`, if given, produces further alternatives after `choices`, only when the engine
-    backtracks to them; it runs in the state the method saw (the engine restores it first),
-    so a heuristic can defer expensive checks of candidates that may never be tried.
-    """
-
-    choices: tuple[list[Task], ...]
-    more: Callable[[], Iterator[list[Task]]] | None = None
-
-
-Operator = Callable[..., Success | Failure]
-Method = Callable[..., "list[Task] | Options | Failure"]
-
-
-class Step(NamedTuple):
-    """One operator application in a plan."""
-
-    task: Task
-    data: tuple[tuple[str, Any], ...] = ()
-
-
-@dataclass(slots=True)
-class TreeNode:
-    """A node of the decomposition tree that `find_plan(keep_tree=True)` keeps: the task,
-    the method that expanded it, its children and its parent."""
-
-    task: Task
-    choice: tuple[str, int | None] | None = None  # (method name, option index), unformatted
-    children: Sequence[TreeNode] = ()
-    parent: TreeNode | None = None
-
-    @property
-    def method(self) -> str | None:
-        """The method that expanded this node, `name` or `name#option`, or None."""
-        if self.choice is None:
-            return None
-        name, i = self.choice
-        return name if i is None else f"{name}#{i}"
-
-    def path(self) -> list[Task]:
-        """Tasks from the root down to this node."""
-        out: list[Task] = []
-        n: TreeNode | None = self
-        while n is not None:
-            out.append(n.task)
-            n = n.parent
-        return out[::-1][1:]
-
-    def lines(self, indent: int = 0) -> list[str]:
-        """The tree as indented text, for `--explain`."""
-        via = f"   [{self.method}]" if self.method else ""
-        out = [f"{'  ' * indent}{task_text(self.task)}{via}"]
-        for c in self.children:
-            out += c.lines(indent + 1)
-        return out
+__all__ = [  # the search, and the vocabulary its callers use with it
+    "Domain",
+    "Failure",
+    "Limits",
+    "Options",
+    "PlanResult",
+    "Step",
+    "Success",
+    "Task",
+    "TreeNode",
+    "collector_paused",
+    "find_plan",
+    "task_text",
+]
 
 
 @dataclass(frozen=True)
@@ -149,90 +90,67 @@ class PlanResult:
     """The search hit its expansion or time limit (rather than running out of options)."""
 
 
-def task_text(task: Task) -> str:
-    """A task as `name(arg, ...)`, as --explain and failure paths show it."""
-    return f"{task[0]}({', '.join(map(repr, task[1:]))})" if task else "root"
+Node = tuple[Task, "Node | None"]
+"""A task where it sits in the decomposition: the task and the node of the task it came
+from (None above the root). A failure path is read up these links."""
+
+Agenda = tuple[Node, "Agenda"] | None
+"""The tasks still to do, first first: a persistent linked list, so that the choice points
+share its tail instead of copying it."""
 
 
-class Domain:
-    """Operators and methods by task name; no module-global state."""
+@dataclass(slots=True)
+class _ChoicePoint:
+    """Where to come back to: the state's mark and the plan's length before the task was
+    expanded, and the decompositions of it not tried yet."""
 
-    def __init__(self, name: str) -> None:
-        self.name = name
-        self.operators: dict[str, Operator] = {}
-        self.methods: dict[str, list[Method]] = {}
-
-    def declare_operator(self, name: str, op: Operator) -> None:
-        """Declare the primitive task `name`; `op(state, *args)` mutates through the log."""
-        if name in self.methods:
-            raise ValueError(f"{name!r} is already a compound task")
-        self.operators[name] = op
-
-    def declare_methods(self, name: str, *methods: Method) -> None:
-        """Declare the compound task `name` and its methods, tried in this order."""
-        if name in self.operators:
-            raise ValueError(f"{name!r} is already an operator")
-        self.methods.setdefault(name, []).extend(methods)
-
-
-_Trail = tuple[Task, "_Trail"] | None
-"""A task and the trail of the task it came from, up to the root: what a failure path needs
-when the tree is not kept."""
-_Node = TreeNode | tuple[Task, _Trail]
-"""Where a task sits in the decomposition: its TreeNode when the tree is kept, else its
-trail."""
-
-# Agenda: persistent linked list of (task, its node, the rest) so choice points share tails.
-_Agenda = tuple[Task, _Node, "_Agenda"] | None
-
-
-def _path(node: _Node) -> list[Task]:
-    """Tasks from the root down to `node` (the root's own empty task left out)."""
-    if isinstance(node, TreeNode):
-        return node.path()
-    out: list[Task] = []
-    trail: _Trail = node
-    while trail is not None:
-        out.append(trail[0])
-        trail = trail[1]
-    return out[::-1][1:]
-
-
-@dataclass
-class _Choice:
     mark: int
     plan_len: int
-    rest: _Agenda
-    node: _Node
-    alternatives: Iterator[tuple[tuple[str, int | None], list[Task]]]
+    node: Node
+    rest: Agenda
+    alternatives: Iterator[tuple[Choice, list[Task]]]
 
 
 class _Search:
-    def __init__(self, domain: Domain, state: Undoable) -> None:
+    """One search's bookkeeping: expansions, the plan so far, the deepest failure, and the
+    decomposition tree when it is kept."""
+
+    def __init__(self, domain: Domain, state: Undoable, keep_tree: bool) -> None:
         self.domain = domain
         self.state = state
         self.expansions = 0
-        self.best_failure: tuple[int, str, list[Task]] | None = None
         self.plan: list[Step] = []
+        self.best_failure: tuple[int, str, list[Task]] | None = None
+        # With keep_tree, per node expanded (by id; the node is kept alive in the entry):
+        # the node, how it was expanded last and its children.
+        self.kept: dict[int, tuple[Node, Choice | None, list[Node]]] | None = (
+            {} if keep_tree else None
+        )
 
-    def fail(self, node: _Node, reason: str) -> None:
+    def ask(self, f: Operator | Method, task: Task) -> Any:
+        """Apply an operator or ask a method about `task`: one expansion."""
+        self.expansions += 1
+        return f(self.state, *task[1:])
+
+    def fail(self, node: Node, reason: str) -> None:
+        """Keep `reason` if no failure so far happened further into the plan."""
         depth = len(self.plan)
         if self.best_failure is None or depth > self.best_failure[0]:
             self.best_failure = (depth, reason, _path(node))
 
     def alternatives(
-        self, task: Task, node: _Node, methods: Sequence[Method]
-    ) -> Iterator[tuple[tuple[str, int | None], list[Task]]]:
-        """Lazily evaluate each of `methods` in the state current when the iterator
-        advances."""
+        self, node: Node, methods: Sequence[Method]
+    ) -> Iterator[tuple[Choice, list[Task]]]:
+        """The decompositions of the task at `node`, method by method in declaration order:
+        each method is asked only when the search comes to it, in the state it is in then."""
+        task = node[0]
         for m in methods:
-            self.expansions += 1
-            yield from self.answers(m, m(self.state, *task[1:]), node)
+            yield from self.decompositions(node, m, self.ask(m, task))
 
-    def answers(
-        self, m: Method, got: list[Task] | Options | Failure, node: _Node
-    ) -> Iterator[tuple[tuple[str, int | None], list[Task]]]:
-        """The decompositions of method `m`'s answer `got`, as `alternatives` yields them."""
+    def decompositions(
+        self, node: Node, m: Method, got: list[Task] | Options | Failure
+    ) -> Iterator[tuple[Choice, list[Task]]]:
+        """The decompositions in method `m`'s answer `got` about the task at `node`."""
         if isinstance(got, Failure):
             self.fail(node, got.reason)
         elif isinstance(got, Options):
@@ -248,19 +166,57 @@ class _Search:
         else:
             yield (m.__name__, None), got
 
+    def expand(
+        self, node: Node, choice: Choice | None, subtasks: list[Task], rest: Agenda
+    ) -> Agenda:
+        """The agenda with `subtasks` (the expansion of `node` by `choice`) before `rest`."""
+        agenda = rest
+        if self.kept is None:
+            for t in reversed(subtasks):
+                agenda = ((t, node), agenda)
+            return agenda
+        children: list[Node] = [(t, node) for t in subtasks]
+        self.kept[id(node)] = (node, choice, children)
+        for child in reversed(children):
+            agenda = (child, agenda)
+        return agenda
+
+    def tree(self, root: Node) -> TreeNode:
+        """The kept decomposition tree below `root`, as TreeNodes (each node as it was
+        expanded last; what backtracking dropped is not in it)."""
+        assert self.kept is not None
+        top = TreeNode(root[0])
+        todo = [(root, top)]
+        while todo:
+            node, made = todo.pop()
+            entry = self.kept.get(id(node))
+            if entry is None or entry[0] is not node:
+                continue  # never expanded: an operator, or a task not reached
+            made.choice = entry[1]
+            made.children = [TreeNode(c[0], parent=made) for c in entry[2]]
+            todo.extend(zip(entry[2], made.children, strict=True))
+        return top
+
+
+def _path(node: Node) -> list[Task]:
+    """Tasks from the root down to `node` (the root's own empty task left out)."""
+    out: list[Task] = []
+    n: Node | None = node
+    while n is not None:
+        out.append(n[0])
+        n = n[1]
+    return out[::-1][1:]
+
 
 @contextmanager
 def collector_paused() -> Iterator[None]:
     """Python's cyclic garbage collector paused for a search, and restored after.
 
-    A search makes hundreds of thousands of short-lived objects (agenda tuples, tree
-    nodes, undo records) that reference counting frees at once; the passes the collector
-    would make every few hundred allocations find almost nothing and cost 3-5 % of a plan.
-    What it would find waits until the search ends: with `keep_tree`, the decomposition
-    subtrees dropped on backtracking (a node and its children refer to each other), bounded
-    by the search's expansion limit. The switch is process-wide: two searches on two
-    threads still plan correctly, but the first to finish turns the collector back on for
-    the other.
+    A search makes hundreds of thousands of short-lived objects (agenda tuples, nodes,
+    undo records) that reference counting frees at once, none of them in a reference cycle;
+    the passes the collector would make every few hundred allocations find nothing and
+    cost 3-5 % of a plan. The switch is process-wide: two searches on two threads still
+    plan correctly, but the first to finish turns the collector back on for the other.
     """
     was_enabled = gc.isenabled()
     gc.disable()
@@ -287,71 +243,64 @@ def find_plan(
     limits = limits or Limits()
     t0 = time.perf_counter()
     deadline = t0 + limits.max_seconds
-    root: _Node = TreeNode(()) if keep_tree else ((), None)
-    s = _Search(domain, state)
+    s = _Search(domain, state, keep_tree)
+    root: Node = ((), None)
     start = state.mark()
-    agenda = _expanded(root, None, list(tasks), None)
-    stack: list[_Choice] = []
+    agenda = s.expand(root, None, list(tasks), None)
+    stack: list[_ChoicePoint] = []
     stopped: str | None = None
     found = True
     steps = 0
-    # (Looked up once: the loop below runs for every task of the search.)
-    operators, methods_of, plan = domain.operators, domain.methods, s.plan
-    max_expansions = limits.max_expansions
-    only = {
-        name: (ms[0], (ms[0].__name__, None)) for name, ms in methods_of.items() if len(ms) == 1
-    }
     while agenda is not None:
         steps += 1
-        if s.expansions > max_expansions:
+        if s.expansions > limits.max_expansions:
             stopped = f"search stopped after {limits.max_expansions} expansions"
             break
         if steps % 64 == 0 and time.perf_counter() > deadline:
             stopped = f"search stopped after {limits.max_seconds} s"
             break
-        task, node, rest = agenda
-        name = task[0]
-        op = operators.get(name)
+        node, rest = agenda
+        task = node[0]
+        op = domain.operators.get(task[0])
         if op is not None:
-            s.expansions += 1
             mark = state.mark()
-            got = op(state, *task[1:])
-            if isinstance(got, Success):  # (an operator's node keeps no choice, no children)
-                # Step(task, got.data), made without the named tuple's own __new__ (a Python
-                # function call per operator applied)
-                plan.append(tuple.__new__(Step, (task, got.data)))
+            got = s.ask(op, task)
+            if isinstance(got, Success):
+                s.plan.append(Step(task, got.data))
                 agenda = rest
                 continue
             state.undo_to(mark)
             s.fail(node, got.reason)
-        elif name in methods_of:
-            if name in only:
-                # A task's only method is asked at once: if it gives one decomposition,
-                # there is nothing to come back to, so no choice point is kept.
-                method, label = only[name]
-                s.expansions += 1
-                answer = method(state, *task[1:])
-                if isinstance(answer, list):
-                    agenda = _expanded(node, label, answer, rest)
+        else:
+            methods = domain.methods.get(task[0])
+            if methods is None:
+                raise ValueError(f"unknown task {task[0]!r} (neither operator nor method)")
+            # The first decomposition at once; the choice point keeps the others for
+            # backtracking, which returns to the state from before the first was asked for
+            # (methods only read the state).
+            if len(methods) == 1:
+                # Speed: a task's only method is asked here, and if it gives one
+                # decomposition there is nothing to come back to, so no choice point (and no
+                # generator) is made. Every compound task of the OOS domain has one method:
+                # this saves about 3 % of a plan's instructions (callgrind, the paper's stacks).
+                got = s.ask(methods[0], task)
+                if isinstance(got, list):
+                    agenda = s.expand(node, (methods[0].__name__, None), got, rest)
                     continue
-                alternatives = s.answers(method, answer, node)
+                alternatives = s.decompositions(node, methods[0], got)
             else:
-                alternatives = s.alternatives(task, node, methods_of[name])
-            # The first alternative at once; the choice point keeps the others for
-            # backtracking, which returns to the state from before the first was asked for.
+                alternatives = s.alternatives(node, methods)
             mark = state.mark()
             first = next(alternatives, None)
             if first is not None:
-                stack.append(_Choice(mark, len(plan), rest, node, alternatives))
-                agenda = _expanded(node, first[0], first[1], rest)
+                stack.append(_ChoicePoint(mark, len(s.plan), node, rest, alternatives))
+                agenda = s.expand(node, first[0], first[1], rest)
                 continue
-        else:
-            raise ValueError(f"unknown task {name!r} (neither operator nor method)")
-        found, agenda = _advance(stack, s, state)
+        found, agenda = _backtrack(stack, s)
         if not found:
             break
     elapsed = (time.perf_counter() - t0) * 1000.0
-    tree = root if isinstance(root, TreeNode) else None
+    tree = s.tree(root) if keep_tree else None
     if found and stopped is None:
         return PlanResult(s.plan, s.expansions, elapsed, tree)
     state.undo_to(start)
@@ -362,36 +311,16 @@ def find_plan(
     )
 
 
-def _advance(stack: list[_Choice], s: _Search, state: Undoable) -> tuple[bool, _Agenda]:
-    """Backtrack to the newest choice point with an untried alternative; (found, agenda)."""
+def _backtrack(stack: list[_ChoicePoint], s: _Search) -> tuple[bool, Agenda]:
+    """Back to the newest choice point with a decomposition left to try: (True, the agenda
+    with it), or (False, None) if there is none."""
     while stack:
         c = stack[-1]
-        state.undo_to(c.mark)
+        s.state.undo_to(c.mark)
         del s.plan[c.plan_len :]
         nxt = next(c.alternatives, None)
         if nxt is None:
             stack.pop()
             continue
-        name, subtasks = nxt
-        return True, _expanded(c.node, name, subtasks, c.rest)
+        return True, s.expand(c.node, nxt[0], nxt[1], c.rest)
     return False, None
-
-
-def _expanded(
-    node: _Node,
-    choice: tuple[str, int | None] | None,
-    subtasks: list[Task],
-    rest: _Agenda,
-) -> _Agenda:
-    """`node` expanded by `choice` into `subtasks` (recorded in the tree if it is kept):
-    the agenda with them before `rest`."""
-    agenda = rest
-    if isinstance(node, TreeNode):
-        node.choice = choice
-        node.children = [TreeNode(t, parent=node) for t in subtasks]
-        for child in reversed(node.children):
-            agenda = (child.task, child, agenda)
-    else:
-        for t in reversed(subtasks):
-            agenda = (t, (t, node), agenda)
-    return agenda
