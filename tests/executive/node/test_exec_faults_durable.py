@@ -230,11 +230,16 @@ def test_fault10_the_state_file_is_durable_and_versioned(tmp_path: Path) -> None
     assert path.exists()  # refused, not touched
 
 
-@pytest.mark.parametrize("damage", ["corrupt", "foreign"])
+@pytest.mark.parametrize("damage", ["corrupt", "foreign", "unversioned"])
 def test_fault10_a_damaged_or_foreign_state_file_is_set_aside(tmp_path: Path, damage: str) -> None:
     path = tmp_path / "exec.sqlite"
     if damage == "corrupt":
         path.write_bytes(b"SQLite format 3\x00" + b"\x13" * 4000)
+    elif damage == "unversioned":  # as executives wrote it before state files had a version
+        with sqlite3.connect(path) as con:
+            con.execute("CREATE TABLE executive (id INTEGER PRIMARY KEY, progress TEXT, "
+                        "world BLOB, faults BLOB, seq INTEGER)")  # fmt: skip
+            con.execute("INSERT INTO executive VALUES (1, '{\"dispatches\": 7}', '', '', 40)")
     else:
         other = Driver(scenario="exchange-plate-3x3.yaml", store_path=path)
         other.arm(True)
@@ -244,6 +249,8 @@ def test_fault10_a_damaged_or_foreign_state_file_is_set_aside(tmp_path: Path, da
     d.feed("start", b"{}")
     aside = [p for p in tmp_path.iterdir() if p.name.startswith("exec.sqlite.")]
     assert any(damage in p.name for p in aside), aside
+    if damage == "unversioned":  # its counters carried over: seq on, no arm id again
+        assert min(d.seqs()) > 40 and d.core.arm_ids >= 7
     kinds = [e.kind for e in d.events()]
     assert "store_set_aside" in kinds
     assert d.state() == "idle"

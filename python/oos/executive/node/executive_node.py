@@ -28,6 +28,7 @@ from oos.executive.node.core_state import ARM, ARM_NODE, GROUND_NODE
 from oos.executive.node.decider import STATE_QUERY_TOPIC, Decider, Recorder, output_record
 from oos.executive.node.inbox import Inbox
 from oos.executive.node.inputs import Input, ack_input, alive_input
+from oos.executive.node.machine import Timing
 from oos.executive.node.telemetry import TelemetryBuffer
 from oos.msgs import keys
 
@@ -36,8 +37,9 @@ __all__ = ["STATE_QUERY_TOPIC", "ExecutiveNode", "Recorder", "output_record", "r
 log = logging.getLogger("oos.exec")
 TICK_S = 0.25
 """Longest the loop sleeps: an upper bound on how late a due tick can be."""
-QUERY_TIMEOUT_S = 3.0
-"""Zenoh timeout of every query to the arm (the core's reply and read timeouts match it)."""
+QUERY_TIMEOUT_S = Timing().reply_timeout
+"""Zenoh timeout of every query to the arm: the core resends a command only once its first
+query has ended."""
 INBOX_LIMIT = 1000
 
 
