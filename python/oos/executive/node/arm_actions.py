@@ -35,7 +35,7 @@ class ArmActions(CoreState):
     """`_on_<action>` for every action named in `machine.ARM`."""
 
     def _on_proceed(self, out: list[Output], now: float, _: object) -> None:
-        """Nothing to undo: `proceed` runs after every action anyway."""
+        """Nothing of its own: `proceed` runs after every action."""
 
     def _on_accepted(self, out: list[Output], now: float, _: object) -> None:
         if self.arm.pending is not None:
