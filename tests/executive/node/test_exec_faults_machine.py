@@ -222,3 +222,15 @@ def test_fault13_state_query_errors_are_retried_then_hold_safe() -> None:
     assert d.state() == "holding_safe"
     assert "cannot read the request" in d.statuses()[-1].detail
     assert len(queries(d.outputs)) <= 8
+
+
+def test_an_arm_that_never_answers_commands_ends_in_a_safe_hold() -> None:
+    d = Driver(step_timeout=10.0)
+    started(d)
+    for _ in range(300):  # it answers state queries, never a command
+        answer_queries(d, d.tick(dt=2.0))
+        if d.state() == "holding_safe":
+            break
+    assert d.state() == "holding_safe" and "no reply" in d.statuses()[-1].detail
+    resent = {c.id: sum(1 for x in d.commands() if x.id == c.id) for c in d.commands()}
+    assert max(resent.values()) <= 4

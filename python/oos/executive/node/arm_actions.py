@@ -107,8 +107,10 @@ class ArmActions(CoreState):
         if now >= pending.deadline:
             self._event(out, now, EK.LINK_LOST, f"no feedback for {pending.id} by its deadline")
             self._read_state(out, now)
-        else:  # no reply by the reply timeout: the command or its reply was lost
+        elif pending.sends < self.timing.max_sends:  # no reply: the command or its reply lost
             self._resend(out, now, renew=False)
+        else:  # enough: the deadline decides (a read then tells whether the arm has it)
+            pending.reply_by = pending.deadline
 
     def _on_read_state(self, out: list[Output], now: float, _: object) -> None:
         self._read_state(out, now)
@@ -216,8 +218,12 @@ class ArmActions(CoreState):
             self._wait(Wait.COMMAND)
             self._status(out, now)
             return False
-        if p.mode in (Mode.ACTIVE, Mode.PAUSED):  # lost on the way, or its outcome was
-            self._resend(out, now, renew=True)
+        if p.mode in (Mode.ACTIVE, Mode.PAUSED) and (pending.acked or pending.sends < t.max_sends):
+            self._resend(out, now, renew=True)  # lost on the way, or its outcome was
+            return False
+        if p.mode in (Mode.ACTIVE, Mode.PAUSED):  # never answered, never ran: count it
+            self._forget(known=False)
+            self._unsuccessful(out, now, f"{pending.id}: no reply in {pending.sends} sends")
             return False
         self._forget(known=False)  # not running; the model is the arm's truth now
         return True

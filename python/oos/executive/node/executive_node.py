@@ -114,8 +114,9 @@ class ExecutiveNode:
             if reply.ok is not None:
                 data = reply.ok.payload.to_bytes()
                 self.inbox.put(kind, (tag, data) if tag is not None else data)
-            elif reply.err is not None and kind == "state":
-                self.inbox.put("state_error", reply.err.payload.to_bytes())
+            elif reply.err is not None:  # an error reply: for a command, an Ack all the same
+                data = reply.err.payload.to_bytes()
+                self.inbox.put(*(("state_error", data) if kind == "state" else (kind, (tag, data))))
 
         self.session.get(key, on_reply, payload=payload, timeout=QUERY_TIMEOUT_S)
 

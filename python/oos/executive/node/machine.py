@@ -142,6 +142,9 @@ class Timing:
     clock_tolerance: float = 5.0
     backoff_base: float = 0.5
     backoff_max: float = 8.0
+    max_sends: int = 4
+    """Sends of one command without any reply (the first and the resends) before the
+    executive waits for its deadline instead."""
     max_attempts: int = 5
     """Unsuccessful attempts in a row (refusals, failures) before holding safe."""
     max_reads: int = 5
