@@ -37,8 +37,12 @@ def test_a_free_sweep_passes() -> None:
     checker = kin_core.JointPathChecker(ARM)
     result = checker.check(scene, BASE, SWEEP)
     assert result.ok and result.outcome == "free" and result.collision is None
-    assert result.samples == 1 + checker.intervals(SWEEP[0], SWEEP[1])
-    assert result.samples == len(checker.samples(SWEEP))
+    times = checker.sample_times(SWEEP[0], SWEEP[1])
+    assert result.samples == 1 + len(times) == len(checker.samples(SWEEP))
+    assert times == sorted(times) and times[-1] == 1.0
+    # The gripper point travels 1.6 rad at 0.588 m from the first joint's axis: at least
+    # that over 1 cm samples; the tool's far side (0.05 m more) bounds it, plus one per chunk.
+    assert 1.6 * 0.588 / 0.01 <= len(times) <= 1.6 * 0.638 / 0.01 + 30
 
 
 def test_a_sweep_through_a_module_names_the_link_and_the_module() -> None:

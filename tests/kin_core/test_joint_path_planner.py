@@ -100,11 +100,14 @@ def test_retreat_and_approach_through_the_stow_configuration() -> None:
         stow=stow,
     )
     assert plan.success and plan.strategy == "retreat_approach"
-    assert len(plan.path) == 5 and (plan.path[2] == stow).all()
-    retreat = ARM.forward(plan.path[1])
-    assert retreat[:3, 3] == pytest.approx([0.5, 0, 0.8], abs=1e-4)  # 0.1 m out of M's face
-    approach = ARM.forward(plan.path[3])
-    assert approach[:3, 3] == pytest.approx([0, 0.5, 0.8], abs=1e-4)
+    # start, 10 waypoints 1 cm apart straight out of M's face, stow, 10 into N's, goal
+    assert len(plan.path) == 23 and (plan.path[11] == stow).all()
+    out = np.array([ARM.forward(q)[:3, 3] for q in plan.path[1:11]])
+    assert out == pytest.approx(
+        np.array([[0.6 - 0.01 * k, 0, 0.8] for k in range(1, 11)]), abs=1e-4
+    )
+    into = np.array([ARM.forward(q)[:3, 3] for q in plan.path[12:22]])
+    assert into == pytest.approx(np.array([[0, 0.5 + 0.01 * k, 0.8] for k in range(10)]), abs=1e-4)
 
 
 def test_a_grasped_module_is_carried_round_a_neighbour() -> None:

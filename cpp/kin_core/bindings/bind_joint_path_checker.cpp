@@ -59,15 +59,15 @@ void init_joint_path_checker(py::module_& m) {
            "The sampling bound's R_i per joint (dof,), metres: the farthest any point joint i moves (links, "
            "grasped module) can be from the joint's origin.")
       .def(
-          "intervals",
+          "sample_times",
           [](const JointPathChecker& c, const Eigen::VectorXd& q0, const Eigen::VectorXd& q1,
              const std::optional<GraspedModule>& grasped) {
             c.arm().check_joints(q0);
             c.arm().check_joints(q1);
-            return c.intervals(c.joint_reach(grasped), q0, q1);
+            return c.sample_times(c.joint_reach(grasped), grasped, q0, q1);
           },
           py::arg("q0"), py::arg("q1"), py::arg("grasped") = py::none(),
-          "Intervals the segment q0 -> q1 is cut into: ceil(sum_i R_i |q1_i - q0_i| / max_step), at least 1.")
+          "Where on the segment q0 -> q1 (dof,) its samples after q0 lie: ascending t in (0, 1], the last 1.")
       .def("samples", &JointPathChecker::samples, py::arg("path"), py::arg("grasped") = py::none(),
            "Every configuration check() looks at (S, dof), in order, for path (M, dof).")
       .def(

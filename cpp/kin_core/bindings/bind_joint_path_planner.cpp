@@ -27,6 +27,8 @@ void init_joint_path_planner(py::module_& m) {
       .def(py::init<>())
       .def_readwrite("max_step", &JointPathPlannerOptions::max_step, "The checker's, metres.")
       .def_readwrite("retreat", &JointPathPlannerOptions::retreat, "Retreat / approach distance, metres.")
+      .def_readwrite("line_step", &JointPathPlannerOptions::line_step,
+                     "Spacing of the IK waypoints along a retreat or approach, metres.")
       .def_readwrite("max_iterations", &JointPathPlannerOptions::max_iterations, "RRTConnect iterations.")
       .def_readwrite("max_seconds", &JointPathPlannerOptions::max_seconds, "RRTConnect wall time (safety net).")
       .def_readwrite("range", &JointPathPlannerOptions::range, "RRTConnect's longest step, radians (0: OMPL's).")

@@ -172,22 +172,28 @@ Eigen::Isometry3d ArmModel::forward(const Eigen::VectorXd& q) const {
 }
 
 std::vector<LinkCapsule> ArmModel::capsules(const Eigen::VectorXd& q) const {
+  Eigen::Isometry3d unused;
+  return capsules(q, unused);
+}
+
+std::vector<LinkCapsule> ArmModel::capsules(const Eigen::VectorXd& q, Eigen::Isometry3d& gripper) const {
   check_joints(q);
   std::vector<LinkCapsule> out;
   out.reserve(capsule_segments_.size());
   KDL::Frame f = KDL::Frame::Identity();
   const unsigned int n = chain_.getNrOfSegments();
   auto next = capsule_segments_.begin();
-  for (unsigned int i = 0; i < n && next != capsule_segments_.end(); ++i) {
+  for (unsigned int i = 0; i < n; ++i) {
     const double qi = i < static_cast<unsigned int>(dof()) ? q(i) : 0.0;
     const KDL::Vector a = f.p;
     f = f * chain_.getSegment(i).pose(qi);
-    if (static_cast<int>(i) != *next) continue;
+    if (next == capsule_segments_.end() || static_cast<int>(i) != *next) continue;
     const double radius = i < static_cast<unsigned int>(dof()) ? description_.segments[i].radius
                                                                : description_.tool.radius;
     out.push_back({Eigen::Vector3d(a.x(), a.y(), a.z()), Eigen::Vector3d(f.p.x(), f.p.y(), f.p.z()), radius});
     ++next;
   }
+  gripper = to_eigen(f);
   return out;
 }
 

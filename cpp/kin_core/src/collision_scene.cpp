@@ -90,6 +90,16 @@ void place(fcl::CollisionObjectd& o, const Eigen::Isometry3d& t) {
 
 const std::vector<int> kNoTags;
 
+// False when a box (its bounding sphere: centre c, radius s) and the capsule a-b of radius r
+// cannot overlap: most pairs, decided without FCL's exact test.
+bool may_touch(const Eigen::Vector3d& c, double s, const Eigen::Vector3d& a, const Eigen::Vector3d& b, double r) {
+  const Eigen::Vector3d ab = b - a;
+  const double len2 = ab.squaredNorm();
+  const double t = len2 > 0 ? std::clamp((c - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
+  const double reach = s + r;
+  return (a + t * ab - c).squaredNorm() <= reach * reach;
+}
+
 void check_box(const Eigen::Vector3d& center, const Eigen::Vector3d& size) {
   if (!center.allFinite()) throw InputError("box center: every entry must be finite");
   if (!size.allFinite() || (size.array() <= 0).any()) {
@@ -227,11 +237,14 @@ std::optional<Collision> CollisionScene::first_collision(const Eigen::Isometry3d
 
 std::optional<Collision> CollisionScene::first_collision(const Eigen::Isometry3d& base, const Eigen::VectorXd& q,
                                                          ArmCollisionProbe& probe) const {
-  const std::vector<LinkCapsule> capsules = arm_->capsules(q);
+  Eigen::Isometry3d gripper;
+  const std::vector<LinkCapsule> capsules = arm_->capsules(q, gripper);
   if (capsules.size() != probe.links_.size()) throw InputError("probe: made for another arm");
   const std::vector<int>& touched = probe.contacts_.touched;
   const BoxDescription& body = arm_->description().servicer_body;
   place(*probe.body_, base * Eigen::Translation3d(body.center));
+  const Eigen::Vector3d body_centre = base * body.center;
+  const double body_sphere = 0.5 * body.size.norm();
   const auto box_hit = [this](int part, int id) {
     Collision c;
     c.part = part;
@@ -256,7 +269,8 @@ std::optional<Collision> CollisionScene::first_collision(const Eigen::Isometry3d
       if (stub >= 0 && (id < 0 || stub < id)) id = stub;
     }
     if (id >= 0) return box_hit(static_cast<int>(i), id);
-    if (static_cast<int>(i) >= arm_->first_capsule_checked_against_body() && overlap(link, *probe.body_)) {
+    if (static_cast<int>(i) >= arm_->first_capsule_checked_against_body() &&
+        may_touch(body_centre, body_sphere, a, b, capsules[i].radius) && overlap(link, *probe.body_)) {
       Collision c;
       c.part = static_cast<int>(i);
       c.obstacle = Collision::Obstacle::kServicerBody;
@@ -265,20 +279,25 @@ std::optional<Collision> CollisionScene::first_collision(const Eigen::Isometry3d
   }
   if (probe.grasped_) {
     fcl::CollisionObjectd& held = *probe.grasped_;
-    place(held, base * arm_->forward(q) * probe.contacts_.grasped->pose_in_tool);
+    const Eigen::Isometry3d held_pose = base * gripper * probe.contacts_.grasped->pose_in_tool;
+    place(held, held_pose);
+    const Eigen::Vector3d held_centre = held_pose.translation();
+    const double held_sphere = 0.5 * probe.contacts_.grasped->size.norm();
     const int id = lowest_overlapping_box(held, kNoTags, false);
     Collision c;
     if (id >= 0) c = box_hit(Collision::kGraspedPart, id);
     c.part = Collision::kGraspedPart;
     c.grasped_tag = probe.contacts_.grasped->tag;
     if (id >= 0) return c;
-    if (overlap(held, *probe.body_)) {
+    if ((held_centre - body_centre).norm() <= held_sphere + body_sphere && overlap(held, *probe.body_)) {
       c.obstacle = Collision::Obstacle::kServicerBody;
       return c;
     }
     for (std::size_t i = 0; i < capsules.size(); ++i) {
       if (static_cast<int>(i) == probe.tool_capsule_) continue;  // the tool holds it
-      if (overlap(held, *probe.links_[i])) {
+      const Eigen::Vector3d a = base * capsules[i].a;
+      const Eigen::Vector3d b = base * capsules[i].b;
+      if (may_touch(held_centre, held_sphere, a, b, capsules[i].radius) && overlap(held, *probe.links_[i])) {
         c.obstacle = Collision::Obstacle::kLink;
         c.link = static_cast<int>(i);
         return c;

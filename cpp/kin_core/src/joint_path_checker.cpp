@@ -5,6 +5,8 @@
 #include <cstdio>
 #include <string>
 
+#include <kdl/segment.hpp>
+
 #include "kin_core/errors.hpp"
 #include "kin_core/parallel.hpp"
 
@@ -21,12 +23,20 @@ double farthest_corner(const GraspedModule& g) {
   return best;
 }
 
-// Sample k of n on the segment q0 -> q1 (the last is q1 itself, not q0 + (q1 - q0)).
-Eigen::VectorXd at(const Eigen::VectorXd& q0, const Eigen::VectorXd& q1, long k, long n) {
-  if (k == n) return q1;
-  const double t = static_cast<double>(k) / static_cast<double>(n);
+// The point at t of the segment q0 -> q1 (at 1, q1 itself, not q0 + (q1 - q0)).
+Eigen::VectorXd at(const Eigen::VectorXd& q0, const Eigen::VectorXd& q1, double t) {
+  if (t >= 1.0) return q1;
   return q0 + t * (q1 - q0);
 }
+
+// Distance of p from the line through o along the unit vector w.
+double from_axis(const Eigen::Vector3d& p, const Eigen::Vector3d& o, const Eigen::Vector3d& w) {
+  return (p - o).cross(w).norm();
+}
+
+// Global travel bound (metres) per chunk of a segment: the local bound is taken afresh at the
+// start of each chunk, so its slack (what the joints after i can move a point) stays small.
+constexpr double kChunkSteps = 10.0;
 
 }  // namespace
 
@@ -59,10 +69,78 @@ Eigen::VectorXd JointPathChecker::joint_reach(const std::optional<GraspedModule>
   return link_reach_.cwiseMax((reach_to_gripper_.array() + corner).matrix());
 }
 
-long JointPathChecker::intervals(const Eigen::VectorXd& reach, const Eigen::VectorXd& q0,
-                                 const Eigen::VectorXd& q1) const {
-  const double travel = reach.dot((q1 - q0).cwiseAbs());
-  return std::max(1L, static_cast<long>(std::ceil(travel / max_step_)));
+Eigen::VectorXd JointPathChecker::axis_distances(const Eigen::VectorXd& q,
+                                                const std::optional<GraspedModule>& grasped) const {
+  const int n = arm_->dof();
+  const KDL::Chain& chain = arm_->chain();
+  // origin[k]: the frame before segment k (k = 0 .. n, the tool is segment n); origin[n + 1]:
+  // the gripper point. Joint i sits at origin[i] about axis[i].
+  std::vector<Eigen::Vector3d> origin(static_cast<std::size_t>(n + 2));
+  std::vector<Eigen::Vector3d> axis(static_cast<std::size_t>(n));
+  KDL::Frame f = KDL::Frame::Identity();
+  for (int k = 0; k <= n; ++k) {
+    const KDL::Segment& seg = chain.getSegment(static_cast<unsigned int>(k));
+    origin[static_cast<std::size_t>(k)] = Eigen::Vector3d(f.p.x(), f.p.y(), f.p.z());
+    if (k < n) {
+      const KDL::Vector w = f.M * seg.getJoint().JointAxis();
+      axis[static_cast<std::size_t>(k)] = Eigen::Vector3d(w.x(), w.y(), w.z()).normalized();
+    }
+    f = f * seg.pose(k < n ? q(k) : 0.0);
+  }
+  origin[static_cast<std::size_t>(n + 1)] = Eigen::Vector3d(f.p.x(), f.p.y(), f.p.z());
+  std::vector<Eigen::Vector3d> corners;
+  if (grasped) {
+    Eigen::Isometry3d tip = Eigen::Isometry3d::Identity();
+    for (int r = 0; r < 3; ++r) {
+      for (int c = 0; c < 3; ++c) tip.linear()(r, c) = f.M(r, c);
+    }
+    tip.translation() = origin[static_cast<std::size_t>(n + 1)];
+    const Eigen::Isometry3d box = tip * grasped->pose_in_tool;
+    for (int corner = 0; corner < 8; ++corner) {
+      const Eigen::Vector3d sign((corner & 4) ? 1 : -1, (corner & 2) ? 1 : -1, (corner & 1) ? 1 : -1);
+      corners.push_back(box * (0.5 * sign.cwiseProduct(grasped->size)));
+    }
+  }
+  const ArmDescription& d = arm_->description();
+  Eigen::VectorXd out = Eigen::VectorXd::Zero(n);
+  for (int i = 0; i < n; ++i) {
+    const Eigen::Vector3d& o = origin[static_cast<std::size_t>(i)];
+    const Eigen::Vector3d& w = axis[static_cast<std::size_t>(i)];
+    for (const int s : arm_->capsule_segments()) {
+      if (s < i) continue;
+      const double radius = s == n ? d.tool.radius : d.segments[static_cast<std::size_t>(s)].radius;
+      const double ends = std::max(from_axis(origin[static_cast<std::size_t>(s)], o, w),
+                                   from_axis(origin[static_cast<std::size_t>(s + 1)], o, w));
+      out(i) = std::max(out(i), ends + radius);
+    }
+    for (const Eigen::Vector3d& c : corners) out(i) = std::max(out(i), from_axis(c, o, w));
+  }
+  return out;
+}
+
+std::vector<double> JointPathChecker::sample_times(const Eigen::VectorXd& reach,
+                                                   const std::optional<GraspedModule>& grasped,
+                                                   const Eigen::VectorXd& q0, const Eigen::VectorXd& q1) const {
+  const Eigen::VectorXd delta = (q1 - q0).cwiseAbs();
+  const double global = reach.dot(delta);
+  const long chunks = std::max(1L, static_cast<long>(std::ceil(global / (kChunkSteps * max_step_))));
+  const Eigen::VectorXd step = delta / static_cast<double>(chunks);  // |dq| over one chunk
+  // slack(i): sum_{j > i} R_j |dq_j| over one chunk.
+  const int n = arm_->dof();
+  Eigen::VectorXd slack = Eigen::VectorXd::Zero(n);
+  for (int i = n - 2; i >= 0; --i) slack(i) = slack(i + 1) + reach(i + 1) * step(i + 1);
+  std::vector<double> out;
+  for (long c = 0; c < chunks; ++c) {
+    const double t0 = static_cast<double>(c) / static_cast<double>(chunks);
+    const Eigen::VectorXd local = reach.cwiseMin(axis_distances(at(q0, q1, t0), grasped) + slack);
+    const long k = std::max(1L, static_cast<long>(std::ceil(local.dot(step) / max_step_)));
+    for (long m = 1; m <= k; ++m) {
+      out.push_back(m == k && c + 1 == chunks ? 1.0
+                                              : (static_cast<double>(c) + static_cast<double>(m) / static_cast<double>(k)) /
+                                                    static_cast<double>(chunks));
+    }
+  }
+  return out;
 }
 
 void JointPathChecker::check_path(const RowMatrixXd& path) const {
@@ -74,21 +152,15 @@ void JointPathChecker::check_path(const RowMatrixXd& path) const {
 RowMatrixXd JointPathChecker::samples(const RowMatrixXd& path, const std::optional<GraspedModule>& grasped) const {
   check_path(path);
   const Eigen::VectorXd reach = joint_reach(grasped);
-  std::vector<long> n(static_cast<std::size_t>(path.rows() - 1));
-  long total = 1;
-  for (Eigen::Index s = 0; s + 1 < path.rows(); ++s) {
-    n[static_cast<std::size_t>(s)] = intervals(reach, path.row(s).transpose(), path.row(s + 1).transpose());
-    total += n[static_cast<std::size_t>(s)];
-  }
-  RowMatrixXd out(total, path.cols());
-  out.row(0) = path.row(0);
-  long row = 1;
+  std::vector<Eigen::VectorXd> out{path.row(0).transpose()};
   for (Eigen::Index s = 0; s + 1 < path.rows(); ++s) {
     const Eigen::VectorXd q0 = path.row(s).transpose();
     const Eigen::VectorXd q1 = path.row(s + 1).transpose();
-    for (long k = 1; k <= n[static_cast<std::size_t>(s)]; ++k) out.row(row++) = at(q0, q1, k, n[static_cast<std::size_t>(s)]).transpose();
+    for (const double t : sample_times(reach, grasped, q0, q1)) out.push_back(at(q0, q1, t));
   }
-  return out;
+  RowMatrixXd rows(static_cast<Eigen::Index>(out.size()), path.cols());
+  for (std::size_t i = 0; i < out.size(); ++i) rows.row(static_cast<Eigen::Index>(i)) = out[i].transpose();
+  return rows;
 }
 
 JointPathCheck JointPathChecker::check(const CollisionScene& scene, const Eigen::Isometry3d& base,
@@ -127,9 +199,8 @@ JointPathCheck JointPathChecker::check(const CollisionScene& scene, const Eigen:
   for (Eigen::Index s = 0; s + 1 < path.rows(); ++s) {
     const Eigen::VectorXd q0 = path.row(s).transpose();
     const Eigen::VectorXd q1 = path.row(s + 1).transpose();
-    const long n = intervals(reach, q0, q1);
-    for (long k = 1; k <= n; ++k) {
-      if (collides(at(q0, q1, k, n), static_cast<int>(s), static_cast<double>(k) / static_cast<double>(n))) return r;
+    for (const double t : sample_times(reach, contacts.grasped, q0, q1)) {
+      if (collides(at(q0, q1, t), static_cast<int>(s), t)) return r;
     }
   }
   return r;
@@ -153,14 +224,16 @@ std::vector<JointPathCheck> JointPathChecker::check_batch(const CollisionScene& 
 bool JointPathChecker::segment_is_free(const CollisionScene& scene, const Eigen::Isometry3d& base,
                                        ArmCollisionProbe& probe, const Eigen::VectorXd& reach,
                                        const Eigen::VectorXd& q0, const Eigen::VectorXd& q1) const {
-  const long n = intervals(reach, q0, q1);
+  const std::vector<double> times = sample_times(reach, probe.contacts().grasped, q0, q1);
+  const long n = static_cast<long>(times.size());
   if (scene.first_collision(base, q1, probe)) return false;
-  // Every k in 1 .. n-1 is odd * 2^j for one j: strides from coarse to fine visit each once.
+  // Samples 1 .. n-1 (index k - 1): every k is odd * 2^j for one j, so strides from coarse to
+  // fine visit each once.
   long stride = 1;
   while (stride * 2 < n) stride *= 2;
   for (; stride >= 1; stride /= 2) {
     for (long k = stride; k < n; k += 2 * stride) {
-      if (scene.first_collision(base, at(q0, q1, k, n), probe)) return false;
+      if (scene.first_collision(base, at(q0, q1, times[static_cast<std::size_t>(k - 1)]), probe)) return false;
     }
   }
   return true;
@@ -169,11 +242,10 @@ bool JointPathChecker::segment_is_free(const CollisionScene& scene, const Eigen:
 double JointPathChecker::free_fraction(const CollisionScene& scene, const Eigen::Isometry3d& base,
                                        ArmCollisionProbe& probe, const Eigen::VectorXd& reach,
                                        const Eigen::VectorXd& q0, const Eigen::VectorXd& q1) const {
-  const long n = intervals(reach, q0, q1);
-  for (long k = 1; k <= n; ++k) {
-    if (scene.first_collision(base, at(q0, q1, k, n), probe)) {
-      return static_cast<double>(k - 1) / static_cast<double>(n);
-    }
+  double last_free = 0.0;
+  for (const double t : sample_times(reach, probe.contacts().grasped, q0, q1)) {
+    if (scene.first_collision(base, at(q0, q1, t), probe)) return last_free;
+    last_free = t;
   }
   return 1.0;
 }

@@ -162,6 +162,9 @@ JointPathPlanner::JointPathPlanner(std::shared_ptr<const ArmModel> arm, JointPat
         return o;
       }()) {
   if (!std::isfinite(options_.retreat) || options_.retreat < 0) throw InputError("retreat: expected a length >= 0");
+  if (!std::isfinite(options_.line_step) || options_.line_step <= 0) {
+    throw InputError("line_step: expected a positive length");
+  }
   if (options_.max_iterations < 1) throw InputError("max_iterations: expected 1 or more");
   if (!std::isfinite(options_.max_seconds) || options_.max_seconds <= 0) {
     throw InputError("max_seconds: expected a positive time");
@@ -171,15 +174,25 @@ JointPathPlanner::JointPathPlanner(std::shared_ptr<const ArmModel> arm, JointPat
   ompl::msg::setLogLevel(ompl::msg::LOG_WARN);  // not a line per plan on the console
 }
 
-std::optional<Eigen::VectorXd> JointPathPlanner::retreat_from(const Eigen::Isometry3d& base, const Eigen::VectorXd& q,
-                                                              const Eigen::Vector3d& normal, double distance) {
+std::optional<std::vector<Eigen::VectorXd>> JointPathPlanner::retreat_from(const Eigen::Isometry3d& base,
+                                                                           const Eigen::VectorXd& q,
+                                                                           const Eigen::Vector3d& normal,
+                                                                           double distance) {
   const Eigen::Vector3d n_base = base.linear().transpose() * normal.normalized();
-  Eigen::Isometry3d target = arm_->forward(q);
-  target.translation() += distance * n_base;
-  if (!arm_->may_reach(target)) return std::nullopt;
-  const IkResult r = ik_.solve(target, q);
-  if (!r.success) return std::nullopt;
-  return r.q;
+  const Eigen::Isometry3d from = arm_->forward(q);
+  const long steps = std::max(1L, static_cast<long>(std::ceil(distance / options_.line_step - 1e-9)));
+  std::vector<Eigen::VectorXd> out;
+  Eigen::VectorXd seed = q;
+  for (long k = 1; k <= steps; ++k) {
+    Eigen::Isometry3d target = from;
+    target.translation() += distance * static_cast<double>(k) / static_cast<double>(steps) * n_base;
+    if (!arm_->may_reach(target)) return std::nullopt;
+    const IkResult r = ik_.solve(target, seed);
+    if (!r.success) return std::nullopt;
+    out.push_back(r.q);
+    seed = r.q;
+  }
+  return out;
 }
 
 std::optional<RowMatrixXd> JointPathPlanner::sampled(const CollisionScene& scene, const JointPathRequest& request,
@@ -301,39 +314,47 @@ JointPathPlan JointPathPlanner::plan(const CollisionScene& scene, const JointPat
   }
   if (attempt(without_repeats({request.start, request.goal}), PathStrategy::kStraight, "straight")) return plan;
 
-  // Retreat and approach points (kept only when their short moves are free).
-  std::optional<Eigen::VectorXd> out_of_start;
-  std::optional<Eigen::VectorXd> out_of_goal;
-  const auto free_move = [&](const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
-    return checker_.check(scene, request.base, without_repeats({a, b}), request.contacts).ok();
+  // The retreat and approach lines (kept only when they are free): waypoints along the face
+  // normals, from the start and to the goal.
+  // A held module goes its own thickness along the normal further: out of its slot.
+  const auto line = [&](const Eigen::VectorXd& q, const std::optional<Eigen::Vector3d>& normal, const char* why) {
+    std::optional<std::vector<Eigen::VectorXd>> out;
+    if (!normal || options_.retreat <= 0) return out;
+    double distance = options_.retreat;
+    if (request.contacts.grasped) {
+      const GraspedModule& g = *request.contacts.grasped;
+      const Eigen::Matrix3d box = (request.base * arm_->forward(q) * g.pose_in_tool).linear();
+      distance += (box.transpose() * normal->normalized()).cwiseAbs().dot(g.size);
+    }
+    out = retreat_from(request.base, q, *normal, distance);
+    if (out) {
+      std::vector<Eigen::VectorXd> whole{q};
+      whole.insert(whole.end(), out->begin(), out->end());
+      if (!checker_.check(scene, request.base, rows_of(whole), request.contacts).ok()) out.reset();
+    }
+    if (!out) reasons.push_back(std::string("retreat_approach: ") + why);
+    return out;
   };
-  if (request.start_normal && options_.retreat > 0) {
-    out_of_start = retreat_from(request.base, request.start, *request.start_normal, options_.retreat);
-    if (out_of_start && !free_move(request.start, *out_of_start)) out_of_start.reset();
-    if (!out_of_start) reasons.push_back("retreat_approach: no free retreat from the start's face");
-  }
-  if (request.goal_normal && options_.retreat > 0) {
-    out_of_goal = retreat_from(request.base, request.goal, *request.goal_normal, options_.retreat);
-    if (out_of_goal && !free_move(*out_of_goal, request.goal)) out_of_goal.reset();
-    if (!out_of_goal) reasons.push_back("retreat_approach: no free approach to the goal's face");
-  }
+  const auto out_of_start = line(request.start, request.start_normal, "no free retreat from the start's face");
+  const auto out_of_goal = line(request.goal, request.goal_normal, "no free approach to the goal's face");
   std::vector<Eigen::VectorXd> via{request.start};
-  if (out_of_start) via.push_back(*out_of_start);
+  if (out_of_start) via.insert(via.end(), out_of_start->begin(), out_of_start->end());
   if (request.stow) via.push_back(*request.stow);
-  if (out_of_goal) via.push_back(*out_of_goal);
+  if (out_of_goal) via.insert(via.end(), out_of_goal->rbegin(), out_of_goal->rend());
   via.push_back(request.goal);
   if (via.size() > 2 && attempt(without_repeats(via), PathStrategy::kRetreatApproach, "retreat_approach")) {
     return plan;
   }
 
-  const Eigen::VectorXd from = out_of_start.value_or(request.start);
-  const Eigen::VectorXd to = out_of_goal.value_or(request.goal);
+  const Eigen::VectorXd from = out_of_start ? out_of_start->back() : request.start;
+  const Eigen::VectorXd to = out_of_goal ? out_of_goal->back() : request.goal;
   const std::optional<RowMatrixXd> middle = sampled(scene, request, from, to, plan, reasons);
   if (!middle) return failed();
-  std::vector<Eigen::VectorXd> waypoints;
-  if (out_of_start) waypoints.push_back(request.start);
+  std::vector<Eigen::VectorXd> waypoints{request.start};
+  if (out_of_start) waypoints.insert(waypoints.end(), out_of_start->begin(), out_of_start->end());
   for (Eigen::Index i = 0; i < middle->rows(); ++i) waypoints.push_back(middle->row(i).transpose());
-  if (out_of_goal) waypoints.push_back(request.goal);
+  if (out_of_goal) waypoints.insert(waypoints.end(), out_of_goal->rbegin(), out_of_goal->rend());
+  waypoints.push_back(request.goal);
   const RowMatrixXd path = without_repeats(waypoints);
   if (attempt(path, PathStrategy::kSampled, "sampled")) return plan;
   return failed();

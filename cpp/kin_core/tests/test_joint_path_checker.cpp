@@ -1,6 +1,7 @@
 // JointPathChecker and CollisionScene::first_collision: known geometry (a sweep of the first
 // joint past a box), the grasped module, the tool's tip on a touched module, joint limits,
 // the sampling bound against a dense walk, batch equals single, add_module_boxes.
+#include <algorithm>
 #include <cmath>
 
 #include "check.hpp"
@@ -60,9 +61,18 @@ TEST(a_free_sweep_passes_with_the_bound_s_sample_count) {
   CHECK(r.ok());
   const Eigen::VectorXd reach = c.joint_reach(std::nullopt);
   CHECK_NEAR(reach(0), 1.2985 + 0.05, 1e-12);  // from the first joint to the tool's tip, plus its radius
-  CHECK(r.samples == 1 + c.intervals(reach, horizontal(-0.8), horizontal(0.8)));
-  CHECK(r.samples == 1 + static_cast<long>(std::ceil(1.6 * reach(0) / 0.01)));
+  const std::vector<double> times = c.sample_times(reach, std::nullopt, horizontal(-0.8), horizontal(0.8));
+  CHECK(r.samples == 1 + static_cast<long>(times.size()));
   CHECK(c.samples(p, std::nullopt).rows() == r.samples);
+  CHECK(times.back() == 1.0);
+  // Only the first joint moves: the gripper point, 0.588 m from its axis, travels 1.6 rad;
+  // the tool's far side is 0.05 m farther. So at least the first over 1 cm samples, and at
+  // most the second plus one per chunk (global travel / 10 steps); the global bound alone
+  // would take 1.6 R_0 / 1 cm.
+  const long chunks = static_cast<long>(std::ceil(1.6 * reach(0) / 0.1));
+  CHECK(static_cast<double>(times.size()) >= 1.6 * 0.588 / 0.01);
+  CHECK(static_cast<double>(times.size()) <= 1.6 * 0.638 / 0.01 + static_cast<double>(chunks));
+  CHECK(static_cast<double>(times.size()) < 1.6 * reach(0) / 0.01);
 }
 
 TEST(a_sweep_through_a_module_names_the_link_and_the_module) {
@@ -173,6 +183,25 @@ TEST(the_lowest_box_id_is_reported_whatever_the_tree) {
   CHECK(hit && hit->box_id == first && hit->tag == 1);
 }
 
+TEST(first_collision_agrees_with_is_collision_free) {
+  // With nothing held or touched the rules are the same: every link against every box, the
+  // links past the first against the servicer body.
+  CollisionScene s(arm());
+  s.add_box({0.45, 0.1, 0.6}, {0.3, 0.3, 0.3}, 1);
+  s.add_box({-0.3, -0.4, 0.9}, {0.3, 0.3, 0.3}, 2);
+  s.add_box({0.0, 0.5, 0.2}, {0.4, 0.4, 0.4}, 3);
+  SplitMix64 rng(21);
+  int colliding = 0;
+  ArmCollisionProbe probe(*arm(), {});
+  for (int trial = 0; trial < 3000; ++trial) {
+    const Eigen::VectorXd q = check::random_q(*arm(), rng);
+    const bool hit = s.first_collision(kBase, q, probe).has_value();
+    CHECK(hit == !s.is_collision_free(kBase, q));
+    colliding += hit;
+  }
+  CHECK(colliding > 300 && colliding < 2700);
+}
+
 TEST(a_waypoint_beyond_its_limits_is_named) {
   CollisionScene s(arm());
   JointPathChecker c(arm());
@@ -250,8 +279,10 @@ TEST(segment_checks_agree_with_the_path_check) {
       CHECK(t == 1.0);
     } else {
       ++colliding;
-      const long n = c.intervals(reach, q0, q1);
-      CHECK_NEAR(t, r.fraction - 1.0 / n, 1e-12);
+      const std::vector<double> times = c.sample_times(reach, std::nullopt, q0, q1);
+      const auto first = std::find(times.begin(), times.end(), r.fraction);
+      CHECK(first != times.end());
+      CHECK(t == (first == times.begin() ? 0.0 : *(first - 1)));
     }
   }
   CHECK(colliding > 5);

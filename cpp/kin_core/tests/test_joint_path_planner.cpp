@@ -127,12 +127,18 @@ TEST(retreat_and_approach_through_the_stow_configuration) {
   const JointPathPlan plan = p.plan(c.scene, r);
   CHECK(plan.success);
   CHECK(plan.strategy == PathStrategy::kRetreatApproach);
-  CHECK(plan.path.rows() == 5);
+  // start, 10 waypoints 1 cm apart out of M's face, stow, 10 into N's, goal.
+  CHECK(plan.path.rows() == 23);
   CHECK(plan.iterations == 0);
-  // The retreat point: the gripper 0.1 m out of M's face, turned as at the start.
-  const Eigen::Isometry3d out = arm()->forward(plan.path.row(1).transpose());
-  CHECK((out.translation() - Eigen::Vector3d(0.5, 0, 0.8)).norm() < 1e-4);
-  CHECK((plan.path.row(2).transpose() - *r.stow).norm() == 0.0);
+  const Eigen::Isometry3d at_start = arm()->forward(r.start);
+  for (int k = 1; k <= 10; ++k) {  // straight out along -x, turned as at the start
+    const Eigen::Isometry3d out = arm()->forward(plan.path.row(k).transpose());
+    CHECK((out.translation() - Eigen::Vector3d(0.6 - 0.01 * k, 0, 0.8)).norm() < 1e-4);
+    CHECK(out.linear().isApprox(at_start.linear(), 1e-3));
+  }
+  CHECK((plan.path.row(11).transpose() - *r.stow).norm() == 0.0);
+  const Eigen::Isometry3d in = arm()->forward(plan.path.row(12).transpose());
+  CHECK((in.translation() - Eigen::Vector3d(0, 0.5, 0.8)).norm() < 1e-4);
 }
 
 TEST(failures_say_why) {

@@ -316,9 +316,9 @@ class JointPathChecker:
     @property
     def max_step(self) -> float: ...
     def joint_reach(self, grasped: GraspedModule | None = None) -> NDArray[np.float64]: ...
-    def intervals(
+    def sample_times(
         self, q0: ArrayLike, q1: ArrayLike, grasped: GraspedModule | None = None
-    ) -> int: ...
+    ) -> list[float]: ...
     def samples(
         self, path: ArrayLike, grasped: GraspedModule | None = None
     ) -> NDArray[np.float64]: ...
@@ -343,6 +343,7 @@ class JointPathChecker:
 class JointPathPlannerOptions:
     max_step: float
     retreat: float
+    line_step: float
     max_iterations: int
     max_seconds: float
     range: float

@@ -69,6 +69,8 @@ class ArmModel {
   Eigen::Isometry3d forward(const Eigen::VectorXd& q) const;
   /// The capsules of all links with a radius, in the base frame, base to tool.
   std::vector<LinkCapsule> capsules(const Eigen::VectorXd& q) const;
+  /// capsules(q), and the gripper frame (forward(q)) from the same pass along the chain.
+  std::vector<LinkCapsule> capsules(const Eigen::VectorXd& q, Eigen::Isometry3d& gripper) const;
   /// For each capsule of capsules(), the segment it belongs to (0 .. dof() - 1, or dof() for
   /// the tool): a segment has a capsule when its radius is positive and its translation is
   /// not zero, in every configuration.

@@ -3,18 +3,26 @@
 // module travels more than `max_step` between two samples, and every sample checked with
 // FCL against the scene, the grasped module included (CollisionScene::first_collision).
 //
-// The sampling bound. Let o_i be the origin of joint i (a point of its axis) and R_i a bound,
-// valid in every configuration, on the distance from o_i of every point that joint i moves:
-// the capsules of the segments from i on, the tool, and the grasped module. With L(i, j) the
-// sum of the translation lengths of segments i .. j (the tool is segment dof), the capsule of
-// segment j lies within L(i, j) + radius_j of o_i, and the grasped module within L(i, dof) +
-// the distance from the gripper point to its farthest corner; R_i is the largest of these.
-// A point p moves at speed |sum_i w_i x (p - o_i) dq_i/dt| <= sum_i R_i |dq_i/dt|, so on the
-// straight segment from q to q' the length of p's path is at most sum_i R_i |q'_i - q_i|.
-// Cutting the segment into n = ceil(sum_i R_i |q'_i - q_i| / max_step) equal intervals keeps
-// every point's travel between two samples at or under max_step: an overlap that slips
-// between two samples is at most max_step / 2 deep. The bound counts distance from the joint
-// origin, not from the axis, and takes every joint's worst case at once: it is conservative.
+// The sampling bound. A point p that joint i moves has speed |sum_i w_i x (p - o_i) dq_i/dt|
+// <= sum_i d_i(p) |dq_i/dt|, with w_i the axis of joint i, o_i a point of it and d_i(p) the
+// distance of p from that axis; so on a straight joint segment the length of p's path is at
+// most sum_i D_i |dq_i| with D_i the largest d_i of any point beyond joint i along the way.
+//
+//  - Everywhere: with L(i, j) the sum of the translation lengths of segments i .. j (the tool
+//    is segment dof), the capsule of segment j lies within L(i, j) + radius_j of o_i, and the
+//    grasped module within L(i, dof) + the distance from the gripper point to its farthest
+//    corner: R_i, the largest of these, bounds D_i in every configuration (joint_reach).
+//  - Near a configuration: d_i(p) depends only on the joints after i (the joints up to i move
+//    p and the axis together, or turn p about the axis), so over a chunk of the segment it
+//    grows by at most the path of p relative to link i, sum_{j > i} R_j |dq_j| over the
+//    chunk. At the chunk's start it is read from the capsules' ends (plus radius: distance to
+//    a line is convex) and the grasped module's corners.
+//
+// So the segment is cut into chunks over which sum_j R_j |dq_j| is at most 10 max_step; on
+// each, D_i <= min(R_i, d_i at its start + sum_{j > i} R_j |dq_j|), and the chunk is cut into
+// ceil(sum_i D_i |dq_i| / max_step) equal intervals. Every point of every link and of the
+// grasped module then travels at most max_step between two samples: an overlap that slips
+// between two samples is at most max_step / 2 deep. The last sample of a segment is its end.
 #pragma once
 
 #include <Eigen/Geometry>
@@ -54,8 +62,10 @@ class JointPathChecker {
 
   /// R_i of the sampling bound (see above), per joint, metres; `grasped` adds its box.
   Eigen::VectorXd joint_reach(const std::optional<GraspedModule>& grasped) const;
-  /// Intervals the segment q0 -> q1 is cut into (at least 1), for the bound `reach`.
-  long intervals(const Eigen::VectorXd& reach, const Eigen::VectorXd& q0, const Eigen::VectorXd& q1) const;
+  /// Where on the segment q0 -> q1 its samples after q0 lie (0 < t <= 1, ascending, the last
+  /// 1), for the arm holding `grasped`; `reach` is joint_reach(grasped).
+  std::vector<double> sample_times(const Eigen::VectorXd& reach, const std::optional<GraspedModule>& grasped,
+                                   const Eigen::VectorXd& q0, const Eigen::VectorXd& q1) const;
   /// Every configuration check() looks at, in order: the first waypoint, then each segment's
   /// samples after its start. Throws InputError on a bad path.
   RowMatrixXd samples(const RowMatrixXd& path, const std::optional<GraspedModule>& grasped) const;
@@ -70,9 +80,10 @@ class JointPathChecker {
                                           const std::vector<RowMatrixXd>& paths, const MotionContacts& contacts,
                                           int threads = 0) const;
 
-  /// The samples of segment q0 -> q1 after q0 (q0 itself is not checked): true when none
-  /// collides. Looks at the far end first, then at midpoints coarse to fine, so that a
-  /// colliding segment is usually given up early (what a sampling planner asks most).
+  /// The samples of segment q0 -> q1 after q0 (q0 itself is not checked) for the arm holding
+  /// the probe's grasped module: true when none collides. Looks at the far end first, then
+  /// coarse to fine, so that a colliding segment is usually given up early (what a sampling
+  /// planner asks most). `reach` is joint_reach of the probe's grasped module.
   bool segment_is_free(const CollisionScene& scene, const Eigen::Isometry3d& base, ArmCollisionProbe& probe,
                        const Eigen::VectorXd& reach, const Eigen::VectorXd& q0, const Eigen::VectorXd& q1) const;
   /// The fraction (0..1) of segment q0 -> q1 up to its last free sample before the first
@@ -91,6 +102,8 @@ class JointPathChecker {
 
  private:
   void check_path(const RowMatrixXd& path) const;
+  // D_i of the bound at q (the largest distance from axis i of a point beyond joint i).
+  Eigen::VectorXd axis_distances(const Eigen::VectorXd& q, const std::optional<GraspedModule>& grasped) const;
 
   std::shared_ptr<const ArmModel> arm_;
   double max_step_;

@@ -2,10 +2,13 @@
 // sequence of strategies, each answer checked by JointPathChecker:
 //
 //  1. straight: the joint interpolation from start to goal, when it is free;
-//  2. retreat and approach: from the start, back along the normal of the face the tool
-//     touches there (IK of the gripper frame moved `retreat` metres out, from the start's own
-//     joints), through a safe configuration (the stow configuration, if given), to the goal's
-//     approach point (the same, out of the goal's face) and in to the goal;
+//  2. retreat and approach: from the start, straight back along the normal of the face the
+//     tool touches there (`retreat` metres, and a held module's thickness along the normal
+//     more, to take it out of its slot; as IK waypoints every `line_step`, each from the
+//     last: between two, the joint interpolation leaves the line by micrometres, where a
+//     module between flush neighbours has a millimetre each side), through a safe
+//     configuration (the stow configuration, if given), to the goal's approach line (the
+//     same, out of the goal's face) and along it in to the goal;
 //  3. sampled: OMPL's RRTConnect in joint space (bounded by the joint limits) with the
 //     checker as state validity and motion validator, between the retreat and approach
 //     points when their short moves are free (else between start and goal), then simplified
@@ -41,11 +44,15 @@ namespace kin_core {
 struct JointPathPlannerOptions {
   double max_step = 0.01;          ///< the checker's: most any point travels between samples, metres
   double retreat = 0.1;            ///< retreat and approach distance along a face normal, metres
-  long max_iterations = 20000;     ///< RRTConnect iterations (the deterministic limit)
+  double line_step = 0.01;         ///< spacing of the IK waypoints along a retreat or approach, metres
+  long max_iterations = 2000;      ///< RRTConnect iterations (the deterministic limit)
   double max_seconds = 1.0;        ///< RRTConnect wall time (a safety net)
-  double range = 0.0;              ///< RRTConnect's longest step, radians (0: OMPL's default)
+  /// RRTConnect's longest step, radians (0: OMPL's default, a fifth of the joint box's
+  /// diagonal, 2.8 rad for the LWR). Shorter steps cost fewer wasted samples on the many
+  /// steps that collide: 1 rad planned the test client's motion in about half the time.
+  double range = 1.0;
   std::uint32_t random_seed = 1;   ///< seeds every random generator of a plan
-  int simplify_rounds = 3;         ///< rounds of reduce vertices + shortcut (0: no simplification)
+  int simplify_rounds = 1;         ///< rounds of reduce vertices + shortcut (0: no simplification)
 };
 
 /// One motion to plan. Normals are the outward normals (client frame) of the module faces the
@@ -83,10 +90,11 @@ class JointPathPlanner {
   /// input (sizes, NaN, a zero normal); a motion that cannot be found is a failed plan.
   JointPathPlan plan(const CollisionScene& scene, const JointPathRequest& request);
 
-  /// Joints near `q` whose gripper frame is that of `q` moved `distance` metres along
-  /// `normal` (client frame, with the arm mounted at `base`): IK from q itself, no restarts.
-  std::optional<Eigen::VectorXd> retreat_from(const Eigen::Isometry3d& base, const Eigen::VectorXd& q,
-                                              const Eigen::Vector3d& normal, double distance);
+  /// Waypoints (after q) that move the gripper frame of `q` straight along `normal` (client
+  /// frame, the arm mounted at `base`) by `distance` metres, one every options().line_step:
+  /// IK from the last one, no restarts. Nothing when one cannot be reached.
+  std::optional<std::vector<Eigen::VectorXd>> retreat_from(const Eigen::Isometry3d& base, const Eigen::VectorXd& q,
+                                                           const Eigen::Vector3d& normal, double distance);
 
  private:
   std::optional<RowMatrixXd> sampled(const CollisionScene& scene, const JointPathRequest& request,
