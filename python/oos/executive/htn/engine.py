@@ -214,9 +214,11 @@ def collector_paused() -> Iterator[None]:
 
     A search makes hundreds of thousands of short-lived objects (agenda tuples, nodes,
     undo records) that reference counting frees at once, none of them in a reference cycle;
-    the passes the collector would make every few hundred allocations find nothing and
-    cost 3-5 % of a plan. The switch is process-wide: two searches on two threads still
-    plan correctly, but the first to finish turns the collector back on for the other.
+    the passes the collector would make every few hundred allocations find nothing. Speed:
+    they cost about 1 % of a plan on average, and up to 12 % of the plan that a full pass
+    falls into (callgrind, the paper's stacks). The switch is process-wide: two searches on
+    two threads still plan correctly, but the first to finish turns the collector back on
+    for the other.
     """
     was_enabled = gc.isenabled()
     gc.disable()
