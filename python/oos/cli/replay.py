@@ -2,7 +2,8 @@
 
 Without a mode the recorded messages are published again under their keys (at `--rate`);
 `--verify` re-runs the executive offline on the recorded inputs and compares its outputs
-(exit 1 at the first difference); `--summary` prints a timeline and draws it to a PNG.
+(exit 1 at the first difference; a cut recording is verified up to where it ends, exit 0);
+`--summary` prints a timeline and draws it to a PNG.
 """
 
 from __future__ import annotations
@@ -36,8 +37,9 @@ def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) 
 
 
 def run(args: argparse.Namespace) -> int:
-    if not args.file.exists():
-        raise ValueError(f"{args.file}: no such file")
+    from oos.executive.recording.mcap_log import check_mcap
+
+    check_mcap(args.file)  # a missing file, a directory, another format: exit 2, one line
     if not args.verify and not args.summary:
         import zenoh
 
@@ -65,6 +67,13 @@ def run(args: argparse.Namespace) -> int:
             f"{args.file}: {report.inputs} inputs, {report.outputs} outputs "
             f"({report.plans} plans, {report.commands} commands)"
         )
+        if report.ok and report.cut:
+            print(
+                f"verified {report.outputs} decisions up to t={report.span:.3f} s; "
+                "the recording ends there (cut)"
+            )
+            print(f"  {report.cut}")
+            return ExitCode.OK
         if report.ok:
             print("verified: the executive makes the same decisions on the recorded inputs")
             return ExitCode.OK

@@ -113,14 +113,44 @@ class McapLog:
             self._writer.close()
 
 
+MAGIC = b"\x89MCAP0\r\n"
+
+
+class NotMcap(ValueError):
+    """A path that is not an MCAP file at all (missing, a directory, empty, another format)."""
+
+
+def check_mcap(path: Path) -> None:
+    """Raises `NotMcap` saying what `path` is instead, if it is not an MCAP file."""
+    if path.is_dir():
+        raise NotMcap(f"{path}: not an MCAP file (a directory)")
+    try:
+        with open(path, "rb") as f:
+            head = f.read(len(MAGIC))
+    except OSError as e:
+        raise NotMcap(f"{path}: cannot read: {e.strerror or e}") from None
+    if not head:
+        raise NotMcap(f"{path}: not an MCAP file (empty)")
+    if head != MAGIC:
+        raise NotMcap(
+            f"{path}: not an MCAP file (starts with {head!r}, an MCAP file with {MAGIC!r})"
+        )
+
+
 def metadata(path: Path) -> dict[str, str]:
-    """The `oos` metadata record of a log (empty when there is none)."""
+    """The `oos` metadata record of a log (empty when there is none).
+
+    Read front to back, record by record (the writers put it before the first message), so
+    a cut file without its summary still has it."""
+    from mcap.records import Metadata
+    from mcap.stream_reader import StreamReader
+
     with open(path, "rb") as f:
         try:
-            for m in make_reader(f).iter_metadata():
-                if m.name == "oos":
-                    return dict(m.metadata)
-        except (McapError, EOFError, ValueError):
+            for rec in StreamReader(f, skip_magic=False).records:
+                if isinstance(rec, Metadata) and rec.name == "oos":
+                    return dict(rec.metadata)
+        except (McapError, EOFError, ValueError, AssertionError):
             pass
     return {}
 
@@ -131,6 +161,7 @@ def read_log(path: Path) -> Iterator[Record]:
     A truncated file (a recorder that died) has no summary: it is read front to back, every
     complete record is yielded, and then `TruncatedLog` is raised.
     """
+    check_mcap(path)
     count = 0
     with open(path, "rb") as f:
         reader = make_reader(f)

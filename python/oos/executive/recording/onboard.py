@@ -66,6 +66,16 @@ def free_path(path: Path) -> Path:
 def scenario_metadata(
     scenario: Path, name: str, arm: kin_core.ArmFile, servicer: str
 ) -> dict[str, str]:
-    """What a recording says about the run it holds (beside the software version)."""
+    """What a recording says about the run it holds (beside the software version): where
+    the scenario was, and the very texts of the scenario and arm files it ran with, so that
+    `oos replay --verify` needs neither file on the host that verifies."""
     return {"scenario": str(scenario.resolve()), "scenario_name": name,
-            "arm_model_hash": arm.content_hash, "servicer_id": servicer}  # fmt: skip
+            "arm_model_hash": arm.content_hash, "servicer_id": servicer,
+            SCENARIO_TEXT: scenario.read_text(encoding="utf-8"),
+            ARM_TEXT: arm.path.read_text(encoding="utf-8")}  # fmt: skip
+
+
+SCENARIO_TEXT = "scenario_text"
+"""Metadata key: the scenario file's text as the executive read it."""
+ARM_TEXT = "arm_text"
+"""Metadata key: the arm file's text (its content hash is `arm_model_hash`)."""

@@ -6,11 +6,18 @@ The recording (`oos exec --record`) holds every input in the order the executive
 scenario and arm is fed the inputs through `executive.node.inputs.feed`, the function the
 node itself uses; its outputs must match the recorded ones one by one. The planner's own
 wall time (`planner.time_ms` of a plan) is measured, not decided, and is not compared.
+
+The scenario and the arm come from the recording itself (the texts `oos exec --record`
+carries in its metadata, the arm checked against the recorded content hash), so a recording
+verifies on any host; a recording without them (older ones) names the scenario file by
+path, read from the host. A cut recording (no summary: the executive killed, a partial
+download) is verified up to its last complete record.
 """
 
 from __future__ import annotations
 
 import json
+import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -19,8 +26,15 @@ from oos.executive.domain.kinematics import Kinematics
 from oos.executive.node.core import ExecutiveCore
 from oos.executive.node.decider import output_record
 from oos.executive.node.inputs import Input, feed
-from oos.executive.recording.mcap_log import Record, TruncatedLog, metadata, read_log
+from oos.executive.recording.mcap_log import Record, TruncatedLog, metadata, read_all, read_log
+from oos.executive.recording.onboard import ARM_TEXT, SCENARIO_TEXT
+from oos.executive.scenario.loader import Scenario
 from oos.msgs import keys
+
+
+class RecordingError(ValueError):
+    """A recording that cannot be verified as it is (no scenario, an arm whose content hash is
+    not the recorded one, ...): the message names the file and why."""
 
 
 @dataclass
@@ -41,6 +55,10 @@ class VerifyReport:
     commands: int = 0
     divergence: Divergence | None = None
     notes: list[str] = field(default_factory=list)
+    cut: str | None = None
+    """Why the recording ends early (None for a whole file): only what is there is compared."""
+    span: float = 0.0
+    """Seconds from the first record to the last one read."""
 
     @property
     def ok(self) -> bool:
@@ -60,7 +78,10 @@ def verify(path: Path, core: ExecutiveCore) -> VerifyReport:
     meta = metadata(path)
     ns = meta.get("namespace", keys.DEFAULT_NS)
     report = VerifyReport()
-    records: list[Record] = list(read_log(path))
+    records: list[Record]
+    records, report.cut = read_all(path)
+    if records:
+        report.span = (records[-1].log_time - records[0].log_time) / 1e9
     recorded = [(r.topic, r.data) for r in records if not r.topic.startswith("exec/in/")]
     replayed: list[tuple[str, bytes]] = []
     last_input = "start of the recording"
@@ -80,7 +101,9 @@ def verify(path: Path, core: ExecutiveCore) -> VerifyReport:
     report.outputs = len(recorded)
     report.plans = sum(1 for t, _ in recorded if t.endswith("tm/plan"))
     report.commands = sum(1 for t, _ in recorded if t.endswith("/cmd"))
-    for i in range(max(len(recorded), len(replayed))):
+    # A cut file lacks the outputs of its last inputs: the replay may go further than it.
+    compared = len(recorded) if report.cut else max(len(recorded), len(replayed))
+    for i in range(compared):
         a = _normal(*recorded[i]) if i < len(recorded) else "<recording ends>"
         b = _normal(*replayed[i]) if i < len(replayed) else "<replay ends>"
         if a != b:
@@ -94,18 +117,79 @@ def verify(path: Path, core: ExecutiveCore) -> VerifyReport:
 def core_for(path: Path, kinematics: Kinematics | None = None) -> ExecutiveCore:
     """A fresh core as the recorded executive started: same scenario, arm and settings."""
     from oos.executive.domain.arm_files import kinematics_for
-    from oos.executive.scenario.loader import load_scenario
 
     meta = metadata(path)
     if "scenario" not in meta:
-        raise ValueError(f"{path}: not an onboard recording of `oos exec --record` (no scenario)")
+        raise RecordingError(
+            f"{path}: not an onboard recording of `oos exec --record` (no scenario)"
+        )
     if _restored(path, meta):
-        raise ValueError(
+        raise RecordingError(
             f"{path}: the executive resumed from a state file; verify needs a run from its scenario"
         )
-    scenario = load_scenario(meta["scenario"])
-    kin = kinematics or kinematics_for(scenario)
-    return ExecutiveCore(scenario.state, kin, scenario.name, float(meta.get("step_timeout", "30")))
+    with tempfile.TemporaryDirectory(prefix="oos-verify-") as tmp:
+        scenario = recorded_scenario(path, meta, Path(tmp))
+        if kinematics is None:
+            check_arm(path, meta, scenario.arm, ARM_TEXT in meta)
+            kinematics = kinematics_for(scenario)
+    return ExecutiveCore(
+        scenario.state, kinematics, scenario.name, float(meta.get("step_timeout", "30"))
+    )
+
+
+def recorded_scenario(path: Path, meta: dict[str, str], tmp: Path) -> Scenario:
+    """The scenario the recording ran: parsed from the text it carries, its `arm:` replaced
+    by the carried arm text (written to `tmp`); else, for a recording without them, the
+    scenario file it names, read from this host."""
+    import yaml
+
+    from oos.executive.scenario.loader import load_scenario, parse_scenario
+
+    text = meta.get(SCENARIO_TEXT)
+    if text is None:
+        try:
+            return load_scenario(meta["scenario"])
+        except ValueError as e:
+            raise RecordingError(
+                f"{path}: carries no copy of its scenario (an older recording), and its file "
+                f"cannot be used here: {e}"
+            ) from None
+    try:
+        doc = yaml.safe_load(text)
+    except yaml.YAMLError as e:
+        raise RecordingError(f"{path}: the scenario it carries is not valid YAML: {e}") from None
+    arm_text = meta.get(ARM_TEXT)
+    if arm_text is not None and isinstance(doc, dict):
+        arm = tmp / "arm.yaml"
+        arm.write_text(arm_text, encoding="utf-8")
+        doc["arm"] = str(arm)
+    try:
+        return parse_scenario(doc, meta["scenario"])
+    except ValueError as e:
+        raise RecordingError(f"{path}: the scenario it carries: {e}") from None
+
+
+def check_arm(path: Path, meta: dict[str, str], arm_path: Path, carried: bool) -> None:
+    """The arm about to be used must have the content hash the recording names."""
+    from oos import kin_core
+
+    recorded = meta.get("arm_model_hash")
+    try:
+        arm = kin_core.load_arm(arm_path)
+    except ValueError as e:
+        what = "the arm it carries" if carried else "its arm file"
+        raise RecordingError(f"{path}: {what} cannot be used: {e}") from None
+    if recorded is None or arm.content_hash == recorded:
+        return
+    if carried:
+        raise RecordingError(
+            f"{path}: the arm it carries has content hash {arm.content_hash[:16]}..., the "
+            f"recording names {recorded[:16]}... (arm_model_hash): the recording was altered"
+        )
+    raise RecordingError(
+        f"{path}: the arm file {arm_path} has content hash {arm.content_hash[:16]}... here, the "
+        f"recording ran with {recorded[:16]}... (arm_model_hash): not the arm it ran with"
+    )
 
 
 def _restored(path: Path, meta: dict[str, str]) -> bool:
