@@ -3,9 +3,6 @@
 from __future__ import annotations
 
 import json
-import os
-import subprocess
-import sys
 import time
 from pathlib import Path
 
@@ -16,7 +13,6 @@ from mcap.reader import make_reader
 
 from oos import msgs
 from oos.cli.main import main
-from oos.data import ARMS
 from oos.executive.recording.mcap_log import McapLog, TruncatedLog, metadata, read_log
 from oos.executive.recording.verify import core_for, verify
 
@@ -30,44 +26,6 @@ TYPES: dict[str, type] = {
     "arm_state": msgs.StateReply,
     "tc": msgs.Goal,
 }
-
-
-@pytest.fixture(scope="module")
-def recording(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """`oos demo --record`: the Fig. 4 exchange with an ungraspable face and a blackout."""
-    from oos import kin_core
-    from oos.kin_core import workspace
-
-    tmp = tmp_path_factory.mktemp("rec")
-    workspace.load_or_build(
-        kin_core.load_arm(ARMS / "lwr4.yaml"), tmp / "cache" / "workspace.sqlite"
-    )
-    out = tmp / "session.mcap"
-    env = {**os.environ, "OOS_CACHE_DIR": str(tmp / "cache")}
-    done = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "oos",
-            "demo",
-            "--record",
-            str(out),
-            "--out",
-            str(tmp / "demo"),
-            "--speed",
-            "6",
-            "--blackout-start",
-            "2",
-            "--blackout",
-            "3",
-        ],
-        env=env,
-        capture_output=True,
-        timeout=240,
-        check=False,
-    )
-    assert done.returncode == 0, done.stdout.decode()[-3000:] + done.stderr.decode()[-3000:]
-    return out
 
 
 def test_verify_passes_on_the_recorded_run(recording: Path) -> None:
