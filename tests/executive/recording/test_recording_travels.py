@@ -124,4 +124,4 @@ def test_not_an_mcap_file_is_one_error_line_and_exit_2(
         assert main(["replay", *mode, str(path)]) == 2
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and err[0].startswith(f"oos replay: error: {path}: "), err
-        assert ("cannot read" if kind == "missing" else "not an MCAP file") in err[0]
+        assert ("no such file" if kind == "missing" else "not an MCAP file") in err[0]

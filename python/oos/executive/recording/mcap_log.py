@@ -122,6 +122,8 @@ class NotMcap(ValueError):
 
 def check_mcap(path: Path) -> None:
     """Raises `NotMcap` saying what `path` is instead, if it is not an MCAP file."""
+    if not path.exists():
+        raise NotMcap(f"{path}: no such file")
     if path.is_dir():
         raise NotMcap(f"{path}: not an MCAP file (a directory)")
     try:
