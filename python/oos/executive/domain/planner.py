@@ -7,7 +7,7 @@ displaced non-goal modules back where that is cheap (see docs/planner.md).
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Hashable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -51,8 +51,9 @@ _WITH_JOINTS = ("pick", "place")
 
 
 def step_json(step: Step, joints: list[float] | None = None) -> dict[str, Any]:
-    """One plan step in the section 8 form (`pick`/`place` carry `joints`: the step's own,
-    rounded to 6 decimals by `_round6`, unless the caller has rounded them already)."""
+    """One plan step in the JSON form of docs/domain.md#files (`pick`/`place` carry
+    `joints`: the step's own, rounded to 6 decimals by `_round6`, unless the caller has
+    rounded them already)."""
     task = step.task
     name = task[0]
     if name == "position_servicer":
@@ -131,8 +132,9 @@ def plan_goals(
         )
     with collector_paused():
         spent, elapsed = 0, 0.0
+        no_pose: set[Hashable] = set()  # shared by the passes (PlanContext.no_pose)
         for depth in CHAIN_DEPTHS:
-            ctx = PlanContext(cached, goals, max_options, depth)
+            ctx = PlanContext(cached, goals, max_options, depth, no_pose)
             budget = Limits(
                 max(1, limits.max_expansions - spent),
                 max(0.001, limits.max_seconds - elapsed / 1e3),

@@ -65,9 +65,9 @@ def _port(ref: tuple[str, ...]) -> Port:
 
 
 def replay_symbolic(doc: dict[str, Any], steps: Sequence[dict[str, Any]]) -> list[str]:
-    """Replays plan steps (section 8 form) on the scenario `doc` with the operators and
-    SymbolicKinematics (every rule but reachability), then checks the goal placements and
-    an empty arm; the problems found, none for a valid plan."""
+    """Replays plan steps (the JSON form of docs/domain.md#files) on the scenario `doc`
+    with the operators and SymbolicKinematics (every rule but reachability), then checks
+    the goal placements and an empty arm; the problems found, none for a valid plan."""
     sc = parse_scenario(doc)
     ops = Operators(SymbolicKinematics())
     for i, s in enumerate(steps):
