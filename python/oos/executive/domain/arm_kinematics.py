@@ -19,7 +19,7 @@ for a scenario.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Hashable, Sequence
 
 from oos import kin_core
 from oos.executive.domain.kinematics import Target
@@ -30,7 +30,7 @@ from oos.executive.domain.model_tables import (
     pose_kind,
     reachable_targets,
 )
-from oos.executive.domain.occupancy_mirror import OccupancyMirror
+from oos.executive.domain.occupancy_mirror import OccupancyMirror, payload_bits
 from oos.executive.domain.pose_answers import LazyPoses, PoseAnswer
 from oos.executive.world.geometry import Cell, Face
 from oos.executive.world.pose import ServicerPose
@@ -55,8 +55,8 @@ class ArmKinematics:
     ) -> None:
         """`scene_restarts`: IK restarts when the model's own configuration collides in the
         scene and the elbow swivel proof cannot show that every configuration does; past
-        them the face counts as blocked (deterministic, and bounded in time; docs/planner.md
-        has how many faces each setting finds)."""
+        them the face counts as blocked (deterministic, and bounded in time; docs/planner.md,
+        "Knobs" and "Limits")."""
         self.arm_file = arm
         self.arm = arm.model
         self.model = model
@@ -149,6 +149,51 @@ class ArmKinematics:
             mirror = self._mirror = OccupancyMirror(state, self.confirmer.reach_cells)
             state.watch(mirror)
         return mirror
+
+    def search_scene(self, state: WorldState, cell: Cell, face: Face, held: str | None) -> Hashable:
+        """Everything of `state` that Get Servicer Position's answer for the target (`cell`,
+        `face`) with `held` carried can depend on, relative to `cell`: the modules (payload
+        directions, whether held) in the box of base cells of the poses reaching the face,
+        widened by the reach of `confirm` and `servicer_fits` (`reach_cells`). The model is
+        the same at every cell, so equal keys mean equal answers anywhere."""
+        (ax, ay, az), (bx, by, bz) = face_boxes(self.model)[face]
+        n = self.confirmer.reach_cells
+        x, y, z = cell
+        lx, ly, lz, hx, hy, hz = (
+            x + ax - n,
+            y + ay - n,
+            z + az - n,
+            x + bx + n,
+            y + by + n,
+            z + bz + n,
+        )
+        occupant, specs, rot_of = state.occupant, state.specs, state.rot_of
+        volume = (hx - lx + 1) * (hy - ly + 1) * (hz - lz + 1)
+        if len(occupant) <= volume:
+            near = [
+                (c, m)
+                for c, m in occupant.items()
+                if lx <= c[0] <= hx and ly <= c[1] <= hy and lz <= c[2] <= hz
+            ]
+        else:
+            near = []
+            for i in range(lx, hx + 1):
+                for j in range(ly, hy + 1):
+                    for k in range(lz, hz + 1):
+                        m = occupant.get((i, j, k))
+                        if m is not None:
+                            near.append(((i, j, k), m))
+        return (
+            face,
+            frozenset(
+                (
+                    (c[0] - x, c[1] - y, c[2] - z),
+                    payload_bits(specs[m].faces, rot_of[m]),
+                    m == held,
+                )
+                for c, m in near
+            ),
+        )
 
     def servicer_fits(self, state: WorldState, pose: ServicerPose) -> bool:
         """No module stands in a cell the servicer body at `pose` occupies (`body_cells`:
