@@ -415,3 +415,44 @@ def test_block_by_block_copies_answer_as_a_whole_copy(
             got = lazy_kin.confirmer.scene_near(occupancy, base, target, exclude)
             by_hand = _scene_from_state(state, base, target, radius, held)
             assert got == by_hand
+
+
+class _CountingArm(ArmKinematics):
+    """ArmKinematics that counts Get Servicer Position's sweeps (its first query)."""
+
+    def __init__(self, inner: ArmKinematics) -> None:
+        super().__init__(inner.arm_file, inner.model)
+        self.sweeps = 0
+
+    def poses_reaching(self, targets: Any) -> Any:
+        if len(targets) == 1:
+            self.sweeps += 1
+        return super().poses_reaching(targets)
+
+
+def test_a_failed_servicer_pose_search_is_not_run_again(kin: ArmKinematics) -> None:
+    """The face of a stack module that touches its neighbour has no confirmed pose: asked
+    again in the same surroundings, the planner answers from its memo without a second
+    sweep; a new plan context starts afresh."""
+    from oos.executive.domain.heuristics import PlanContext
+    from oos.executive.domain.methods import Methods
+    from oos.executive.htn import Failure
+
+    counting = _CountingArm(kin)
+    state = parse_scenario(stack_scenario(10, 1)).state
+    cell = state.cell_of["M5"]
+    face = next(f for f in range(6) if state.occupant.get(_step(cell, f)) is not None)
+    methods = Methods(PlanContext(counting, ()))
+    first = methods.m_position_servicer(state, ((cell, face),), None)
+    assert isinstance(first, Failure)
+    assert counting.sweeps == 1
+    again = methods.m_position_servicer(state, ((cell, face),), None)
+    assert isinstance(again, Failure) and again.reason == first.reason
+    assert counting.sweeps == 1
+    Methods(PlanContext(counting, ())).m_position_servicer(state, ((cell, face),), None)
+    assert counting.sweeps == 2
+
+
+def _step(cell: tuple[int, int, int], face: int) -> tuple[int, int, int]:
+    v = FACE_VECTORS[face]
+    return (cell[0] + v[0], cell[1] + v[1], cell[2] + v[2])

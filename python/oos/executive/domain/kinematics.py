@@ -10,7 +10,7 @@ index 0..5 in the order `+x -x +y -y +z -z` (`executive.world.geometry.FACE_NAME
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Hashable, Sequence
 from typing import Protocol
 
 from oos.executive.world.geometry import Cell, Face
@@ -48,6 +48,19 @@ class Kinematics(Protocol):
         """The servicer body at `pose` occupies `cell`: `servicer_fits` is true exactly when
         no module stands in such a cell."""
         ...
+
+
+SearchScene = Callable[[WorldState, Cell, Face, str | None], Hashable]
+"""`search_scene(state, cell, face, held)`: a key for what Get Servicer Position's answer for
+one first target depends on in the state (ArmKinematics.search_scene)."""
+
+
+def search_scene_of(kin: Kinematics) -> SearchScene | None:
+    """`kin`'s `search_scene` if it has one (an optional part of `Kinematics`: with it, the
+    planner remembers targets no servicer pose reaches in a scene), else None."""
+    inner = kin.inner if isinstance(kin, CachedKinematics) else kin
+    got: SearchScene | None = getattr(inner, "search_scene", None)
+    return got
 
 
 def memoised(kin: Kinematics) -> Kinematics:

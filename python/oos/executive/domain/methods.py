@@ -38,7 +38,7 @@ from oos.executive.domain.heuristics import (
     get_place_position,
     servicer_positions,
 )
-from oos.executive.domain.kinematics import Target
+from oos.executive.domain.kinematics import Target, search_scene_of
 from oos.executive.domain.operators import Operators, place_problem
 from oos.executive.htn import Domain, Failure, Options, Task
 from oos.executive.world.geometry import (
@@ -82,6 +82,7 @@ class Methods:
     def __init__(self, ctx: PlanContext) -> None:
         self.ctx = ctx
         self.kin = ctx.kin
+        self._scene_of = search_scene_of(ctx.kin)
 
     # ---------------------------------------------------------------- Move / Move Somewhere
     def m_move(self, state: WorldState, m: str, cell: Cell, rot: int) -> Decomposition:
@@ -375,11 +376,20 @@ class Methods:
             self.kin.confirm(state, state.pose, cell, face, held) is not None
         ):
             return []
+        # A failed search depends only on the scene around the first target (not on the
+        # current pose, which was just refused, nor on the later targets, whose poses all
+        # reach the first): remembered by its key.
+        scene_of = self._scene_of
+        key = None if scene_of is None else scene_of(state, cell, face, held)
+        if key is not None and key in self.ctx.no_pose:
+            return Failure(f"no servicer pose reaches face {FACE_NAMES[face]} at {list(cell)}")
         # Get Servicer Position, lazily: the first pose now, the others (each confirmed by
         # IK + collision, up to max_options in all) only if backtracking asks for them.
         poses = servicer_positions(state, self.kin, targets, held)
         first = next(poses, None)
         if first is None:
+            if key is not None:
+                self.ctx.no_pose.add(key)
             return Failure(f"no servicer pose reaches face {FACE_NAMES[face]} at {list(cell)}")
         rest = islice(poses, self.ctx.max_options - 1)
         return Options(
