@@ -270,3 +270,30 @@ def test_a_place_refused_for_the_servicer_body_changes_nothing() -> None:
     assert not got and "servicer body" in got.reason
     assert (st.mark(), st.cell_of, st.occupant, st.moved) == before
     assert ops_.place(st, "worker", "M9", (10, 0, 0), 0)  # outside the body: placed
+
+
+def test_a_shallow_pass_that_runs_out_leaves_budget_to_the_deeper_ones(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """A pass stopped by its share of the budget hands on to the next, deeper pass (with
+    what is left), rather than ending the search: only the last pass may spend it all."""
+    from oos.executive.domain import planner
+    from oos.executive.htn import Limits, PlanResult
+
+    budgets: list[tuple[int, int, float]] = []
+    real = planner.find_plan
+
+    def find_plan(domain: Any, state: Any, tasks: Any, limits: Limits, **kw: Any) -> Any:
+        depth = planner.CHAIN_DEPTHS[len(budgets)]
+        budgets.append((depth, limits.max_expansions, limits.max_seconds))
+        if depth == 1:  # a shallow pass that spends all it may
+            return PlanResult(None, limits.max_expansions, 1.0, None, "stopped", stopped=True)
+        return real(domain, state, tasks, limits, **kw)
+
+    monkeypatch.setattr(planner, "find_plan", find_plan)
+    sc = parse_scenario(stack_scenario(10, 3))
+    out = plan_goals(sc.state, sc.goals, FakeKinematics(), Limits(1000, 10.0))
+    assert out.ok
+    assert [d for d, _, _ in budgets] == [1, 3]
+    assert 0 < budgets[0][1] < 1000 and budgets[0][2] < 10.0
+    assert budgets[1][1] <= 1000 - budgets[0][1]

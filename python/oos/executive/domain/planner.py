@@ -27,6 +27,10 @@ PLAN_SCHEMA = "oos.plan/1"
 CHAIN_DEPTHS = (1, 3, 12)
 """Iterative deepening on how far Move Somewhere may recurse: shallow passes fail fast
 and make DFS try other goal orders before it digs deep obstacle chains."""
+PASS_SHARES = (0.05, 0.25, 1.0)
+"""The share of the budget left that each pass of `CHAIN_DEPTHS` may spend (expansions and
+time): a shallow pass that cannot finish must not use up the budget of the deeper passes
+that may (the last pass gets all that is left)."""
 
 
 @dataclass
@@ -118,7 +122,8 @@ def plan_goals(
     Goals no plan can reach (the anchor moved, a goal cell in front of a payload, two goals
     in one cell) give a failure at once, with the same reason the scenario loader gives;
     so does a servicer start pose that overlaps a module. The search runs in passes of
-    growing obstacle-chain depth (`CHAIN_DEPTHS`) sharing one expansion and time budget.
+    growing obstacle-chain depth (`CHAIN_DEPTHS`) sharing one expansion and time budget,
+    each pass allowed its share (`PASS_SHARES`) of what is left.
     """
     problems = goal_problems(state, goals)
     if problems:
@@ -133,17 +138,15 @@ def plan_goals(
     with collector_paused():
         spent, elapsed = 0, 0.0
         no_pose: set[Hashable] = set()  # shared by the passes (PlanContext.no_pose)
-        for depth in CHAIN_DEPTHS:
+        for depth, share in zip(CHAIN_DEPTHS, PASS_SHARES, strict=True):
             ctx = PlanContext(cached, goals, max_options, depth, no_pose)
-            budget = Limits(
-                max(1, limits.max_expansions - spent),
-                max(0.001, limits.max_seconds - elapsed / 1e3),
-            )
+            left = limits.max_expansions - spent, limits.max_seconds - elapsed / 1e3
+            budget = Limits(max(1, int(left[0] * share)), max(0.001, left[1] * share))
             tasks = [("process_goal",), ("restore", ())]
             result = find_plan(build_domain(ctx), state, tasks, budget, keep_tree=explain)
             spent += result.expansions
             elapsed += result.time_ms
-            if result.plan is not None or result.stopped:
+            if result.plan is not None or (result.stopped and share == 1.0):
                 break
     if result.plan is None:
         path = [task_text(t) for t in result.failure_path]
