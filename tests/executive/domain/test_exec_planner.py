@@ -297,3 +297,14 @@ def test_a_shallow_pass_that_runs_out_leaves_budget_to_the_deeper_ones(
     assert [d for d, _, _ in budgets] == [1, 3]
     assert 0 < budgets[0][1] < 1000 and budgets[0][2] < 10.0
     assert budgets[1][1] <= 1000 - budgets[0][1]
+
+
+def test_a_stopped_search_names_the_whole_budget() -> None:
+    """When the last pass runs out, the failure names the budget over all passes, not the
+    last pass's share of it."""
+    from oos.executive.htn import Limits
+
+    sc = parse_scenario(stack_scenario(10, 3))
+    out = plan_goals(sc.state, sc.goals, FakeKinematics(), Limits(5, 10.0))
+    assert not out.ok and out.failure is not None
+    assert out.failure.startswith("search stopped after 5 expansions over all passes")

@@ -150,7 +150,13 @@ def plan_goals(
                 break
     if result.plan is None:
         path = [task_text(t) for t in result.failure_path]
-        return PlanOutcome(None, elapsed, spent, result.failure, path, result.tree)
+        failure = result.failure
+        if result.stopped and failure is not None:  # the whole budget, not the last share
+            _, sep, last = failure.partition("; ")
+            which = "expansions" if "expansions" in failure.split(";")[0] else "s"
+            total = limits.max_expansions if which == "expansions" else limits.max_seconds
+            failure = f"search stopped after {total} {which} over all passes{sep}{last}"
+        return PlanOutcome(None, elapsed, spent, failure, path, result.tree)
     steps = steps_json(result.plan)
     return PlanOutcome(steps, elapsed, spent, None, [], result.tree)
 
