@@ -27,14 +27,13 @@ import threading
 import time
 from collections.abc import Callable, Iterable, Mapping
 from pathlib import Path
-from types import TracebackType
 from typing import Any
 
 from oos.msgs.codes import ReplyCode
 from oos.security.canonical import canonical_bytes, compute_mac
 from oos.security.keys import SecurityAssociation, load_key_files
 from oos.security.roles import action_of, permits
-from oos.security.store import open_state_db, transaction
+from oos.security.store import StateDB, transaction
 from oos.security.verdict import AuthFields, Verdict, parse_signed, read_auth
 from oos.security.window import DEFAULT_WINDOW, ReplayWindow
 
@@ -52,7 +51,7 @@ CREATE TABLE IF NOT EXISTS sa_window (
 """
 
 
-class SecurityAssociationDB:
+class SecurityAssociationDB(StateDB):
     """Verifies signed commands against known SAs and durable anti-replay windows."""
 
     def __init__(
@@ -68,8 +67,7 @@ class SecurityAssociationDB:
         self._window = window
         self._clock = clock
         self._sources = list(key_sources)
-        self.state_path = Path(state_path)
-        self._conn = open_state_db(self.state_path, _SCHEMA)
+        super().__init__(state_path, _SCHEMA)
         self._lock = threading.Lock()
 
     @classmethod
@@ -92,21 +90,6 @@ class SecurityAssociationDB:
     def associations(self) -> Mapping[int, SecurityAssociation]:
         """The SAs by SPI."""
         return dict(self._sas)
-
-    def close(self) -> None:
-        """Close the state database."""
-        self._conn.close()
-
-    def __enter__(self) -> SecurityAssociationDB:
-        return self
-
-    def __exit__(
-        self,
-        exc_type: type[BaseException] | None,
-        exc: BaseException | None,
-        tb: TracebackType | None,
-    ) -> None:
-        self.close()
 
     def verify(
         self, payload: bytes | bytearray | memoryview | Mapping[str, Any], ns: str

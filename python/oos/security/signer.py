@@ -20,14 +20,13 @@ import threading
 import time
 from collections.abc import Callable, Mapping
 from pathlib import Path
-from types import TracebackType
 from typing import Any
 
 import msgspec
 
 from oos.security.canonical import canonical_bytes, compute_mac
 from oos.security.keys import SecurityAssociation, load_key_file
-from oos.security.store import open_state_db, transaction
+from oos.security.store import StateDB, transaction
 from oos.security.window import SEQ_MAX
 
 __all__ = ["SequenceExhausted", "Signer", "as_object", "default_state_path", "sign"]
@@ -72,7 +71,7 @@ def default_state_path(key_file: Path) -> Path:
     return key_file.with_name(key_file.name + ".seq.sqlite")
 
 
-class Signer:
+class Signer(StateDB):
     """Signs commands with one SA, persisting each sequence number before it is used.
 
     `reserve` > 1 reserves numbers in blocks (one commit per block): for a sender that
@@ -91,12 +90,11 @@ class Signer:
         if reserve < 1:
             raise ValueError(f"reserve must be at least 1, got {reserve}")
         self.sa = sa
-        self.state_path = Path(state_path)
+        super().__init__(state_path, _SCHEMA)
         self._clock = clock
         self._reserve = reserve
         self._next = 1  # next number of the block reserved on disk, up to self._end
         self._end = 0
-        self._conn = open_state_db(self.state_path, _SCHEMA)
         self._lock = threading.Lock()
 
     @classmethod
@@ -110,21 +108,6 @@ class Signer:
         """A signer for the SA in `key_file` (state next to it unless `state_path`)."""
         state = state_path or default_state_path(key_file)
         return cls(load_key_file(key_file), state, clock, reserve)
-
-    def close(self) -> None:
-        """Close the state database."""
-        self._conn.close()
-
-    def __enter__(self) -> Signer:
-        return self
-
-    def __exit__(
-        self,
-        exc_type: type[BaseException] | None,
-        exc: BaseException | None,
-        tb: TracebackType | None,
-    ) -> None:
-        self.close()
 
     @property
     def last_seq(self) -> int:

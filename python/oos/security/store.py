@@ -14,8 +14,10 @@ import sqlite3
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
+from types import TracebackType
+from typing import Self
 
-__all__ = ["open_state_db", "transaction"]
+__all__ = ["StateDB", "open_state_db", "transaction"]
 
 BUSY_TIMEOUT_MS = 5000
 
@@ -47,6 +49,30 @@ def transaction(conn: sqlite3.Connection) -> Iterator[sqlite3.Connection]:
         conn.execute("ROLLBACK")
         raise
     conn.execute("COMMIT")
+
+
+class StateDB:
+    """Owner of one state database at `state_path`: opened with `schema`, closed by
+    `close()` or at the end of a `with` block (the signer and the SA database both are)."""
+
+    def __init__(self, state_path: Path, schema: str) -> None:
+        self.state_path = Path(state_path)
+        self._conn = open_state_db(self.state_path, schema)
+
+    def close(self) -> None:
+        """Close the state database."""
+        self._conn.close()
+
+    def __enter__(self) -> Self:
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        self.close()
 
 
 def _split(schema: str) -> list[str]:
