@@ -42,6 +42,7 @@ from oos.executive.scenario.loader import load_scenario
 from oos.ground.station import NoReply, Refused, query_status
 from oos.msgs import keys
 from oos.msgs.session import session_config
+from oos.sim.link import link_args
 
 
 @dataclass
@@ -179,8 +180,7 @@ class Run:
     def _link_args(self, name: str, kind: str) -> list[str]:
         schedule = self.work / f"{name}.yaml"
         schedule.write_text(json.dumps(self.mix.link_schedule(kind, self.cfg.goal_at)))
-        return ["link", "--listen", str(self.ports[name]), "--target",
-                f"127.0.0.1:{self.ports['exec']}", "--schedule", str(schedule)]  # fmt: skip
+        return link_args(self.ports[name], self.ports["exec"], schedule)
 
     def run(self) -> Outcome:
         t_start = time.monotonic()

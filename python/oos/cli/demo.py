@@ -29,6 +29,7 @@ from oos.ground.station import send
 from oos.ground.watcher import QUIET_EVENTS, GroundWatcher, follow
 from oos.msgs import keys
 from oos.msgs.session import session_config
+from oos.sim.link import link_args
 
 DEFAULT_SCENARIO = SCENARIOS / "exchange-plate-3x3.yaml"
 LEASE_MS = 1000
@@ -137,18 +138,7 @@ def run(args: argparse.Namespace) -> int:
                     {"blackouts": [{"start": args.blackout_start + 1.0, "duration": args.blackout}]}
                 )
             )
-            nodes.start(
-                "link",
-                [
-                    "link",
-                    "--listen",
-                    str(link_port),
-                    "--target",
-                    f"127.0.0.1:{exec_port}",
-                    "--schedule",
-                    str(schedule),
-                ],
-            )
+            nodes.start("link", link_args(link_port, exec_port, schedule))
             # Peers do not route for each other: the ground sees the arm only through the
             # executive's status (links), which is what a ground station would look at anyway.
             up = _drain_until(

@@ -33,6 +33,7 @@ import time
 from collections import deque
 from collections.abc import Sequence
 from dataclasses import replace
+from pathlib import Path
 from types import FrameType
 from typing import Any
 
@@ -53,6 +54,7 @@ __all__ = [
     "Schedule",
     "ScheduleError",
     "build_parser",
+    "link_args",
     "link_main",
     "load_schedule",
     "parse_schedule",
@@ -427,6 +429,13 @@ def build_parser() -> argparse.ArgumentParser:
         help="bytes/s, uplink[,downlink] (overrides the schedule's; default unlimited)",
     )
     return p
+
+
+def link_args(listen: int, target_port: int, schedule: Path) -> list[str]:
+    """The `oos link` command line for a local relay: ground side on `listen`, the
+    executive on 127.0.0.1:`target_port`, edges from `schedule`."""
+    return ["link", "--listen", str(listen), "--target", f"127.0.0.1:{target_port}",
+            "--schedule", str(schedule)]  # fmt: skip
 
 
 def _pair(text: str, flag: str, positive: bool) -> tuple[float, float]:

@@ -28,6 +28,7 @@ from oos.ground.station import send
 from oos.ground.watcher import GroundWatcher
 from oos.msgs import keys
 from oos.msgs.session import session_config
+from oos.sim.link import link_args
 
 NS = "oos/servicer1"
 LEASE = 500
@@ -258,18 +259,7 @@ def test_ground_blackout_loses_no_telemetry(
     schedule = tmp_path / "contact.yaml"
     schedule.write_text(yaml.safe_dump({"blackouts": [{"start": 8.0, "duration": 3.0}]}))
     with running_nodes(tmp_path / "logs") as nodes:
-        nodes.start(
-            "link",
-            [
-                "link",
-                "--listen",
-                str(link_port),
-                "--target",
-                f"127.0.0.1:{port}",
-                "--schedule",
-                str(schedule),
-            ],
-        )
+        nodes.start("link", link_args(link_port, port, schedule))
         start_exec(nodes, port, STACK, cache_env, tmp_path / "exec.sqlite")
         start_sim(nodes, port, STACK, cache_env, tmp_path / "report.json", speed=1.5)
         ground = station_at(link_port)  # the only ground station, behind the link
