@@ -11,6 +11,7 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
+import threading
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
@@ -30,6 +31,7 @@ from oos.executive.domain.steps import step_message
 from oos.executive.scenario.loader import load_scenario
 from oos.msgs import keys
 from oos.msgs.session import session_config
+from oos.sim.link import link_args
 
 ROOT = Path(__file__).resolve().parents[2]
 SCENARIO = SCENARIOS / "stack-10-move-1.yaml"
@@ -110,7 +112,7 @@ class Sim:
         return last[0]
 
 
-def _stop(proc: subprocess.Popen[bytes]) -> None:
+def _stop(proc: subprocess.Popen[bytes] | subprocess.Popen[str]) -> None:
     if proc.poll() is None:
         proc.terminate()
         try:
@@ -184,6 +186,34 @@ def feedback_log() -> Callable[[Sim], FeedbackLog]:
         return FeedbackLog(sim.session)
 
     return make
+
+
+@pytest.fixture
+def start_relay() -> Iterator[Callable[[int, int, Path], list[str]]]:
+    """Factory: start an `oos link` relay (ground side port, onboard port, schedule file)
+    and return its log lines as they come; returns once the relay has started (its clock
+    runs from there). Every relay is stopped at the end of the test."""
+    relays: list[tuple[subprocess.Popen[str], threading.Thread]] = []
+
+    def start(listen: int, target_port: int, schedule: Path) -> list[str]:
+        argv = link_args(listen, target_port, schedule)[1:]
+        code = f"import sys; from oos.sim.link import link_main; sys.exit(link_main({argv!r}))"
+        relay = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
+        lines: list[str] = []
+        reader = threading.Thread(target=lambda: lines.extend(relay.stdout or ()), daemon=True)
+        reader.start()
+        relays.append((relay, reader))
+        wait_for(lambda: bool(lines), 10, "the relay to start")
+        return lines
+
+    try:
+        yield start
+    finally:
+        for relay, reader in relays:
+            _stop(relay)
+            reader.join(timeout=5)
+            if relay.stdout is not None:
+                relay.stdout.close()
 
 
 def as_builtins(x: Any) -> Any:

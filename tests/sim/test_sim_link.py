@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import subprocess
-import sys
 import threading
 import time
 from pathlib import Path
@@ -23,22 +21,14 @@ def test_schedule_forms() -> None:
     assert parse_schedule(None).up(1e12)
 
 
-def test_relay_passes_traffic_only_inside_windows(helpers: Any, tmp_path: Path) -> None:
+def test_relay_passes_traffic_only_inside_windows(
+    helpers: Any, start_relay: Any, tmp_path: Path
+) -> None:
     onboard_port, relay_port = helpers.free_port(), helpers.free_port()
     schedule = tmp_path / "passes.yaml"
     schedule.write_text("blackouts: [{start: 2.5, duration: 2.0}]\n")
-    code = (
-        "import sys; from oos.sim.link import link_main; sys.exit(link_main(["
-        f"'--listen', '{relay_port}', '--target', '127.0.0.1:{onboard_port}', "
-        f"'--schedule', '{schedule}']))"
-    )
     onboard = zenoh.open(session_config(listen=[f"tcp/127.0.0.1:{onboard_port}"], lease_ms=500))
-    relay = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
-    assert relay.stdout is not None
-    lines: list[str] = []
-    reader = threading.Thread(target=lambda: lines.extend(relay.stdout or ()), daemon=True)
-    reader.start()
-    helpers.wait_for(lambda: bool(lines), 10, "the relay to start")  # its clock has started
+    lines = start_relay(relay_port, onboard_port, schedule)  # its clock has started
     t0 = time.monotonic()
     conf = session_config(connect=[f"tcp/127.0.0.1:{relay_port}"], lease_ms=500)
     # Retry the relay often: zenoh's default backoff (up to 4 s) would blur the window edge.
@@ -67,10 +57,6 @@ def test_relay_passes_traffic_only_inside_windows(helpers: Any, tmp_path: Path) 
         stop.set()
         ground.close()
         onboard.close()
-        relay.terminate()
-        relay.wait(timeout=5)
-        reader.join(timeout=5)
-        relay.stdout.close()
     # The relay's clock started just before t0: the blackout is 2.5..4.5 s, a little early.
     assert any(t < 2.3 for t in heard), f"nothing heard before the blackout: {heard[:5]}"
     assert not [t for t in heard if 2.6 < t < 4.4], "heard during the blackout"

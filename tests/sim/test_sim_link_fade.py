@@ -3,8 +3,6 @@ reset), then a new transport once the link is back."""
 
 from __future__ import annotations
 
-import subprocess
-import sys
 import threading
 import time
 from pathlib import Path
@@ -17,27 +15,19 @@ from oos.msgs.session import session_config
 LEASE_MS = 500
 
 
-def test_a_fade_is_noticed_by_lease_expiry_and_heals(helpers: Any, tmp_path: Path) -> None:
+def test_a_fade_is_noticed_by_lease_expiry_and_heals(
+    helpers: Any, start_relay: Any, tmp_path: Path
+) -> None:
     onboard_port, relay_port = helpers.free_port(), helpers.free_port()
     schedule = tmp_path / "fade.yaml"
     schedule.write_text("blackouts: [{start: 1.5, duration: 3.0, down: fade}]\n")
-    code = (
-        "import sys; from oos.sim.link import link_main; sys.exit(link_main(["
-        f"'--listen', '{relay_port}', '--target', '127.0.0.1:{onboard_port}', "
-        f"'--schedule', '{schedule}']))"
-    )
     onboard = zenoh.open(
         session_config(listen=[f"tcp/127.0.0.1:{onboard_port}"], lease_ms=LEASE_MS)
     )
-    relay = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
-    assert relay.stdout is not None
-    lines: list[str] = []
-    reader = threading.Thread(target=lambda: lines.extend(relay.stdout or ()), daemon=True)
-    reader.start()
     events: list[tuple[str, str]] = []  # (what, relay log line count when it happened)
     stop = threading.Event()
     try:
-        helpers.wait_for(lambda: bool(lines), 10, "the relay to start")
+        lines = start_relay(relay_port, onboard_port, schedule)
         ground = zenoh.open(
             session_config(connect=[f"tcp/127.0.0.1:{relay_port}"], lease_ms=LEASE_MS)
         )
@@ -69,10 +59,6 @@ def test_a_fade_is_noticed_by_lease_expiry_and_heals(helpers: Any, tmp_path: Pat
     finally:
         stop.set()
         onboard.close()
-        relay.terminate()
-        relay.wait(timeout=5)
-        reader.join(timeout=5)
-        relay.stdout.close()
     log = "".join(lines)
     delete_log = next(text for w, text in events if w == "delete")
     # The token vanished while the link was faded (the log then shows the fade, not yet
