@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 from oos.executive.domain.kinematics import Kinematics, Target
 from oos.executive.domain.operators import place_problem
 from oos.executive.scenario.goals import Goal
-from oos.executive.world.geometry import Cell, ring, world_face
+from oos.executive.world.geometry import Cell, Face, ring, world_face
 from oos.executive.world.pose import ServicerPose
 from oos.executive.world.state import WorldState
 
@@ -24,16 +24,16 @@ class PlanContext:
     `order` is the goals in file order; `goals` (module -> Goal) and `goal_cells` (cell ->
     module) are derived from it. `max_options` bounds how many ranked candidates a
     heuristic hands to backtracking; `max_chain` how deep Move Somewhere may recurse
-    (modules cleared to clear a module ...). `no_pose` holds the scene keys for which Get
-    Servicer Position found no pose (`Methods.m_position_servicer`); the passes of one plan
-    share it, as the answer does not depend on the depth.
+    (modules cleared to clear a module ...). `no_pose` holds, per face, the scene keys for
+    which Get Servicer Position found no pose (`Methods.m_position_servicer`); the passes of
+    one plan share it, as the answer does not depend on the depth.
     """
 
     kin: Kinematics
     order: tuple[Goal, ...]
     max_options: int = 4
     max_chain: int = 12
-    no_pose: set[Hashable] = field(default_factory=set)
+    no_pose: dict[Face, set[Hashable]] = field(default_factory=dict)
     goals: dict[str, Goal] = field(init=False)
     goal_cells: dict[Cell, str] = field(init=False)
 

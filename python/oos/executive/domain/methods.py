@@ -378,18 +378,21 @@ class Methods:
             return []
         # A failed search depends only on the scene around the first target (not on the
         # current pose, which was just refused, nor on the later targets, whose poses all
-        # reach the first): remembered by its key.
+        # reach the first): remembered by its key, which is worked out only for a face
+        # that has failed before (most searches find a pose).
         scene_of = self._scene_of
-        key = None if scene_of is None else scene_of(state, cell, face, held)
-        if key is not None and key in self.ctx.no_pose:
+        failed = self.ctx.no_pose.get(face)
+        key = None if scene_of is None or failed is None else scene_of(state, cell, face, held)
+        if failed is not None and key in failed:
             return Failure(f"no servicer pose reaches face {FACE_NAMES[face]} at {list(cell)}")
         # Get Servicer Position, lazily: the first pose now, the others (each confirmed by
         # IK + collision, up to max_options in all) only if backtracking asks for them.
         poses = servicer_positions(state, self.kin, targets, held)
         first = next(poses, None)
         if first is None:
-            if key is not None:
-                self.ctx.no_pose.add(key)
+            if scene_of is not None:
+                key = scene_of(state, cell, face, held) if key is None else key
+                self.ctx.no_pose.setdefault(face, set()).add(key)
             return Failure(f"no servicer pose reaches face {FACE_NAMES[face]} at {list(cell)}")
         rest = islice(poses, self.ctx.max_options - 1)
         return Options(

@@ -20,7 +20,7 @@ from oos.executive.domain.methods import build_domain
 from oos.executive.htn import Limits, Step, TreeNode, collector_paused, find_plan, task_text
 from oos.executive.scenario.goals import Goal, goal_problems
 from oos.executive.scenario.loader import Scenario
-from oos.executive.world.geometry import rpy_of
+from oos.executive.world.geometry import Face, rpy_of
 from oos.executive.world.state import WorldState
 
 PLAN_SCHEMA = "oos.plan/1"
@@ -137,7 +137,7 @@ def plan_goals(
         )
     with collector_paused():
         spent, elapsed = 0, 0.0
-        no_pose: set[Hashable] = set()  # shared by the passes (PlanContext.no_pose)
+        no_pose: dict[Face, set[Hashable]] = {}  # shared by the passes (PlanContext.no_pose)
         for depth, share in zip(CHAIN_DEPTHS, PASS_SHARES, strict=True):
             ctx = PlanContext(cached, goals, max_options, depth, no_pose)
             left = limits.max_expansions - spent, limits.max_seconds - elapsed / 1e3
