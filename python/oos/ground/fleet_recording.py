@@ -21,24 +21,9 @@ from pathlib import Path
 
 import zenoh
 
-from oos.executive.recording.mcap_log import McapLog, Record, read_all
+from oos.executive.recording.mcap_log import McapLog, Record, metadata, read_all
 
 PREFIX = "onboard"
-
-
-def _snapshot_metadata(path: Path) -> dict[str, str]:
-    """The `oos` metadata of an MCAP file, whole or cut (read front to back)."""
-    from mcap.records import Metadata
-    from mcap.stream_reader import StreamReader
-
-    try:
-        with open(path, "rb") as f:
-            for rec in StreamReader(f, skip_magic=False).records:
-                if isinstance(rec, Metadata) and rec.name == "oos":
-                    return dict(rec.metadata)
-    except Exception:  # a cut or damaged file: whatever came before the cut
-        pass
-    return {}
 
 
 def embed_onboard(log: McapLog, session: zenoh.Session, servicers: Iterable[str]) -> list[str]:
@@ -58,7 +43,7 @@ def embed_onboard(log: McapLog, session: zenoh.Session, servicers: Iterable[str]
         with tempfile.TemporaryDirectory() as tmp:
             part = Path(tmp) / "onboard.mcap"
             part.write_bytes(data)
-            meta = _snapshot_metadata(part)
+            meta = metadata(part)
             records, _ = read_all(part)
         first = records[0].log_time if records else 0
         log.write(f"{PREFIX}/{s}/metadata", json.dumps(meta).encode(), first)
@@ -103,8 +88,7 @@ def onboard_part(path: Path, servicer: str, out: Path) -> Path:
 
 
 def is_fleet_recording(path: Path) -> bool:
-    from oos.executive.recording.mcap_log import metadata
-
+    """A ground recording that carries at least one servicer's onboard part."""
     return metadata(path).get("recorder") == "ground" and bool(onboard_servicers(path))
 
 
