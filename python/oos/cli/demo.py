@@ -132,7 +132,7 @@ def run(args: argparse.Namespace) -> int:
         with zenoh.open(conf) as session:
             ns = keys.DEFAULT_NS
             sub = session.declare_subscriber(keys.all_tm(ns))  # subscribe first, then announce
-            token = session.liveliness().declare_token(keys.alive("ground", ns))
+            token = session.liveliness().declare_token(keys.alive(msgs.GROUND_NODE, ns))
             schedule.write_text(
                 yaml.safe_dump(
                     {"blackouts": [{"start": args.blackout_start + 1.0, "duration": args.blackout}]}
@@ -146,7 +146,7 @@ def run(args: argparse.Namespace) -> int:
                 watcher,
                 lambda: (
                     watcher.status is not None
-                    and watcher.status.links.get("arm-worker") == msgs.LinkState.UP
+                    and watcher.status.links.get(msgs.ARM_NODE) == msgs.LinkState.UP
                 ),
                 60,
             )

@@ -193,7 +193,7 @@ def run_watch(args: argparse.Namespace) -> int:
         # Subscribe before announcing: the executive delivers buffered telemetry when it sees
         # the token, so the subscription must reach it first.
         sub = session.declare_subscriber(keys.all_tm(ns))
-        token = session.liveliness().declare_token(keys.alive("ground", ns))
+        token = session.liveliness().declare_token(keys.alive(msgs.GROUND_NODE, ns))
         until_done = args.until == "done"
         finished = follow(sub, watcher, Console(), args.timeout, until_done, on_sample=on_sample)
         token.undeclare()  # type: ignore[no-untyped-call]

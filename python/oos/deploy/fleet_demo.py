@@ -43,7 +43,7 @@ def wait_executives(running: Running, timeout: float) -> None:
         while True:
             r = running.oos(ex.host, ["ground", "status", "--servicer", ex.servicer, "--timeout",
                                       "2", *flags], timeout=30)  # fmt: skip
-            if r.returncode == 0 and "arm-worker:up" in r.stdout:
+            if r.returncode == 0 and f"{msgs.ARM_NODE}:up" in r.stdout:
                 break
             if time.monotonic() > end:
                 raise CommandError(

@@ -162,7 +162,7 @@ class FleetStation:
         if servicer not in self.tokens:
             ns = keys.namespace(servicer)
             self.tokens[servicer] = self.session.liveliness().declare_token(
-                keys.alive("ground", ns)
+                keys.alive(msgs.GROUND_NODE, ns)
             )
 
     def poll(self, view: FleetView) -> list[tuple[str, object]]:

@@ -22,7 +22,7 @@ from oos.msgs.arm import (
 from oos.msgs.base import Message, Part
 from oos.msgs.codec import DecodeError, decode, decode_tc, encode
 from oos.msgs.codes import ReplyCode
-from oos.msgs.names import FACES, GRIPPER_FACE, WORKER_ARM
+from oos.msgs.names import ARM_NODE, FACES, GRIPPER_FACE, GROUND_NODE, WORKER_ARM
 from oos.msgs.plan import Lock, Pick, Place, Plan, PlannerStats, PositionServicer, Step, Unlock
 from oos.msgs.tc import Abort, Goal, Pause, Placement, Resume, Telecommand
 from oos.msgs.tm import Event, EventKind, ExecState, LinkState, Status, WorldTelemetry
@@ -38,8 +38,10 @@ from oos.msgs.world import (
 )
 
 __all__ = [
+    "ARM_NODE",
     "FACES",
     "GRIPPER_FACE",
+    "GROUND_NODE",
     "MESSAGE_TYPES",
     "WORKER_ARM",
     "Abort",

@@ -9,6 +9,8 @@ side, using the worker arm.
 from __future__ import annotations
 
 from oos.msgs import (
+    ARM_NODE,
+    GROUND_NODE,
     Abort,
     Ack,
     ArmCommand,
@@ -112,7 +114,7 @@ def examples() -> dict[str, list[Message]]:
                 step_total=len(_STEPS),
                 current_step=_PICK,
                 replans=0,
-                links={"ground": LinkState.UP, "worker": LinkState.UP},
+                links={GROUND_NODE: LinkState.UP, ARM_NODE: LinkState.UP},
             ),
             Status(seq=0, time=T0, state=ExecState.IDLE),
         ],

@@ -16,3 +16,9 @@ WORKER_ARM = "worker"
 
 GRIPPER_FACE = "tool"
 """The face name of the arm's gripper interface: the port `["worker", "tool"]`."""
+
+ARM_NODE = f"arm-{WORKER_ARM}"
+"""The arm's liveliness node name (`<ns>/alive/arm-worker`) and its key in `Status.links`."""
+
+GROUND_NODE = "ground"
+"""A ground station's liveliness node name and its key in `Status.links`."""

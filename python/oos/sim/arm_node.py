@@ -43,7 +43,7 @@ from oos.sim.truth import GroundTruth
 log = logging.getLogger("oos.sim.arm")
 
 ARM = msgs.WORKER_ARM
-ALIVE_NODE = "arm-worker"
+ALIVE_NODE = msgs.ARM_NODE
 """Liveliness node name of the stub (`--alive-name` changes it)."""
 
 

@@ -23,8 +23,8 @@ from oos.executive.world.snapshot import state_from_snapshot, world_snapshot
 from oos.executive.world.state import WorldState
 
 ARM = msgs.WORKER_ARM
-ARM_NODE = f"arm-{ARM}"
-GROUND_NODE = "ground"
+ARM_NODE = msgs.ARM_NODE
+GROUND_NODE = msgs.GROUND_NODE
 MAX_TEXT = 500
 """Longest event message or status detail (characters): a peer's text is cut to it."""
 EK = msgs.EventKind

@@ -23,6 +23,7 @@ from pathlib import Path
 
 import zenoh
 
+from oos import msgs
 from oos.executive.recording.mcap_log import McapLog
 from oos.msgs import keys
 
@@ -82,7 +83,8 @@ def record_fleet(
             def hold_ground(ns: str) -> None:
                 seen[ns] = None
                 if as_ground and ns not in tokens:
-                    tokens[ns] = session.liveliness().declare_token(keys.alive("ground", ns))
+                    ground = keys.alive(msgs.GROUND_NODE, ns)
+                    tokens[ns] = session.liveliness().declare_token(ground)
 
             for ns in namespaces or ():
                 hold_ground(ns)
