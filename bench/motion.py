@@ -56,10 +56,10 @@ from oos.executive.domain.planner import plan_goals  # noqa: E402
 from oos.executive.scenario.loader import parse_scenario  # noqa: E402
 from oos.executive.scenario.writer import stack_scenario  # noqa: E402
 from oos.kin_core import workspace  # noqa: E402
+from oos.msgs import FACES  # noqa: E402
 
 ARM = kin_core.load_arm(ARMS / "lwr4.yaml")
 STOW = np.array([0.0, 1.258, -2.517, -1.453, -0.162, 1.919, 0.0])
-FACES = ("+x", "-x", "+y", "-y", "+z", "-z")
 Vector = NDArray[np.float64]
 
 

@@ -17,6 +17,8 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+from oos.data import DEFAULT_ARM
+
 
 def stack_scenario(blocks: int, move: int, reverse: bool = False) -> dict[str, Any]:
     """Scenario document of the paper's stack experiment; needs 1 <= move < blocks."""
@@ -30,7 +32,7 @@ def stack_scenario(blocks: int, move: int, reverse: bool = False) -> dict[str, A
     return {
         "name": name,
         "edge": 0.40,
-        "arm": "lwr4",
+        "arm": DEFAULT_ARM,
         "modules": [
             {"id": f"M{i}", "cell": [i, 0, 0], "orientation": [0, 0, 0]} for i in range(blocks)
         ],
@@ -56,7 +58,7 @@ def exchange_scenario() -> dict[str, Any]:
     return {
         "name": "exchange-plate-3x3",
         "edge": 0.40,
-        "arm": "lwr4",
+        "arm": DEFAULT_ARM,
         "modules": modules,
         "locks": "all",
         "anchor": "M0",
