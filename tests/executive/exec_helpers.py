@@ -1,4 +1,4 @@
-"""Shared assertion helpers for the executive tests (one place, per STYLE.md)."""
+"""Assertion helpers the executive tests share, so each check is written once."""
 
 from __future__ import annotations
 

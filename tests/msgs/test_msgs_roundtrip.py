@@ -95,7 +95,7 @@ PLAN_EXAMPLE = b"""
 """  # noqa: E501  (kept exactly as docs/domain.md#files prints it)
 
 
-def test_design_section_8_plan_decodes() -> None:
+def test_the_domain_doc_plan_example_decodes() -> None:
     plan = decode(PLAN_EXAMPLE, Plan)
     assert [type(s).__name__ for s in plan.steps] == [
         "PositionServicer", "Pick", "Unlock", "Place", "Lock", "Unlock",

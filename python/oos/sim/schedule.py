@@ -225,7 +225,7 @@ def parse_schedule(doc: Any, where: str = "schedule") -> Schedule:
         edges.append(Edge(w.start, Link.UP, reset=w.up == "reset"))
         if w.end != float("inf"):
             edges.append(Edge(w.end, Link(w.down)))
-    # Edges at the same instant: the last one holds (an up edge at 0 replaces the lead).
+    # Edges at the same instant: the last one holds (an up edge at 0 replaces the initial state).
     merged: list[Edge] = []
     for e in edges:
         if merged and merged[-1].at == e.at:
