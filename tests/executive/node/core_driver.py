@@ -36,9 +36,11 @@ except ImportError:  # an executive without one persists from inside its handler
     Decider = None  # type: ignore[assignment,misc]
 
 NS = "oos/servicer1"
-ARM_NODE = "arm-worker"
+ARM_NODE = msgs.ARM_NODE
 STACK = "stack-10-move-3.yaml"
-OK = msgs.ReplyCode.OK
+C = msgs.ReplyCode
+OK = C.OK
+RUNNING = msgs.FeedbackStatus.RUNNING
 
 
 def topic(o: Output) -> str:

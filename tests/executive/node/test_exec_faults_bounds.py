@@ -11,16 +11,9 @@ from __future__ import annotations
 import json
 
 import pytest
-from core_driver import (
-    OK,
-    Driver,
-    goal_of,
-)
+from core_driver import OK, RUNNING, C, Driver, goal_of
 
 from oos import msgs
-
-C = msgs.ReplyCode
-RUNNING, SUCCEEDED = msgs.FeedbackStatus.RUNNING, msgs.FeedbackStatus.SUCCEEDED
 
 
 # -- 9. no input leaves the core stuck or a telecommand unanswered -----------------------------

@@ -20,6 +20,7 @@ from pathlib import Path
 import pytest
 from core_driver import (
     OK,
+    C,
     Driver,
     answer_queries,
     goal_of,
@@ -29,9 +30,6 @@ from core_driver import (
 
 from oos import msgs
 from oos.executive.node.core import Publish
-
-C = msgs.ReplyCode
-RUNNING, SUCCEEDED = msgs.FeedbackStatus.RUNNING, msgs.FeedbackStatus.SUCCEEDED
 
 
 # -- 3. telecommands are idempotent; arm ids never collide -------------------------------------

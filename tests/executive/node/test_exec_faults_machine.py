@@ -16,6 +16,7 @@ from pathlib import Path
 import pytest
 from core_driver import (
     OK,
+    C,
     Driver,
     answer_queries,
     commands,
@@ -27,9 +28,6 @@ from core_driver import (
 
 from oos import msgs
 from oos.executive.world.snapshot import differences, world_snapshot
-
-C = msgs.ReplyCode
-RUNNING, SUCCEEDED = msgs.FeedbackStatus.RUNNING, msgs.FeedbackStatus.SUCCEEDED
 
 
 # -- 1. a late BUSY must not undo an abort ----------------------------------------------------
