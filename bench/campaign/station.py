@@ -13,7 +13,7 @@ import zenoh
 
 from oos import msgs
 from oos.deploy.processes import endpoint
-from oos.ground.watcher import GroundWatcher
+from oos.ground.watcher import GroundWatcher, missing_seqs
 from oos.msgs import keys
 from oos.msgs.session import session_config
 
@@ -105,10 +105,7 @@ class Ground:
         self.final_at = None
 
     def gaps(self) -> list[int]:
-        if not self.by_seq:
-            return []
-        lo, hi = min(self.by_seq), max(self.by_seq)
-        return [s for s in range(lo, hi + 1) if s not in self.by_seq]
+        return missing_seqs(self.by_seq.keys())
 
     def close(self) -> None:
         with contextlib.suppress(Exception):

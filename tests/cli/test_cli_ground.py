@@ -77,3 +77,11 @@ def test_foxglove_port_taken_is_one_error_line_naming_the_port(
     err = capsys.readouterr().err
     assert err.startswith(f"oos ground: error: --foxglove-port {port}: ") and err.count("\n") == 1
     assert "Traceback" not in err
+
+
+def test_missing_seqs_lists_the_holes_between_lowest_and_highest() -> None:
+    from oos.ground.watcher import missing_seqs
+
+    assert missing_seqs(set()) == []
+    assert missing_seqs({7}) == []
+    assert missing_seqs({3, 5, 8}) == [4, 6, 7]

@@ -10,7 +10,7 @@ one appears, so whoever follows must hold that token (and subscribe before decla
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Collection
 from dataclasses import dataclass, field
 
 import zenoh
@@ -70,10 +70,7 @@ class GroundWatcher:
 
     def gaps(self) -> list[int]:
         """Sequence numbers missing between the first and the last seen."""
-        if not self.seen:
-            return []
-        lo, hi = min(self.seen), max(self.seen)
-        return [s for s in range(lo, hi + 1) if s not in self.seen]
+        return missing_seqs(self.seen)
 
     def finished(self) -> bool:
         return (
@@ -84,6 +81,13 @@ class GroundWatcher:
 
 
 QUIET_EVENTS = ("step_started", "step_succeeded")
+
+
+def missing_seqs(seen: Collection[int]) -> list[int]:
+    """The telemetry sequence numbers missing between the lowest and the highest of `seen`."""
+    if not seen:
+        return []
+    return [s for s in range(min(seen), max(seen) + 1) if s not in seen]
 
 
 def follow(
