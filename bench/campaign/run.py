@@ -42,7 +42,7 @@ from oos.executive.scenario.loader import load_scenario
 from oos.ground.station import NoReply, Refused, query_status
 from oos.msgs import keys
 from oos.msgs.session import session_config
-from oos.sim.link import link_args
+from oos.sim.link_cli import link_args
 
 
 @dataclass

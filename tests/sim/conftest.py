@@ -31,7 +31,7 @@ from oos.executive.domain.steps import step_message
 from oos.executive.scenario.loader import load_scenario
 from oos.msgs import keys
 from oos.msgs.session import session_config
-from oos.sim.link import link_args
+from oos.sim.link_cli import link_args
 
 ROOT = Path(__file__).resolve().parents[2]
 SCENARIO = SCENARIOS / "stack-10-move-1.yaml"
@@ -197,7 +197,7 @@ def start_relay() -> Iterator[Callable[[int, int, Path], list[str]]]:
 
     def start(listen: int, target_port: int, schedule: Path) -> list[str]:
         argv = link_args(listen, target_port, schedule)[1:]
-        code = f"import sys; from oos.sim.link import link_main; sys.exit(link_main({argv!r}))"
+        code = f"import sys; from oos.sim.link_cli import link_main; sys.exit(link_main({argv!r}))"
         relay = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
         lines: list[str] = []
         reader = threading.Thread(target=lambda: lines.extend(relay.stdout or ()), daemon=True)

@@ -6,7 +6,7 @@ from typing import Any
 
 import pytest
 
-from oos.sim.link import build_parser, shaped
+from oos.sim.link_cli import build_parser, shaped
 from oos.sim.schedule import Direction, Edge, Link, ScheduleError, parse_schedule
 
 

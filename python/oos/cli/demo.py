@@ -29,7 +29,7 @@ from oos.ground.station import send
 from oos.ground.watcher import QUIET_EVENTS, GroundWatcher, follow
 from oos.msgs import keys
 from oos.msgs.session import session_config
-from oos.sim.link import link_args
+from oos.sim.link_cli import link_args
 
 DEFAULT_SCENARIO = SCENARIOS / "exchange-plate-3x3.yaml"
 LEASE_MS = 1000

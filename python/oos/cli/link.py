@@ -1,4 +1,4 @@
-"""`oos link`: the ground link simulator (oos.sim.link parses its own flags)."""
+"""`oos link`: the ground link simulator (oos.sim.link_cli parses its own flags)."""
 
 from __future__ import annotations
 
@@ -13,6 +13,6 @@ def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) 
 
 
 def run(args: argparse.Namespace) -> int:
-    from oos.sim.link import link_main
+    from oos.sim.link_cli import link_main
 
     return link_main(args.rest)

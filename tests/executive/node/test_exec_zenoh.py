@@ -28,7 +28,7 @@ from oos.ground.station import send
 from oos.ground.watcher import GroundWatcher
 from oos.msgs import keys
 from oos.msgs.session import session_config
-from oos.sim.link import link_args
+from oos.sim.link_cli import link_args
 
 NS = "oos/servicer1"
 LEASE = 500
