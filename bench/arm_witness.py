@@ -34,7 +34,7 @@ from oos import kin_core
 from oos.executive.domain import planner
 from oos.executive.domain.arm_kinematics import ArmKinematics
 from oos.executive.domain.operators import Operators
-from oos.executive.htn.engine import Failure, Step
+from oos.executive.htn import Failure, Step
 from oos.executive.scenario.loader import parse_scenario
 from oos.executive.world.geometry import FACE_NAMES, Cell, neighbour
 from oos.executive.world.pose import ServicerPose

@@ -40,8 +40,7 @@ from random_clients import RandomTask
 from oos import kin_core
 from oos.executive.domain import methods, planner
 from oos.executive.domain.arm_kinematics import ArmKinematics
-from oos.executive.htn import Limits, engine
-from oos.executive.htn.engine import Failure, Options
+from oos.executive.htn import Failure, Limits, Options, engine
 from oos.executive.scenario.loader import parse_scenario
 from oos.executive.world.geometry import FACE_NAMES
 

@@ -24,7 +24,7 @@ from oos.executive.domain.arm_files import kinematics_for
 from oos.executive.domain.arm_kinematics import ArmKinematics
 from oos.executive.domain.operators import Operators
 from oos.executive.domain.steps import apply_step
-from oos.executive.htn.engine import Failure
+from oos.executive.htn import Failure
 from oos.executive.scenario.loader import load_scenario
 from oos.executive.world import WORKER_TOOL, WorldState, check_invariants
 from oos.executive.world.snapshot import state_from_snapshot, world_snapshot

@@ -20,7 +20,7 @@ from oos import msgs
 from oos.data import SCENARIOS
 from oos.executive.domain.operators import Operators
 from oos.executive.domain.steps import apply_step
-from oos.executive.htn.engine import Success
+from oos.executive.htn import Success
 from oos.executive.node import executive_node
 from oos.executive.node.core import ExecutiveCore, Output, Publish
 from oos.executive.node.inputs import Input, feed

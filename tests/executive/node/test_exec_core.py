@@ -10,7 +10,7 @@ from oos import msgs
 from oos.executive.domain.arm_kinematics import ArmKinematics
 from oos.executive.domain.operators import Operators
 from oos.executive.domain.steps import apply_step
-from oos.executive.htn.engine import Success
+from oos.executive.htn import Success
 from oos.executive.node.core import Dispatch, ExecutiveCore, Output, Publish, QueryArmState
 from oos.executive.scenario.loader import load_scenario
 from oos.executive.world.snapshot import differences, world_snapshot

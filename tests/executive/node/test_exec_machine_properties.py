@@ -38,7 +38,7 @@ from oos import msgs
 from oos.data import SCENARIOS
 from oos.executive.domain.operators import Operators
 from oos.executive.domain.steps import apply_step
-from oos.executive.htn.engine import Success
+from oos.executive.htn import Success
 from oos.executive.node.core import Dispatch, ExecutiveCore, Output, Publish, QueryArmState, StopArm
 from oos.executive.node.inputs import Input, feed
 from oos.executive.node.machine import Mode

@@ -49,22 +49,9 @@ from oos.executive.htn.domain import (
     Task,
     Undoable,
 )
-from oos.executive.htn.tree import TreeNode, task_text
+from oos.executive.htn.tree import TreeNode
 
-__all__ = [  # the search, and the vocabulary its callers use with it
-    "Domain",
-    "Failure",
-    "Limits",
-    "Options",
-    "PlanResult",
-    "Step",
-    "Success",
-    "Task",
-    "TreeNode",
-    "collector_paused",
-    "find_plan",
-    "task_text",
-]
+__all__ = ["Limits", "PlanResult", "collector_paused", "find_plan"]
 
 
 @dataclass(frozen=True)

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 from oos import msgs
 from oos.executive.domain.steps import apply_step, op_name, step_message
-from oos.executive.htn.engine import Success
+from oos.executive.htn import Success
 from oos.executive.node.core_state import EK, CoreState, Output
 from oos.executive.node.machine import Mode, Note, Wait
 from oos.executive.node.progress import Command
