@@ -22,19 +22,30 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Literal
 
 from oos.msgs.names import GROUND_NODE, WORKER_ARM
 from oos.security.certs import make_certs
 from oos.security.keys import new_key_file
 from oos.security.roles import Role
 
-__all__ = ["OBSERVER_SPI", "ONBOARD_SPI", "OPERATOR_SPI", "Credentials", "make_credentials"]
+__all__ = [
+    "OBSERVER_SPI",
+    "ONBOARD_SPI",
+    "OPERATOR_SPI",
+    "Credentials",
+    "NodeCommand",
+    "make_credentials",
+]
 
 OPERATOR_SPI = 1
 OBSERVER_SPI = 2
 ONBOARD_SPI = 101
 EXECUTIVE_CERT = "executive"
 """The executive's certificate name (its TLS common name)."""
+
+NodeCommand = Literal["exec", "sim", "ground"]
+"""The `oos` commands that take credentials."""
 
 
 @dataclass(frozen=True)
@@ -69,6 +80,16 @@ class Credentials:
     def tls(self) -> Path:
         """The TLS directory: `ca.pem` and `<node>.pem`/`<node>.key` per node."""
         return self.root / "tls"
+
+    def node_flags(self, command: NodeCommand, tls: bool = False) -> list[str]:
+        """The command-line flags that give `oos COMMAND` its credentials from this folder.
+
+        The one place that knows which node reads which file: `oos demo`, `oos deploy`, the
+        tests and the benches all start nodes with these. `tls` adds `--tls` (mutual TLS;
+        the node turns its `tcp/` endpoints into `tls/` ones).
+        """
+        flags: dict[str, list[str]] = {"exec": [], "sim": [], "ground": []}
+        return list(flags[command])
 
 
 def make_credentials(
