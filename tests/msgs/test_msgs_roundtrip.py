@@ -45,8 +45,9 @@ def test_every_message_carries_its_schema_version(case: tuple[str, Message]) -> 
     _, msg = case
     wire = json.loads(encode(msg))
     assert wire["schema"] == type(msg).SCHEMA
-    assert wire["schema"].startswith("oos.")
-    assert wire["schema"].endswith("/1")
+    family, _, major = wire["schema"].partition("/")
+    assert family.startswith("oos.")
+    assert major.isdigit() and int(major) >= 1
 
 
 def test_examples_cover_every_type_kind_op_and_fault() -> None:
@@ -79,7 +80,7 @@ def test_telecommands_are_told_apart_by_kind() -> None:
 
 def test_optional_fields_may_be_left_out_on_the_wire() -> None:
     assert decode_tc(b'{"kind":"pause","schema":"oos.tc/1","id":"c1"}') == Pause(id="c1")
-    assert decode(b'{"schema":"oos.arm.state_request/1"}', StateRequest) == StateRequest()
+    assert decode(b'{"schema":"oos.arm.state_request/2"}', StateRequest) == StateRequest()
 
 
 PLAN_EXAMPLE = b"""

@@ -66,7 +66,7 @@ def test_duplicate_id_executes_once(start_sim: Any, feedback_log: Any, plan_step
 
 def test_malformed_payloads_get_format_error(start_sim: Any, plan_steps: Any) -> None:
     sim = start_sim()
-    for bad in (b"", b"not json", b"[1, 2]", b'{"schema": "oos.arm.cmd/1", "id": "x"}'):
+    for bad in (b"", b"not json", b"[1, 2]", b'{"schema": "oos.arm.cmd/2", "id": "x"}'):
         ack = sim.raw_command(bad)
         assert ack.code == ReplyCode.FORMAT_ERROR, (bad, ack)
     ack = sim.raw_command(

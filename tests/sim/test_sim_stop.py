@@ -89,8 +89,8 @@ def test_bad_stop_payloads_get_a_code_and_the_node_keeps_serving(
     start_sim: Any, plan_steps: Any
 ) -> None:
     sim = start_sim()
-    deep = b'{"schema": "oos.arm.stop/1", "id": ' + b"[" * 1000 + b"]" * 1000 + b"}"
-    for bad in (b"", b"{", b"[1]", b'{"schema": "oos.arm.stop/1"}', b"\xff\xfe"):
+    deep = b'{"schema": "oos.arm.stop/2", "id": ' + b"[" * 1000 + b"]" * 1000 + b"}"
+    for bad in (b"", b"{", b"[1]", b'{"schema": "oos.arm.stop/2"}', b"\xff\xfe"):
         ack = _stop(sim, bad)
         assert ack.code == ReplyCode.FORMAT_ERROR, (bad[:40], ack)
     # Too deep for the decoder, or over the message's size limit: refused either way.

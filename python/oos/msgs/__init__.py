@@ -19,6 +19,7 @@ from oos.msgs.arm import (
     StateReply,
     StateRequest,
 )
+from oos.msgs.auth import Auth
 from oos.msgs.base import Message, Part
 from oos.msgs.codec import DecodeError, decode, decode_tc, encode
 from oos.msgs.codes import ReplyCode
@@ -50,6 +51,7 @@ __all__ = [
     "ArmFeedback",
     "ArmState",
     "ArmStop",
+    "Auth",
     "DecodeError",
     "Event",
     "EventKind",

@@ -5,6 +5,11 @@ replies at once with an `Ack` (accepted = OK, else why not), then publishes `Arm
 on `<ns>/arm/<arm>/feedback` until a terminal status. A `StateRequest` on
 `<ns>/arm/<arm>/state` returns a `StateReply`: what is really there, which the executive
 reconciles its model with after a link loss (docs/domain.md#replanning).
+
+The three requests (command, stop, state request) are signed: `auth` is the executive's
+signature with its onboard SA, and the arm acts on none it cannot verify
+(docs/security.md). The arm's replies, feedback and state are not signed: on a link with
+mutual TLS and access control only the arm may send them.
 """
 
 from __future__ import annotations
@@ -15,6 +20,7 @@ from typing import Annotated, ClassVar
 import msgspec
 
 from oos.msgs import validate as v
+from oos.msgs.auth import Auth
 from oos.msgs.base import Id, Message, Seconds
 from oos.msgs.codes import ReplyCode
 from oos.msgs.plan import Step
@@ -39,11 +45,12 @@ class ArmCommand(Message, frozen=True, kw_only=True):
     executed twice: the arm replies REPLAYED with the latest feedback of the first run.
     """
 
-    SCHEMA: ClassVar[str] = "oos.arm.cmd/1"
-    schema: str = "oos.arm.cmd/1"
+    SCHEMA: ClassVar[str] = "oos.arm.cmd/2"
+    schema: str = "oos.arm.cmd/2"
     id: Id
     deadline: Seconds
     step: Step
+    auth: Auth | None = None
 
     def _check(self) -> None:
         v.check_id("id", self.id)
@@ -112,10 +119,11 @@ class ArmStop(Message, frozen=True, kw_only=True):
     says so), so a stop can be resent safely.
     """
 
-    SCHEMA: ClassVar[str] = "oos.arm.stop/1"
-    schema: str = "oos.arm.stop/1"
+    SCHEMA: ClassVar[str] = "oos.arm.stop/2"
+    schema: str = "oos.arm.stop/2"
     id: Id
     command: Id | None = None
+    auth: Auth | None = None
 
     def _check(self) -> None:
         v.check_id("id", self.id)
@@ -128,9 +136,10 @@ class StateRequest(Message, frozen=True, kw_only=True):
     An empty query payload means the same as a request without an id.
     """
 
-    SCHEMA: ClassVar[str] = "oos.arm.state_request/1"
-    schema: str = "oos.arm.state_request/1"
+    SCHEMA: ClassVar[str] = "oos.arm.state_request/2"
+    schema: str = "oos.arm.state_request/2"
     id: Id | None = None
+    auth: Auth | None = None
 
     def _check(self) -> None:
         v.check_optional_id("id", self.id)

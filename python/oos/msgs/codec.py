@@ -43,10 +43,10 @@ KIB = 1024
 MAX_BYTES: dict[str, int] = {
     "oos.tc/1": 64 * KIB,
     "oos.ack/1": 16 * KIB,
-    "oos.arm.cmd/1": 16 * KIB,
+    "oos.arm.cmd/2": 16 * KIB,
     "oos.arm.feedback/1": 8 * KIB,
-    "oos.arm.stop/1": 1 * KIB,
-    "oos.arm.state_request/1": 1 * KIB,
+    "oos.arm.stop/2": 1 * KIB,
+    "oos.arm.state_request/2": 1 * KIB,
     "oos.arm.state/1": 1024 * KIB,
     "oos.tm.status/1": 16 * KIB,
     "oos.tm.event/1": 8 * KIB,
