@@ -53,6 +53,11 @@ def _broken(tmp_path: Path, edit: str) -> Path:
         ("raw['servicer_body']['size'] = [1, 2]", "servicer_body.size"),
         ("raw['segments'][1]['colour'] = 'red'", "segments[1].colour"),
         ("raw['segments'] = []", "segments"),
+        ("del raw['stow']", "arm.stow"),
+        ("raw['stow'] = [0, 0, 0]", "stow"),
+        ("raw['stow'][3] = 'x'", "stow[3]"),
+        ("raw['stow'][1] = 150", "stow[1]"),
+        ("raw['stow'] = [0, 120, 0, -120, 0, 0, 0]", "stow: the stowed arm collides"),
     ],
 )
 def test_malformed_file_names_file_and_field(tmp_path: Path, edit: str, field: str) -> None:
@@ -70,3 +75,17 @@ def test_missing_and_unparsable_files(tmp_path: Path) -> None:
     bad.write_text("segments: [unclosed")
     with pytest.raises(kin_core.ArmFileError, match="not valid YAML"):
         kin_core.load_arm(bad)
+
+
+@pytest.mark.parametrize("name", ["lwr4", "iiwa7"])
+def test_shipped_stow_is_free_and_within_limits(name: str) -> None:
+    arm = kin_core.load_arm(ARMS / f"{name}.yaml")
+    assert arm.stow.shape == (7,) and arm.model.within_limits(arm.stow)
+    scene = kin_core.CollisionScene(arm.model)
+    assert scene.first_collision(np.eye(4), arm.stow) is None
+
+
+def test_colliding_stow_names_the_link(tmp_path: Path) -> None:
+    path = _broken(tmp_path, "raw['stow'] = [0, 120, 0, -120, 0, 0, 0]")
+    with pytest.raises(kin_core.ArmFileError, match=r"stow: .*link a4 hits servicer body"):
+        kin_core.load_arm(path)

@@ -3,6 +3,10 @@
 Every error names the file and the field (``lwr4.yaml: segments[2].lower: ...``), so that a
 person can fix the file without reading code. The content hash keys the workspace cache: a
 changed arm file never reads a stale model.
+
+`stow` is the configuration the arm folds into before the servicer moves (degrees in the
+file, radians in `ArmFile.stow`): within the joint limits, and free of the arm's own links and
+the servicer body with nothing held (checked at load, so a bad stow names the file).
 """
 
 from __future__ import annotations
@@ -22,7 +26,9 @@ from oos.kin_core._core import (
     ArmDescription,
     ArmModel,
     BoxDescription,
+    CollisionScene,
     InputError,
+    JointPathChecker,
     SegmentDescription,
     ToolDescription,
 )
@@ -39,6 +45,8 @@ class ArmFile:
     path: Path
     model: ArmModel
     content_hash: str
+    stow: NDArray[np.float64]
+    """Joints (radians) of the stowed arm, folded over the servicer body."""
 
 
 def _vector(raw: Any, field: str) -> NDArray[np.float64]:
@@ -79,7 +87,7 @@ def _segment(raw: Any, field: str) -> SegmentDescription:
 
 def description_from_dict(raw: Any) -> ArmDescription:
     """Builds an ArmDescription (SI units) from the parsed YAML; raises InputError."""
-    top = _mapping(raw, "arm", {"name", "segments", "tool", "servicer_body"})
+    top = _mapping(raw, "arm", {"name", "segments", "tool", "servicer_body", "stow"})
     d = ArmDescription()
     d.name = str(top["name"])
     if not isinstance(top["segments"], list) or not top["segments"]:
@@ -99,6 +107,26 @@ def description_from_dict(raw: Any) -> ArmDescription:
     return d
 
 
+def stow_from_dict(raw: Any, model: ArmModel) -> NDArray[np.float64]:
+    """The `stow` joints (radians) of the parsed YAML, checked against `model`: one number
+    (degrees) per joint, within the limits, free of the arm's links and the servicer body
+    with nothing held; raises InputError naming the field."""
+    stow = raw["stow"]
+    if not isinstance(stow, list) or len(stow) != model.dof:
+        raise InputError(f"stow: expected a list of {model.dof} numbers (degrees), got {stow!r}")
+    q = np.radians([_number(v, f"stow[{i}]") for i, v in enumerate(stow)])
+    for i, (lo, hi) in enumerate(zip(model.lower, model.upper, strict=True)):
+        if not lo - 1e-9 <= q[i] <= hi + 1e-9:
+            raise InputError(
+                f"stow[{i}]: {stow[i]} deg is outside the joint limits "
+                f"[{math.degrees(lo):g}, {math.degrees(hi):g}]"
+            )
+    hit = JointPathChecker(model).check(CollisionScene(model), np.eye(4), np.array([q, q]))
+    if not hit.ok:
+        raise InputError(f"stow: the stowed arm collides with nothing held: {hit.description}")
+    return q
+
+
 def content_hash(raw: Any) -> str:
     """SHA-256 of the file's meaning (canonical JSON of the parsed YAML), not of its bytes."""
     return hashlib.sha256(json.dumps(raw, sort_keys=True).encode()).hexdigest()
@@ -115,6 +143,7 @@ def load_arm(path: str | Path) -> ArmFile:
         raise ArmFileError(f"{p}: not valid YAML: {e}") from e
     try:
         model = ArmModel(description_from_dict(raw))
+        stow = stow_from_dict(raw, model)
     except InputError as e:
         raise ArmFileError(f"{p}: {e}") from e
-    return ArmFile(path=p, model=model, content_hash=content_hash(raw))
+    return ArmFile(path=p, model=model, content_hash=content_hash(raw), stow=stow)

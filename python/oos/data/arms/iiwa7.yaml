@@ -11,3 +11,7 @@ segments:
   - {name: a7, axis: [0, 0, 1], lower: -175, upper: 175, translation: [0, 0, 0.126], radius: 0.050}
 tool: {name: interface-adapter, translation: [0, 0, 0.12], radius: 0.050}
 servicer_body: {size: [0.50, 0.50, 0.40], center: [0, 0, -0.20]}
+# The stowed arm (degrees, one per joint): folded over the servicer body, where it rides
+# while the servicer moves (position_servicer stows it first); free of its own links and
+# the body with nothing held.
+stow: [0, 72.1, -144.2, -83.3, -9.3, 110.0, 0]

@@ -18,3 +18,7 @@ segments:
 tool: {name: interface-adapter, translation: [0, 0, 0.12], radius: 0.050}
 # The servicer body the arm is mounted on: an axis-aligned box in the arm's base frame.
 servicer_body: {size: [0.50, 0.50, 0.40], center: [0, 0, -0.20]}
+# The stowed arm (degrees, one per joint): folded over the servicer body, where it rides
+# while the servicer moves (position_servicer stows it first); free of its own links and
+# the body with nothing held.
+stow: [0, 72.1, -144.2, -83.3, -9.3, 110.0, 0]
