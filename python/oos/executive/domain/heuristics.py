@@ -14,7 +14,7 @@ from oos.executive.domain.operators import place_problem
 from oos.executive.scenario.goals import Goal
 from oos.executive.world.geometry import Cell, Face, ring, world_face
 from oos.executive.world.pose import ServicerPose
-from oos.executive.world.state import WorldState
+from oos.executive.world.state import INTERFACE, WorldState
 
 
 @dataclass
@@ -222,3 +222,59 @@ def _rate_cells(
         onward = 0  # filled in by _ranked_onward for the best candidates
         dist = abs(c[0] - home[0]) + abs(c[1] - home[1]) + abs(c[2] - home[2])
         scored.append(((moving, reach, onward, near_busy, dist, c), c))
+
+
+def regrasp_cells(
+    state: WorldState,
+    ctx: PlanContext,
+    module: str,
+    grasp: int,
+    target: tuple[Cell, int],
+    busy_cells: tuple[Cell, ...],
+) -> list[Cell]:
+    """Temporary cells for a regrasp of `module` (not held yet) picked by local face
+    `grasp` on its way to `target`, best first, at most `max_options`.
+
+    A candidate passes Get Place Position's rules for a temporary place (with the gripper
+    on `grasp`) and leaves another interface face free that also fits the place at the
+    target (its front empty there), so that the module can be picked again by it: the
+    point of the regrasp. Ranked: a pose reaching that face both at the cell and at the
+    target first (pick again and place from one pose), then Get Place Position's terms."""
+    rot = state.rot_of[module]
+    gdir = world_face(rot, grasp)
+    goal_cell, goal_rot = target
+    then = state.around(goal_cell)
+    faces = state.specs[module].faces
+    others = [
+        f
+        for f in range(6)
+        if f != grasp and faces[f] == INTERFACE and then[world_face(goal_rot, f)] in (None, module)
+    ]
+    if not others:
+        return []
+    avoid = set(busy_cells)
+    scored: _Scored = []
+    for step, cells in enumerate(_cells_near(state, state.cell_of[module], avoid), start=1):
+        if cells:
+            _rate_cells(state, ctx, module, gdir, (module,), cells, scored)
+        if len(scored) >= 3 * ctx.max_options or (scored and step > _NEAR):
+            break
+    scored.sort()
+    ranked: list[tuple[int, int, Cell]] = []
+    for i, (_, c) in enumerate(scored):
+        around = state.around(c)
+        if around[gdir] not in (None, module):
+            continue  # where the gripper would be
+        best = 2
+        for f in others:
+            d = world_face(rot, f)
+            if around[d] not in (None, module):
+                continue
+            onward = ctx.kin.poses_reaching(((c, d), (goal_cell, world_face(goal_rot, f))))
+            best = min(best, 0 if onward else 1)
+            if best == 0:
+                break
+        if best < 2:
+            ranked.append((best, i, c))
+    ranked.sort()
+    return [c for _, _, c in ranked[: ctx.max_options]]

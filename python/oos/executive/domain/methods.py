@@ -24,6 +24,7 @@ decision sees the state the previous clearing left.
 from __future__ import annotations
 
 from collections.abc import Iterator
+from functools import partial
 from itertools import islice
 
 from oos.executive.domain.common import (
@@ -36,6 +37,7 @@ from oos.executive.domain.goal_methods import GoalMethods
 from oos.executive.domain.heuristics import (
     PlanContext,
     get_place_position,
+    regrasp_cells,
     servicer_positions,
 )
 from oos.executive.domain.kinematics import Target, search_scene_of
@@ -70,6 +72,7 @@ def build_domain(ctx: PlanContext) -> Domain:
     d.declare_methods("pick_m", m.m_pick)
     d.declare_methods("place_m", m.m_place)
     d.declare_methods("place_somewhere", m.m_place_somewhere)
+    d.declare_methods("place_at", m.m_place_at)
     d.declare_methods("lock_m", m.m_lock)
     d.declare_methods("unlock_m", m.m_unlock)
     d.declare_methods("position_for", m.m_position_servicer)
@@ -105,7 +108,7 @@ class Methods:
         clear = self._obstacles(state, m, busy_m, busy_c, target=(cell, rot), depth=1)
         if clear is not None:
             return _then(clear, ("move", m, cell, rot))
-        return [("pick_m", m, cell, rot), ("place_m", m, cell, rot)]
+        return [("pick_m", m, cell, rot, True), ("place_m", m, cell, rot)]
 
     def m_move_somewhere(
         self,
@@ -269,21 +272,34 @@ class Methods:
 
     # ---------------------------------------------------------------- Pick / Place
     def m_pick(
-        self, state: WorldState, m: str, next_cell: Cell | None, next_rot: int | None
+        self,
+        state: WorldState,
+        m: str,
+        next_cell: Cell | None,
+        next_rot: int | None,
+        regrasp: bool = False,
     ) -> Decomposition:
         """Pick m by one of its free interface faces (those that also fit the coming place
-        first): Position Servicer for both actions, pick, then Unlock each module lock."""
+        first): Position Servicer for both actions, pick, then Unlock each module lock.
+
+        A face whose coming place is known to have no servicer pose (the no-pose memo,
+        keyed by the scene the place will see, which picking does not change) is left out.
+        With `regrasp` (a Move to `next_cell`), once those faces are used up, backtracking
+        gets the regrasps: pick by any free face, put m down at a temporary cell
+        (`heuristics.regrasp_cells`) and pick it again, for the place, by a face that fits
+        there (docs/planner.md, "Regrasp")."""
         target = (next_cell, next_rot) if next_cell is not None and next_rot is not None else None
         faces = self._grasp_faces(state, m, target)
-        if not faces:
-            return Failure(f"pick {m}: no free interface face to grasp")
         here = state.cell_of[m]
         unlocks: list[Task] = [("unlock_m", a, b) for a, b in state.module_locks(m)]
         choices = []
         for local in faces:
             targets: list[Target] = [(here, state.world_dir(m, local))]
             if target is not None:
-                targets.append((target[0], world_face(target[1], local)))
+                place = (target[0], world_face(target[1], local))
+                if self._known_blocked(state, place, m):
+                    continue
+                targets.append(place)
             choices.append(
                 [
                     ("position_for", tuple(targets), None),
@@ -294,7 +310,55 @@ class Methods:
         # Faces reachable from where the servicer already is go first (no repositioning).
         pose = state.pose
         choices.sort(key=lambda c: not self.kin.reaches(pose, *c[0][1][0]))
+        if regrasp and target is not None:
+            more = partial(self._regrasps, state, m, target, unlocks)
+            if choices:
+                return Options(tuple(choices), more)
+            regrasps = more()
+            first = next(regrasps, None)
+            if first is not None:
+                return Options((first,), lambda: regrasps)
+        if not choices:
+            why = "no free interface face to grasp" if not faces else "no face fits the place"
+            return Failure(f"pick {m}: {why}")
         return Options(tuple(choices))
+
+    def _known_blocked(self, state: WorldState, target: Target, held: str | None) -> bool:
+        """The no-pose memo already holds Get Servicer Position's failure for `target` in
+        the scene `state` shows (with `held` carried)."""
+        failed = self.ctx.no_pose.get(target[1])
+        scene_of = self._scene_of
+        if failed is None or scene_of is None:
+            return False
+        return scene_of(state, target[0], target[1], held) in failed
+
+    def _regrasps(
+        self, state: WorldState, m: str, target: tuple[Cell, int], unlocks: list[Task]
+    ) -> Iterator[list[Task]]:
+        """The regrasps of a Move of m to `target`, worked out only when backtracking
+        reaches them: for each free face (`f1`) and temporary cell that `regrasp_cells`
+        offers, pick by f1, Place Somewhere there, then pick again for the place (no
+        second regrasp). The temporary cell must not be the goal cell or its ring."""
+        here = state.cell_of[m]
+        busy_c = (target[0], *ring(target[0]))
+        for local in self._grasp_faces(state, m, None):
+            pick: Target = (here, state.world_dir(m, local))
+            if self._known_blocked(state, pick, None):
+                continue
+            cells = regrasp_cells(state, self.ctx, m, local, target, busy_c)
+            for cell in cells:
+                yield [
+                    ("position_for", (pick,), None),
+                    ("pick", WORKER_ARM, m, FACE_NAMES[local]),
+                    *unlocks,
+                    ("place_at", m, cell),
+                    ("pick_m", m, *target),
+                ]
+
+    def m_place_at(self, state: WorldState, m: str, cell: Cell) -> Decomposition:
+        """A temporary place of the held m at `cell` (its turn kept), locked to one module
+        that stays: the middle of a regrasp."""
+        return self._place(state, m, cell, state.rot_of[m], (m,))
 
     def m_place(self, state: WorldState, m: str, cell: Cell, rot: int) -> Decomposition:
         """Position Servicer, place, Lock every touching interface, open the gripper."""
@@ -395,6 +459,19 @@ class Methods:
                 self.ctx.no_pose.setdefault(face, set()).add(key)
             return Failure(f"no servicer pose reaches face {FACE_NAMES[face]} at {list(cell)}")
         rest = islice(poses, self.ctx.max_options - 1)
+        if held is None and len(targets) > 1:
+            # A pick's further poses matter only if its place can still be served: once the
+            # place's search has failed in the scene it will see (which the pick's pose does
+            # not change), no other pick pose is tried.
+            m, place = state.occupant[cell], targets[1]
+
+            def unless_blocked() -> Iterator[list[Task]]:
+                for p in rest:
+                    if self._known_blocked(state, place, m):
+                        return
+                    yield [("position_servicer", p)]
+
+            return Options(([("position_servicer", first)],), unless_blocked)
         return Options(
             ([("position_servicer", first)],), lambda: ([("position_servicer", p)] for p in rest)
         )
