@@ -81,7 +81,7 @@ CASES: list[tuple[str, int, Callable[[dict[str, Any]], object], ReplyCode, str]]
     ("tm_status", 0, _set("links.worker", "flaky"), FORMAT, "$.links[...]"),
     ("tm_world", 0, _set("world.faults.0.kind", "rust"), FORMAT, "$.world.faults[0].kind"),
     # VALIDATION_ERROR: ranges and consistency
-    ("tc", 1, _set("schema", "oos.tc/2"), VALIDATION, "$.schema"),
+    ("tc", 1, _set("schema", "oos.tc/3"), VALIDATION, "$.schema"),
     ("tm_status", 0, _set("schema", "oos.tc/1"), VALIDATION, "$.schema"),
     ("tc", 0, _set("placements.0.cell", [1, 2]), VALIDATION, "$.placements[0].cell"),
     ("tc", 0, _set("placements.0.cell", [1, 2, 3, 4]), VALIDATION, "$.placements[0].cell"),

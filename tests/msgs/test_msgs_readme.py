@@ -11,6 +11,7 @@ from pathlib import Path
 import msgspec
 
 from oos.msgs import MESSAGE_TYPES, ReplyCode, decode, keys
+from oos.msgs.tc import TC_SCHEMA_UNSIGNED
 
 README = Path(str(files("oos.msgs") / "README.md"))
 BLOCK = re.compile(r"```json\n(.*?)```", re.DOTALL)
@@ -22,6 +23,7 @@ def _type_by_schema() -> dict[str, object]:
     for type_ in MESSAGE_TYPES.values():
         first: typing.Any = type_ if isinstance(type_, type) else typing.get_args(type_)[0]
         out[first.SCHEMA] = type_
+    out[TC_SCHEMA_UNSIGNED] = MESSAGE_TYPES["tc"]  # the unsigned telecommand, for --insecure
     return out
 
 
@@ -35,7 +37,9 @@ def test_every_json_block_decodes() -> None:
         msg = decode(block.encode(), types[version])
         seen.add(version)
         assert isinstance(msg, msgspec.Struct)
-    assert seen == set(types), f"README lacks an example of {set(types) - seen}"
+    assert seen >= set(types) - {TC_SCHEMA_UNSIGNED}, (
+        f"README lacks an example of {set(types) - seen}"
+    )
 
 
 def test_tables_list_every_code_and_key() -> None:

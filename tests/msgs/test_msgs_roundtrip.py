@@ -11,6 +11,7 @@ from oos.msgs import (
     MESSAGE_TYPES,
     Ack,
     ArmFeedback,
+    DecodeError,
     Goal,
     Message,
     Pause,
@@ -65,9 +66,10 @@ def test_telecommands_are_told_apart_by_kind() -> None:
         assert decode_tc(encode(msg)) == msg
     assert json.loads(encode(pause)) == {
         "kind": "pause",
-        "schema": "oos.tc/1",
+        "schema": "oos.tc/2",
         "id": "gs-002",
         "sender": "ground-1",
+        "auth": {"spi": 1, "seq": 1797000000000001, "mac": pause.auth.mac if pause.auth else ""},
     }
     assert isinstance(
         decode_tc(
@@ -79,7 +81,21 @@ def test_telecommands_are_told_apart_by_kind() -> None:
 
 
 def test_optional_fields_may_be_left_out_on_the_wire() -> None:
-    assert decode_tc(b'{"kind":"pause","schema":"oos.tc/1","id":"c1"}') == Pause(id="c1")
+    assert decode_tc(b'{"kind":"pause","schema":"oos.tc/2","id":"c1"}') == Pause(id="c1")
+
+
+def test_the_unsigned_version_is_read_without_auth_only() -> None:
+    """`oos.tc/1` decodes (for an executive run --insecure), but never with an `auth`."""
+    unsigned = decode_tc(b'{"kind":"pause","schema":"oos.tc/1","id":"c1"}')
+    assert unsigned == Pause(schema="oos.tc/1", id="c1")
+    signed_v1 = (
+        b'{"kind":"pause","schema":"oos.tc/1","id":"c1","auth":{"spi":1,"seq":1,"mac":"'
+        + b"0" * 64
+        + b'"}}'
+    )
+    with pytest.raises(DecodeError) as info:
+        decode_tc(signed_v1)
+    assert info.value.code == ReplyCode.VALIDATION_ERROR and "auth" in info.value.field
     assert decode(b'{"schema":"oos.arm.state_request/2"}', StateRequest) == StateRequest()
 
 

@@ -55,7 +55,7 @@ BAD: list[tuple[str, int, str, object]] = [
     ("tc", 0, "placements.0.cell", [0, 0]),
     ("tc", 0, "placements", []),
     ("tc", 1, "id", ""),
-    ("tc", 1, "schema", "oos.tc/2"),
+    ("tc", 1, "schema", "oos.tc/3"),
     ("tc", 1, "kind", "launch"),
     ("tc", 1, "extra", 1),
     ("arm_feedback", 0, "progress", 1.5),

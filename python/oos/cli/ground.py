@@ -5,6 +5,11 @@ of it). `submit`, `pause`, `resume` and `abort` are telecommands: the exit code 
 executive's reply (0 OK, 3 INFEASIBLE, 2 any other refusal, 1 no reply). `status` and
 `fetch-log` are questions the executive answers on request; `watch` follows the telemetry
 (holding the `ground` liveliness token) until the goal ends or Ctrl-C.
+
+`--key FILE` signs every telecommand and query (docs/security.md); the signer keeps its
+sequence numbers in `FILE.seq.sqlite` next to the key unless `--seq-state` says where.
+Without `--key` they go out unsigned, which only an executive run `--insecure` accepts.
+A refusal (UNAUTHENTICATED, REPLAYED, FORBIDDEN, ...) is printed with its code, exit 2.
 """
 
 from __future__ import annotations
@@ -15,6 +20,7 @@ import time
 import uuid
 from collections.abc import Callable
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import zenoh
 
@@ -23,6 +29,37 @@ from oos.cli.exit_codes import CommandError, ExitCode
 from oos.ground.fleet import add_fleet_arguments, selection
 from oos.msgs.session import add_session_arguments, config_from_args, namespace_from_args
 
+if TYPE_CHECKING:
+    from oos.security import Signer
+
+
+def add_key_arguments(p: argparse.ArgumentParser) -> None:
+    """`--key FILE` (sign with it) and `--seq-state FILE` (where its sequence numbers go)."""
+    p.add_argument(
+        "--key",
+        type=Path,
+        default=None,
+        metavar="FILE",
+        help="key file to sign telecommands and queries with (oos keys new); without it "
+        "they go unsigned, which only an executive run --insecure accepts",
+    )
+    p.add_argument(
+        "--seq-state",
+        type=Path,
+        default=None,
+        metavar="FILE",
+        help="the signer's sequence-number file (default: next to the key, FILE.seq.sqlite)",
+    )
+
+
+def signer_from_args(args: argparse.Namespace) -> Signer | None:
+    """The `Signer` of `--key`, or None."""
+    if getattr(args, "key", None) is None:
+        return None
+    from oos.security import Signer
+
+    return Signer.from_key_file(args.key, args.seq_state)
+
 
 def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = subparsers.add_parser("ground", help="command and watch the executive from the ground")
@@ -30,21 +67,25 @@ def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) 
     s = sub.add_parser("submit", help="send a goal (YAML: a `goal:` list of placements)")
     s.add_argument("goal", type=Path)
     s.add_argument("--id", default=None, help="goal id (default: a fresh one)")
+    add_key_arguments(s)
     add_session_arguments(s)
     s.set_defaults(run=run_submit)
     for name in ("pause", "resume", "abort"):
         c = sub.add_parser(name, help=f"{name} the running goal")
         c.add_argument("--id", default=None)
+        add_key_arguments(c)
         add_session_arguments(c)
         c.set_defaults(run=run_simple, kind=name)
     fl = sub.add_parser("fetch-log", help="fetch the executive's onboard recording (MCAP)")
     fl.add_argument("--out", type=Path, required=True)
+    add_key_arguments(fl)
     add_session_arguments(fl)
     fl.set_defaults(run=run_fetch_log)
     st = sub.add_parser(
         "status", help="ask the executive for its current status", conflict_handler="resolve"
     )
     st.add_argument("--timeout", type=float, default=5.0, help="seconds to wait for the answer")
+    add_key_arguments(st)
     add_session_arguments(st)
     add_fleet_arguments(st)
     st.set_defaults(run=run_status)
@@ -79,12 +120,21 @@ def _exit(ack: msgs.Ack) -> int:
     raise CommandError(code, f"{ack.code}: {ack.message}" if ack.message else str(ack.code))
 
 
+def _station_code(e: Exception) -> ExitCode:
+    """A refused question exits as a refused telecommand does (2); no answer is 1."""
+    from oos.ground.station import Refused
+
+    auth = (msgs.ReplyCode.UNAUTHENTICATED, msgs.ReplyCode.REPLAYED, msgs.ReplyCode.FORBIDDEN)
+    return ExitCode.BAD_INPUT if isinstance(e, Refused) and e.code in auth else ExitCode.ERROR
+
+
 def run_submit(args: argparse.Namespace) -> int:
     from oos.ground.station import load_goal, send
 
     tc = load_goal(args.goal, args.id or f"goal-{uuid.uuid4().hex[:8]}")
+    signer = signer_from_args(args)
     with zenoh.open(config_from_args(args)) as session:
-        return _exit(send(session, namespace_from_args(args), tc))
+        return _exit(send(session, namespace_from_args(args), tc, signer=signer))
 
 
 def run_simple(args: argparse.Namespace) -> int:
@@ -98,19 +148,21 @@ def run_simple(args: argparse.Namespace) -> int:
     tc: msgs.Telecommand = kinds[args.kind](
         id=args.id or f"{args.kind}-{uuid.uuid4().hex[:8]}", sender="ground"
     )
+    signer = signer_from_args(args)
     with zenoh.open(config_from_args(args)) as session:
-        return _exit(send(session, namespace_from_args(args), tc))
+        return _exit(send(session, namespace_from_args(args), tc, signer=signer))
 
 
 def run_fetch_log(args: argparse.Namespace) -> int:
     """Writes what the executive has recorded so far to --out (blackouts included)."""
     from oos.ground.station import StationError, fetch_log
 
+    signer = signer_from_args(args)
     with zenoh.open(config_from_args(args)) as session:
         try:
-            data = fetch_log(session, namespace_from_args(args))
+            data = fetch_log(session, namespace_from_args(args), signer=signer)
         except StationError as e:
-            raise CommandError(ExitCode.ERROR, str(e)) from e
+            raise CommandError(_station_code(e), str(e)) from e
     args.out.write_bytes(data)
     print(f"fetched {len(data)} bytes to {args.out}")
     return ExitCode.OK
@@ -124,11 +176,12 @@ def run_status(args: argparse.Namespace) -> int:
     chosen = selection(args)
     if chosen is None or len(chosen) > 1:
         return _status_fleet(args, chosen)
+    signer = signer_from_args(args)
     with zenoh.open(config_from_args(args)) as session:
         try:
-            st = query_status(session, namespace_from_args(args), args.timeout)
+            st = query_status(session, namespace_from_args(args), args.timeout, signer)
         except StationError as e:
-            raise CommandError(ExitCode.ERROR, str(e)) from e
+            raise CommandError(_station_code(e), str(e)) from e
     print(describe_status(st))
     return ExitCode.OK
 
@@ -138,8 +191,9 @@ def _status_fleet(args: argparse.Namespace, chosen: list[str] | None) -> int:
 
     from oos.ground.fleet import query_fleet, routers_seen, side_by_side
 
+    signer = signer_from_args(args)
     with zenoh.open(config_from_args(args)) as session:
-        statuses = query_fleet(session, chosen, args.timeout)
+        statuses = query_fleet(session, chosen, args.timeout, signer)
         routers = routers_seen(session, min(args.timeout, 2.0))
     if not statuses:
         raise CommandError(ExitCode.ERROR, "no executive is reachable")

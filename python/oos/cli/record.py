@@ -12,6 +12,7 @@ import argparse
 from pathlib import Path
 
 from oos.cli.exit_codes import ExitCode
+from oos.cli.ground import add_key_arguments, signer_from_args
 from oos.ground.fleet import add_fleet_arguments, selection
 from oos.msgs.session import add_session_arguments, config_from_args, namespace_from_args
 
@@ -34,6 +35,7 @@ def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) 
         action="store_true",
         help="do not count as a ground station (the executive then buffers)",
     )
+    add_key_arguments(r)  # a fleet recording fetches each onboard recording at the end
     add_session_arguments(r)
     add_fleet_arguments(r)
     r.set_defaults(run=run)
@@ -50,8 +52,9 @@ def run(args: argparse.Namespace) -> int:
         namespaces = None if chosen is None else [keys.namespace(s) for s in chosen]
         meta = {"servicer_id": "all" if chosen is None else ",".join(chosen)}
         n = record_fleet(
-            config_from_args(args), namespaces, args.out, meta, not args.no_ground_token
-        )
+            config_from_args(args), namespaces, args.out, meta, not args.no_ground_token,
+            signer=signer_from_args(args),
+        )  # fmt: skip
         print(f"recorded {n} messages to {args.out}")
         return ExitCode.OK
     meta = {"servicer_id": args.servicer}

@@ -25,6 +25,7 @@ from oos import msgs
 from oos.ground.watcher import GroundWatcher
 from oos.msgs import keys
 from oos.msgs.plan import describe_step
+from oos.security import Signer
 
 ROOT = "oos"
 """The first chunk of every servicer's namespace (`keys.namespace(id)` is `oos/<id>`)."""
@@ -219,10 +220,14 @@ def follow_fleet(
 
 
 def query_fleet(
-    session: zenoh.Session, servicers: Sequence[str] | None, timeout: float
+    session: zenoh.Session,
+    servicers: Sequence[str] | None,
+    timeout: float,
+    signer: Signer | None = None,
 ) -> dict[str, msgs.Status | str]:
     """Each servicer's status (or why there is none); with None, every servicer whose
-    executive's liveliness token can be seen."""
+    executive's liveliness token can be seen. `signer` signs each query (one key for the
+    fleet: each executive keeps its own window)."""
     from oos.ground.station import StationError, query_status
 
     if servicers is None:
@@ -233,7 +238,7 @@ def query_fleet(
     out: dict[str, msgs.Status | str] = {}
     for s in servicers:
         try:
-            out[s] = query_status(session, keys.namespace(s), timeout)
+            out[s] = query_status(session, keys.namespace(s), timeout, signer)
         except StationError as e:
             out[s] = str(e)
     return out

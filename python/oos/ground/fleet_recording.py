@@ -22,20 +22,23 @@ from pathlib import Path
 import zenoh
 
 from oos.executive.recording.mcap_log import McapLog, Record, metadata, read_all
+from oos.security import Signer
 
 PREFIX = "onboard"
 
 
-def embed_onboard(log: McapLog, session: zenoh.Session, servicers: Iterable[str]) -> list[str]:
-    """Fetches each servicer's onboard recording and appends it to `log`; returns a line
-    per servicer saying what was added."""
+def embed_onboard(
+    log: McapLog, session: zenoh.Session, servicers: Iterable[str], signer: Signer | None = None
+) -> list[str]:
+    """Fetches each servicer's onboard recording (the query signed with `signer`) and
+    appends it to `log`; returns a line per servicer saying what was added."""
     from oos.ground.station import StationError, fetch_log
     from oos.msgs import keys
 
     said = []
     for s in servicers:
         try:
-            data = fetch_log(session, keys.namespace(s), timeout=10.0)
+            data = fetch_log(session, keys.namespace(s), timeout=10.0, signer=signer)
         except StationError as e:
             log.write(f"{PREFIX}/{s}/missing", json.dumps({"reason": str(e)}).encode(), 0)
             said.append(f"{s}: onboard recording not fetched ({e})")

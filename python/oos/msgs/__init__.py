@@ -25,7 +25,7 @@ from oos.msgs.codec import DecodeError, decode, decode_tc, encode
 from oos.msgs.codes import ReplyCode
 from oos.msgs.names import ARM_NODE, FACES, GRIPPER_FACE, GROUND_NODE, WORKER_ARM
 from oos.msgs.plan import Lock, Pick, Place, Plan, PlannerStats, PositionServicer, Step, Unlock
-from oos.msgs.tc import Abort, Goal, Pause, Placement, Resume, Telecommand
+from oos.msgs.tc import Abort, Goal, Pause, Placement, Query, Resume, Telecommand
 from oos.msgs.tm import Event, EventKind, ExecState, LinkState, Status, WorldTelemetry
 from oos.msgs.validate import FieldError
 from oos.msgs.world import (
@@ -73,6 +73,7 @@ __all__ = [
     "Plan",
     "PlannerStats",
     "PositionServicer",
+    "Query",
     "ReplyCode",
     "Resume",
     "ServicerPose",
@@ -93,6 +94,7 @@ __all__ = [
 
 MESSAGE_TYPES: dict[str, object] = {
     "tc": Telecommand,
+    "exec_query": Query,
     "ack": Ack,
     "tm_status": Status,
     "tm_plan": Plan,

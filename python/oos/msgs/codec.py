@@ -3,7 +3,7 @@
     >>> from oos.msgs import Pause, decode_tc, encode
     >>> data = encode(Pause(id="c-17"))
     >>> data
-    b'{"kind":"pause","schema":"oos.tc/1","id":"c-17","sender":null}'
+    b'{"kind":"pause","schema":"oos.tc/2","id":"c-17","sender":null,"auth":null}'
     >>> decode_tc(data) == Pause(id="c-17")
     True
 
@@ -41,7 +41,8 @@ __all__ = ["DEFAULT_MAX_BYTES", "MAX_BYTES", "MAX_DEPTH", "DecodeError", "decode
 
 KIB = 1024
 MAX_BYTES: dict[str, int] = {
-    "oos.tc/1": 64 * KIB,
+    "oos.tc/2": 64 * KIB,
+    "oos.query/1": 1 * KIB,
     "oos.ack/1": 16 * KIB,
     "oos.arm.cmd/2": 16 * KIB,
     "oos.arm.feedback/1": 8 * KIB,

@@ -17,6 +17,7 @@ from oos.msgs import (
     ArmFeedback,
     ArmState,
     ArmStop,
+    Auth,
     Event,
     EventKind,
     ExecState,
@@ -34,6 +35,7 @@ from oos.msgs import (
     Plan,
     PlannerStats,
     PositionServicer,
+    Query,
     ReplyCode,
     Resume,
     ServicerPose,
@@ -52,6 +54,12 @@ __all__ = ["T0", "examples"]
 T0 = 1_797_000_000.0
 """The examples' clock: an arbitrary UNIX time in 2026."""
 
+_AUTH = Auth(
+    spi=1,
+    seq=1797000000000001,
+    mac="6f61d4b1c24ec95a766f7294ec300e5ea6ca920631ad5dc13367fa3a89cab557",
+)
+"""A signature as it looks (the MAC is a placeholder: it is not over these messages)."""
 _POSE = ServicerPose(cell=(1, -1, 0), offset=(0, 1, 0), orientation=0)
 _PICK = Pick(arm="worker", module="M1", face="-y", joints=(0.1, 0.4, 0.0, 1.2, 0.0, 0.3, 0.0))
 _PLACE = Place(
@@ -95,9 +103,13 @@ def examples() -> dict[str, list[Message]]:
                 sender="ground-1",
                 placements=(Placement(module="M1", cell=(-1, 0, 0), orientation=(0, 0, 0)),),
             ),
-            Pause(id="gs-002", sender="ground-1"),
+            Pause(id="gs-002", sender="ground-1", auth=_AUTH),
             Resume(id="gs-003"),
             Abort(id="gs-004", sender="ground-1"),
+        ],
+        "exec_query": [
+            Query(kind="status", id="gs-005", sender="ground-1", auth=_AUTH),
+            Query(kind="fetch-log", id="gs-006"),
         ],
         "ack": [
             Ack(id="gs-001", code=ReplyCode.OK, message="goal accepted"),

@@ -1,35 +1,52 @@
-"""Telecommands: what a ground station sends the executive on `<ns>/tc`.
+"""Telecommands: what a ground station sends the executive on `<ns>/tc`, and its queries.
 
 A telecommand is one of `Goal`, `Pause`, `Resume`, `Abort`, told apart by `kind`. Each
 carries a command `id`: the executive remembers the ids it has answered and replies
 REPLAYED to a repeat instead of acting twice, so a ground station may resend freely after
-a lost reply. `sender` names the operator or station, for authentication and the log.
+a lost reply. `sender` names the operator or station, for the log.
+
+`oos.tc/2` telecommands carry `auth` (`msgs.auth.Auth`): the signature the executive
+checks, on the raw payload, before anything decodes or acts on it (docs/security.md). An
+`oos.tc/1` telecommand has no `auth`; the executive refuses it UNAUTHENTICATED unless it
+runs with `--insecure` (lab only). The two versions differ in `schema` and `auth` only, so
+the structs read both; which one a receiver takes is its authentication's decision.
+
+`Query` is what a ground station sends on `<ns>/exec/status` and `<ns>/exec/log`: the two
+questions the executive answers on request, signed like a telecommand.
 
 The id of a `Goal` is also the goal's id in telemetry (`Status.goal_id`).
 """
 
 from __future__ import annotations
 
-from typing import Annotated, ClassVar
+from typing import Annotated, ClassVar, Literal
 
 import msgspec
 
 from oos.msgs import validate as v
+from oos.msgs.auth import Auth
 from oos.msgs.base import Cell, Id, Message, Orientation, Part
 
 __all__ = [
     "MAX_GOAL_ID_LENGTH",
     "MAX_PLACEMENTS",
+    "QUERY_SCHEMA",
     "TC_SCHEMA",
+    "TC_SCHEMA_UNSIGNED",
     "Abort",
     "Goal",
     "Pause",
     "Placement",
+    "Query",
     "Resume",
     "Telecommand",
 ]
 
-TC_SCHEMA = "oos.tc/1"
+TC_SCHEMA = "oos.tc/2"
+"""The telecommand version: signed (`auth`)."""
+TC_SCHEMA_UNSIGNED = "oos.tc/1"
+"""The unsigned version, without `auth`: accepted only by an executive run `--insecure`."""
+QUERY_SCHEMA = "oos.query/1"
 
 MAX_GOAL_ID_LENGTH = v.MAX_ID_LENGTH - 16
 """Longest goal id: the executive's arm command ids are `<goal id>/<n>` (and its stops
@@ -53,12 +70,20 @@ class Placement(Part, frozen=True, kw_only=True):
 
 
 class _Telecommand(Message, frozen=True, kw_only=True):
-    """Fields every telecommand has: the command id and who sent it."""
+    """Fields every telecommand has: the command id, who sent it, and its signature."""
 
     SCHEMA: ClassVar[str] = TC_SCHEMA
     schema: str = TC_SCHEMA
     id: Id
     sender: Id | None = None
+    auth: Auth | None = None
+
+    def __post_init__(self) -> None:
+        if self.schema != TC_SCHEMA_UNSIGNED:  # the one older version the structs also read
+            v.check_schema("schema", self.schema, self.SCHEMA)
+        elif self.auth is not None:
+            raise v.FieldError("auth", f"is not part of {TC_SCHEMA_UNSIGNED}; sign {TC_SCHEMA}")
+        self._check()
 
     def _check(self) -> None:
         v.check_id("id", self.id)
@@ -108,3 +133,20 @@ class Abort(_Telecommand, frozen=True, kw_only=True, tag_field="kind", tag="abor
 
 Telecommand = Goal | Pause | Resume | Abort
 """What `<ns>/tc` accepts; `kind` on the wire says which."""
+
+
+class Query(Message, frozen=True, kw_only=True):
+    """A question to the executive: `status` on `<ns>/exec/status` (the current `Status`),
+    `fetch-log` on `<ns>/exec/log` (the onboard recording so far). Changes nothing onboard
+    but is signed like a telecommand: the observer role may ask, nobody else."""
+
+    SCHEMA: ClassVar[str] = QUERY_SCHEMA
+    schema: str = QUERY_SCHEMA
+    kind: Literal["status", "fetch-log"]
+    id: Id | None = None
+    sender: Id | None = None
+    auth: Auth | None = None
+
+    def _check(self) -> None:
+        v.check_optional_id("id", self.id)
+        v.check_optional_id("sender", self.sender)

@@ -90,6 +90,8 @@ class Status(Message, frozen=True, kw_only=True):
     `step_index` is the number of plan steps completed (0-based index of `current_step`),
     `step_total` the plan's length; `replans` counts replans for this goal. `links` maps a
     node name (as in `<ns>/alive/<node>`: `ground`, an arm name) to its link state.
+    `insecure` is true in every status of an executive run with `--insecure` (lab only): it
+    accepts unsigned telecommands (docs/security.md).
     """
 
     SCHEMA: ClassVar[str] = "oos.tm.status/1"
@@ -104,6 +106,7 @@ class Status(Message, frozen=True, kw_only=True):
     replans: Count = 0
     links: dict[str, LinkState] = msgspec.field(default_factory=dict)
     detail: str = ""
+    insecure: bool = False
 
     def _check(self) -> None:
         _check_tm(self.seq, self.time)

@@ -62,11 +62,13 @@ class ExecutiveCore(GoalActions, ArmActions):
         step_timeout: float = 30.0,
         plan_limits: Limits | None = None,
         timing: Timing | None = None,
+        insecure: bool = False,
     ) -> None:
         timing = timing or Timing()
         if timing.step_timeout != step_timeout:
             timing = Timing(**{**timing.__dict__, "step_timeout": step_timeout})
         super().__init__(model, kin, scenario, timing, plan_limits)
+        self.insecure = insecure
         self.tc_memory = TcMemory()
 
     # -- the table -----------------------------------------------------------------------

@@ -86,6 +86,9 @@ class CoreState:
         self.plan_limits = plan_limits or Limits()
         self.progress = Progress()
         self.arm = ArmSide()
+        self.insecure = False
+        """Set for an executive that accepts unsigned telecommands (`oos exec --insecure`):
+        every status says so. A setting of the run, not state: never persisted."""
         self.seq = 0
         self.arm_ids = 0
         self.reads = 0
@@ -116,6 +119,7 @@ class CoreState:
             seq=self._seq(), time=now, state=self.state, goal_id=p.goal_id,
             step_index=min(p.index, len(p.plan)), step_total=len(p.plan),
             current_step=current, replans=p.replans, links=links, detail=p.detail,
+            insecure=self.insecure,
         )  # fmt: skip
 
     def _status(self, out: list[Output], now: float) -> None:

@@ -8,6 +8,12 @@ a command, a stop, a reply or a telemetry message leaves. If the state file cann
 written the executive holds safe: a `fault` input says why (recorded like any input, so a
 replay decides the same), the commands of that decision are not sent, and an accepted
 telecommand is answered EXECUTION_ERROR instead of OK.
+
+A telecommand reaches the core only if the gate (`tc_auth.TcGate`) lets it through; a
+refused one is answered with the gate's code and never decoded. The gate's verdict on every
+telecommand and query is recorded right after its input (`tc_auth.VERDICT_TOPIC`), so a
+replay checks the verdicts like any other decision. Without a gate (in-process tests, the
+benches' cores) every telecommand goes to the core.
 """
 
 from __future__ import annotations
@@ -25,6 +31,7 @@ from oos.executive.node.core import Dispatch, ExecutiveCore, Output, QueryArmSta
 from oos.executive.node.core_state import ARM
 from oos.executive.node.inputs import Input, fault_input, feed, start_input
 from oos.executive.node.store import ExecutiveStore
+from oos.executive.node.tc_auth import ON_TC, VERDICT_TOPIC, TcGate, refusal, verdict_record
 from oos.executive.node.telemetry import Row, TelemetryBuffer
 from oos.executive.world.snapshot import world_snapshot
 from oos.msgs import keys
@@ -81,10 +88,12 @@ class Decider:
         telemetry: TelemetryBuffer | None = None,
         recorder: Recorder | None = None,
         ns: str = keys.DEFAULT_NS,
+        gate: TcGate | None = None,
     ) -> None:
         self.core = core
         self.ns = ns
         self.recorder = recorder
+        self.gate = gate
         self.store = ExecutiveStore(state_db, store_identity(core)) if state_db else None
         self.restored = self.store.load(core) if self.store is not None else False
         self.downlink = telemetry or TelemetryBuffer(None, 1.0, threaded=False)
@@ -98,7 +107,21 @@ class Decider:
     def start(self, now: float) -> list[Output]:
         """The start input: what was restored, what was set aside."""
         notes = tuple(self.store.notes) if self.store is not None else ()
-        return self.handle(start_input(now, self.restored, notes))[0]
+        auth = self.gate.snapshot() if self.gate is not None else None
+        return self.handle(start_input(now, self.restored, notes, auth))[0]
+
+    def query(self, item: Input) -> msgs.Ack | None:
+        """Checks a query (`item.kind` ON_STATUS or ON_LOG): None when it may be answered,
+        else the refusal. Recorded (input and verdict) when there is a gate: a query uses
+        up a sequence number, which a replay must know of. Not an input of the core."""
+        if self.gate is None:
+            return None
+        if self.recorder is not None:
+            self.recorder.input(item)
+        verdict = self.gate.check(item.kind, item.payload, item.time)
+        if self.recorder is not None:
+            self.recorder.output(VERDICT_TOPIC, verdict_record(item.kind, verdict), item.time)
+        return None if verdict.ok else refusal(verdict, item.payload)
 
     def handle(self, item: Input) -> tuple[list[Output], msgs.Ack | None]:
         """Decides on one input; returns the outputs to carry out and, for a telecommand, the
@@ -125,6 +148,12 @@ class Decider:
     def _decide(self, item: Input) -> tuple[list[Output], msgs.Ack | None]:
         if self.recorder is not None:
             self.recorder.input(item)
+        if item.kind == "tc" and self.gate is not None:
+            verdict = self.gate.check(ON_TC, item.payload, item.time)
+            if self.recorder is not None:
+                self.recorder.output(VERDICT_TOPIC, verdict_record(ON_TC, verdict), item.time)
+            if not verdict.ok:
+                return [], refusal(verdict, item.payload)
         out, ack = feed(self.core, item)
         if self.recorder is not None:
             for o in out:

@@ -29,6 +29,7 @@ from oos.executive.node.decider import STATE_QUERY_TOPIC, Decider, Recorder, out
 from oos.executive.node.inbox import Inbox
 from oos.executive.node.inputs import Input, ack_input, alive_input
 from oos.executive.node.machine import Timing
+from oos.executive.node.tc_auth import ON_LOG, ON_STATUS, TcGate
 from oos.executive.node.telemetry import TelemetryBuffer
 from oos.msgs import keys
 
@@ -65,6 +66,7 @@ class ExecutiveNode:
         state_db: Path | None,
         lease_s: float,
         recorder: Recorder | None = None,
+        gate: TcGate | None = None,
     ) -> None:
         self.session = session
         self.ns = ns
@@ -77,7 +79,7 @@ class ExecutiveNode:
             for k in (keys.tm_status(ns), keys.tm_plan(ns), keys.tm_event(ns), keys.tm_world(ns))
         }
         self.telemetry = TelemetryBuffer(lambda k, p: self._publishers[k].put(p), lease_s)
-        self.decider = Decider(core, state_db, self.telemetry, recorder, ns)
+        self.decider = Decider(core, state_db, self.telemetry, recorder, ns, gate)
         self.recorder = recorder
         self._last_status: bytes | None = None  # the answer to a status query
 
@@ -146,11 +148,11 @@ class ExecutiveNode:
             if node == GROUND_NODE:
                 (self.telemetry.ground_back if up else self.telemetry.ground_lost)()
             return self.decider.handle(alive_input(now, node, up))[0]
-        if kind == "log":  # the ground fetches the onboard recording (no decision involved)
-            self._answer_log(value)
+        if kind == "log":  # the ground fetches the onboard recording (no decision of the core)
+            self._answer_log(value, now)
             return []
-        if kind == "status?":  # the ground asks for the current status (no decision involved)
-            self._answer_status(value)
+        if kind == "status?":  # the ground asks for the current status (no decision of the core)
+            self._answer_status(value, now)
             return []
         if kind == "tc":
             query: zenoh.Query = value
@@ -165,8 +167,19 @@ class ExecutiveNode:
             return self.decider.handle(ack_input(now, cid, payload))[0]
         return self.decider.handle(Input(kind, now, value))[0]
 
-    def _answer_log(self, query: zenoh.Query) -> None:
+    def _refused(self, query: zenoh.Query, on: str, now: float) -> bool:
+        """Checks a query's signature (`Decider.query`); a refusal is answered here (an
+        error reply holding the Ack) and True returned."""
+        payload = b"" if query.payload is None else query.payload.to_bytes()
+        ack = self.decider.query(Input(on, now, payload))
+        if ack is not None:
+            query.reply_err(msgs.encode(ack))
+        return ack is not None
+
+    def _answer_log(self, query: zenoh.Query, now: float) -> None:
         with query:
+            if self._refused(query, ON_LOG, now):
+                return
             if self.recorder is None:
                 refusal = msgs.Ack(
                     id=None,
@@ -177,12 +190,16 @@ class ExecutiveNode:
             else:
                 query.reply(keys.exec_log(self.ns), self.recorder.snapshot())
 
-    def _answer_status(self, query: zenoh.Query) -> None:
-        """Replies with the status last published on `tm/status`.
+    def _answer_status(self, query: zenoh.Query, now: float) -> None:
+        """Replies with the status last published on `tm/status`, once the query's signature
+        is verified.
 
-        Not an input of the core: asking changes nothing (no sequence number is taken), so
-        recordings and `oos replay --verify` do not see it, and it needs no ground token."""
+        Not an input of the core: asking changes nothing in its state (no telemetry sequence
+        number is taken), and it needs no ground token. Its verdict is recorded: it used up
+        a sequence number of its SA."""
         with query:
+            if self._refused(query, ON_STATUS, now):
+                return
             if self._last_status is None:
                 nothing = msgs.Ack(id=None, code=msgs.ReplyCode.BUSY, message="no status yet")
                 query.reply_err(msgs.encode(nothing))
@@ -210,10 +227,11 @@ def run_executive(
     state_db: Path | None,
     lease_s: float,
     recorder: Recorder | None = None,
+    gate: TcGate | None = None,
 ) -> int:
     """Runs the executive node until SIGINT/SIGTERM."""
     with zenoh.open(conf) as session:
-        node = ExecutiveNode(session, ns, core, state_db, lease_s, recorder)
+        node = ExecutiveNode(session, ns, core, state_db, lease_s, recorder, gate)
         for sig in (signal.SIGINT, signal.SIGTERM):
             signal.signal(sig, lambda *_: node.stopping.set())
         entities = node.declare()

@@ -33,8 +33,9 @@ Answer = tuple[str, str, str]
 
 
 def digest(tc: msgs.Telecommand) -> str:
-    """What identifies a telecommand's content (its canonical encoding)."""
-    return hashlib.sha256(msgs.encode(tc)).hexdigest()[:32]
+    """What identifies a telecommand's content (its encoding without `auth`): a resend after
+    a lost reply carries a new signature (a new sequence number) but is the same command."""
+    return hashlib.sha256(msgs.encode(msgspec.structs.replace(tc, auth=None))).hexdigest()[:32]
 
 
 class TcMemory:

@@ -29,8 +29,8 @@ class Input:
     Every payload is JSON: the wire message itself for `tc`, `feedback` and `state`; the
     arm's error reply (an `Ack`) for `state_error`; `{"command": id, "ack": Ack}` for `ack`
     (replies to commands and to stops); `{"node": name, "up": bool}` for `alive`;
-    `{"restored": bool, "notes": [text]}` (or `{}`) for `start`; `{"reason": text}` for
-    `fault`; `{}` for `tick`.
+    `{"restored": bool, "notes": [text], "auth": snapshot}` (or `{}`; `auth` only with
+    authentication) for `start`; `{"reason": text}` for `fault`; `{}` for `tick`.
     """
 
     kind: str
@@ -142,10 +142,16 @@ def alive_input(now: float, node: str, up: bool) -> Input:
     return Input("alive", now, json.dumps({"node": node, "up": up}).encode())
 
 
-def start_input(now: float, restored: bool, notes: tuple[str, ...] = ()) -> Input:
-    """The input for the executive's start: whether it resumed a state file, and what it
-    found on disk (a damaged or foreign state file set aside)."""
-    return Input("start", now, json.dumps({"restored": restored, "notes": list(notes)}).encode())
+def start_input(
+    now: float, restored: bool, notes: tuple[str, ...] = (), auth: dict[str, Any] | None = None
+) -> Input:
+    """The input for the executive's start: whether it resumed a state file, what it found
+    on disk (a damaged or foreign state file set aside), and, with authentication, the
+    gate's snapshot (`tc_auth.TcGate.snapshot`: mode, SAs, windows) for a replay."""
+    body: dict[str, Any] = {"restored": restored, "notes": list(notes)}
+    if auth is not None:
+        body["auth"] = auth
+    return Input("start", now, json.dumps(body).encode())
 
 
 def fault_input(now: float, reason: str) -> Input:

@@ -26,6 +26,7 @@ import zenoh
 from oos import msgs
 from oos.executive.recording.mcap_log import McapLog
 from oos.msgs import keys
+from oos.security import Signer
 
 ALL_SERVICERS = "oos/*"
 """Every servicer's namespace (`keys.namespace(id)` is `oos/<id>`)."""
@@ -53,9 +54,11 @@ def record_fleet(
     as_ground: bool = True,
     stop: threading.Event | None = None,
     ready: threading.Event | None = None,
+    signer: Signer | None = None,
 ) -> int:
     """Records several servicers into one file (`namespaces`, or None for every servicer
-    there is: `oos/**`, a `ground` token for each servicer whose executive shows up)."""
+    there is: `oos/**`, a `ground` token for each servicer whose executive shows up).
+    `signer` signs the fetch-log queries of the onboard recordings added at the end."""
     stop = stop or threading.Event()
     if threading.current_thread() is threading.main_thread():
         for sig in (signal.SIGINT, signal.SIGTERM):
@@ -113,7 +116,8 @@ def record_fleet(
             if len(seen) > 1 or namespaces is None:  # a fleet: its executives' own recordings
                 from oos.ground.fleet_recording import embed_onboard
 
-                for line in embed_onboard(log, session, [ns.split("/", 1)[1] for ns in seen]):
+                servicers = [ns.split("/", 1)[1] for ns in seen]
+                for line in embed_onboard(log, session, servicers, signer):
                     print(f"record: {line}", flush=True)
             for token in tokens.values():
                 token.undeclare()  # type: ignore[no-untyped-call]
