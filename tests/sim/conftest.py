@@ -127,7 +127,9 @@ def start_sim(sim_env: dict[str, str], tmp_path: Path) -> Iterator[Callable[...,
     """Factory: start a stub (extra CLI flags as arguments) and a client session for it.
 
     By default the client listens and the stub connects; `stub_listens=True` swaps them
-    (the client's session must then reconnect by itself after an injected link drop)."""
+    (the client's session must then reconnect by itself after an injected link drop). The
+    client sends unsigned requests, so the stub runs `--insecure` unless the flags give
+    `--keys` (the arm's verification is tested in tests/security)."""
     started: list[tuple[subprocess.Popen[bytes], zenoh.Session]] = []
 
     def start(*flags: str, speed: str = "0", stub_listens: bool = False) -> Sim:
@@ -137,7 +139,7 @@ def start_sim(sim_env: dict[str, str], tmp_path: Path) -> Iterator[Callable[...,
         report = tmp_path / f"report-{len(started)}.json"
         argv = ["--scenario", str(SCENARIO), "--speed", speed, "--servicer", "simtest",
                 theirs, endpoint, "--lease-ms", str(LEASE_MS), "--report", str(report),
-                *flags]  # fmt: skip
+                *flags, *([] if "--keys" in flags else ["--insecure"])]  # fmt: skip
         code = f"import sys; from oos.sim.arm_node import sim_main; sys.exit(sim_main({argv!r}))"
         proc = subprocess.Popen([sys.executable, "-c", code], env=sim_env, cwd=ROOT)
         started.append((proc, session))

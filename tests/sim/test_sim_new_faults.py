@@ -154,7 +154,7 @@ def test_a_foreign_state_file_is_refused(start_sim: Any, tmp_path: Any, helpers:
 
     code = (
         "import sys; from oos.cli.main import main; sys.exit(main(['sim', '--scenario', "
-        f"{str(helpers.scenario)!r}, '--state-file', {str(bad)!r}]))"
+        f"{str(helpers.scenario)!r}, '--insecure', '--state-file', {str(bad)!r}]))"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert out.returncode == 2 and "bad.json" in out.stderr and "schema" in out.stderr

@@ -88,8 +88,13 @@ class Credentials:
         tests and the benches all start nodes with these. `tls` adds `--tls` (mutual TLS;
         the node turns its `tcp/` endpoints into `tls/` ones).
         """
-        flags: dict[str, list[str]] = {"exec": [], "sim": [], "ground": []}
-        return list(flags[command])
+        flags: dict[str, list[str]] = {
+            "exec": ["--keys", str(self.ground_keys), "--arm-key", str(self.onboard_key)],
+            "sim": ["--keys", str(self.onboard_keys)],
+            "ground": ["--key", str(self.operator_key)],
+        }
+        tls_flags = ["--tls", str(self.tls)] if tls else []
+        return [*flags[command], *tls_flags]
 
 
 def make_credentials(

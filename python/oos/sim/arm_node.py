@@ -6,6 +6,13 @@ Serves `<ns>/arm/worker/cmd` (one step per `ArmCommand`, `Ack` at once, then `Ar
 on `<ns>/arm/worker/feedback`) and `<ns>/arm/worker/state` (the ground truth), and holds
 the liveliness token `<ns>/alive/arm-worker` while its session is open.
 
+Every request is verified before the desk reads it (`arm_guard`): `--keys DIR` names the
+onboard keys the executive signs with, and a request that does not verify is refused with
+UNAUTHENTICATED, REPLAYED or FORBIDDEN and never acts. The anti-replay windows live in
+`--sa-state FILE` (default: next to `--state-file`, else in the first `--keys` directory),
+so a restarted arm never accepts a signature twice. `--insecure` (lab only) accepts
+unsigned requests; with neither flag the node refuses to start.
+
 An injected link drop is a real one: the whole session (queryables, publisher, token) is
 closed and reopened T s later, so the executive sees exactly what a lost radio or cable
 looks like (token deleted, queries unanswered), while the command in flight finishes on the
@@ -35,6 +42,7 @@ from oos import msgs
 from oos.cli.exit_codes import ExitCode
 from oos.msgs import keys
 from oos.msgs.session import add_session_arguments, config_from_args, namespace_from_args
+from oos.sim.arm_guard import RequestGuard, add_guard_arguments, guard_from_args
 from oos.sim.desk import After, CommandDesk, Decision, read
 from oos.sim.faults import FaultPlan, add_fault_arguments, faults_from_args
 from oos.sim.outbox import FeedbackOutbox
@@ -59,9 +67,11 @@ class ArmNode:
         report: Path | None = None,
         alive_name: str = ALIVE_NODE,
         state_file: Path | None = None,
+        guard: RequestGuard | None = None,
     ) -> None:
         self.truth = truth
         self.ns = ns
+        self.guard = guard or RequestGuard(None, ns, insecure=True)
         self.report_path = report
         self.state_file = state_file
         self.alive_name = alive_name
@@ -125,7 +135,13 @@ class ArmNode:
         _serve(q, self._command)
 
     def _command(self, query: zenoh.Query) -> None:
-        decision = self.desk.decide(_payload(query))
+        data = _payload(query)
+        refusal = self.guard.refusal(data)
+        if refusal is not None:
+            with query:
+                query.reply(query.key_expr, msgs.encode(refusal))
+            return
+        decision = self.desk.decide(data)
         if decision.delay > 0:  # an injected late reply: the others are not held up
             threading.Thread(target=self._reply_late, args=(query, decision), daemon=True).start()
             return
@@ -140,8 +156,10 @@ class ArmNode:
 
     def _serve_stops(self, q: zenoh.Queryable[zenoh.Handler[zenoh.Query]]) -> None:
         def stop(query: zenoh.Query) -> None:
+            data = _payload(query)
+            ack = self.guard.refusal(data) or self.desk.stop(data)
             with query:
-                query.reply(query.key_expr, msgs.encode(self.desk.stop(_payload(query))))
+                query.reply(query.key_expr, msgs.encode(ack))
 
         _serve(q, stop)
 
@@ -169,7 +187,11 @@ class ArmNode:
         _serve(q, state)
 
     def state_reply(self, data: bytes) -> tuple[bool, bytes]:
-        """(True, StateReply) for an empty payload or a StateRequest, else (False, Ack)."""
+        """(True, StateReply) for a verified StateRequest (or an empty payload to an
+        insecure arm), else (False, Ack)."""
+        refusal = self.guard.refusal(data)
+        if refusal is not None:
+            return False, msgs.encode(refusal)
         rid = None
         if data.strip():
             req = read(data, msgs.StateRequest)
@@ -250,10 +272,12 @@ def main(
     report: Path | None = None,
     alive_name: str = ALIVE_NODE,
     state_file: Path | None = None,
+    guard: RequestGuard | None = None,
 ) -> ExitCode:
-    """Run the arm stub until SIGINT/SIGTERM; returns `ExitCode.OK`."""
+    """Run the arm stub until SIGINT/SIGTERM; returns `ExitCode.OK`. Without a `guard`
+    the arm accepts unsigned requests (insecure)."""
     truth = GroundTruth.from_scenario(scenario_path, faults)
-    node = ArmNode(truth, faults, speed, ns, report, alive_name, state_file)
+    node = ArmNode(truth, faults, speed, ns, report, alive_name, state_file, guard)
 
     def on_signal(signum: int, frame: FrameType | None) -> None:
         node.stop()
@@ -290,6 +314,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="save the true world and the ended commands here; resume from it on start",
     )
     p.add_argument("--alive-name", default=ALIVE_NODE, help="liveliness node name")
+    add_guard_arguments(p)
     p.add_argument("-v", "--verbose", action="store_true", help="log every command")
     add_fault_arguments(p)
     add_session_arguments(p)
@@ -313,6 +338,11 @@ def sim_main(argv: Sequence[str] | None = None) -> ExitCode:
     faults = faults_from_args(args)
     conf = config_from_args(args)
     ns = namespace_from_args(args)
-    return main(
-        conf, ns, args.scenario, args.speed, faults, args.report, args.alive_name, args.state_file
-    )
+    guard = guard_from_args(args, ns)
+    try:
+        return main(
+            conf, ns, args.scenario, args.speed, faults, args.report, args.alive_name,
+            args.state_file, guard,
+        )  # fmt: skip
+    finally:
+        guard.close()

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import logging
 import signal
+import sqlite3
 import threading
 import time
 from pathlib import Path
@@ -23,11 +24,12 @@ from typing import Any
 import zenoh
 
 from oos import msgs
+from oos.executive.node.arm_link import ArmLink
 from oos.executive.node.core import Dispatch, ExecutiveCore, Output, QueryArmState, StopArm
 from oos.executive.node.core_state import ARM, ARM_NODE, GROUND_NODE
 from oos.executive.node.decider import STATE_QUERY_TOPIC, Decider, Recorder, output_record
 from oos.executive.node.inbox import Inbox
-from oos.executive.node.inputs import Input, ack_input, alive_input
+from oos.executive.node.inputs import Input, ack_input, alive_input, fault_input
 from oos.executive.node.machine import Timing
 from oos.executive.node.tc_auth import ON_LOG, ON_STATUS, TcGate
 from oos.executive.node.telemetry import TelemetryBuffer
@@ -67,6 +69,7 @@ class ExecutiveNode:
         lease_s: float,
         recorder: Recorder | None = None,
         gate: TcGate | None = None,
+        arm_link: ArmLink | None = None,
     ) -> None:
         self.session = session
         self.ns = ns
@@ -80,6 +83,8 @@ class ExecutiveNode:
         }
         self.telemetry = TelemetryBuffer(lambda k, p: self._publishers[k].put(p), lease_s)
         self.decider = Decider(core, state_db, self.telemetry, recorder, ns, gate)
+        self.arm_link = arm_link or ArmLink(None, ns)
+        self._signing_fault = False
         self.recorder = recorder
         self._last_status: bytes | None = None  # the answer to a status query
 
@@ -207,9 +212,17 @@ class ExecutiveNode:
                 query.reply(keys.exec_status(self.ns), self._last_status)
 
     def _carry_out(self, outputs: list[Output]) -> None:
-        """Sends commands, stops and state queries (telemetry is already queued)."""
+        """Sends commands, stops and state queries (telemetry is already queued), each
+        signed for the arm (`arm_link`) as it leaves; the core and the recording see them
+        unsigned."""
         for o in outputs:
             topic, payload = output_record(o, self.ns)
+            if isinstance(o, Dispatch | StopArm | QueryArmState):
+                try:
+                    payload = self.arm_link.payload(o, payload)
+                except (ValueError, sqlite3.Error, OSError) as e:
+                    self._cannot_sign(f"cannot sign the arm request: {e}")
+                    continue
             if isinstance(o, Dispatch):
                 self._ask(topic, payload, "ack", o.command.id)
             elif isinstance(o, StopArm):
@@ -218,6 +231,19 @@ class ExecutiveNode:
                 self._ask(keys.arm_state(ARM, self.ns), payload, "state", None)
             elif isinstance(o.message, msgs.Status):
                 self._last_status = payload
+
+    def _cannot_sign(self, reason: str) -> None:
+        """A request that cannot be signed is not sent: the core is told (a `fault` input,
+        recorded like any) and holds safe with the reason. What that decides is carried out
+        too, except a request that fails to be signed again (the core holds already)."""
+        log.error("%s", reason)
+        if self._signing_fault:
+            return
+        self._signing_fault = True
+        try:
+            self._carry_out(self.decider.handle(fault_input(self.clock(), reason))[0])
+        finally:
+            self._signing_fault = False
 
 
 def run_executive(
@@ -228,10 +254,11 @@ def run_executive(
     lease_s: float,
     recorder: Recorder | None = None,
     gate: TcGate | None = None,
+    arm_link: ArmLink | None = None,
 ) -> int:
     """Runs the executive node until SIGINT/SIGTERM."""
     with zenoh.open(conf) as session:
-        node = ExecutiveNode(session, ns, core, state_db, lease_s, recorder, gate)
+        node = ExecutiveNode(session, ns, core, state_db, lease_s, recorder, gate, arm_link)
         for sig in (signal.SIGINT, signal.SIGTERM):
             signal.signal(sig, lambda *_: node.stopping.set())
         entities = node.declare()
