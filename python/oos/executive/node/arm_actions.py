@@ -21,7 +21,17 @@ from oos.executive.node.machine import Mode, Note, Wait
 from oos.executive.node.progress import Command
 from oos.executive.world.snapshot import differences, state_from_snapshot, world_snapshot
 
-__all__ = ["ArmActions", "holds"]
+__all__ = ["ArmActions", "holds", "signature_refused"]
+
+
+def signature_refused(ack: msgs.Ack) -> bool:
+    """The arm refused the signature of a request, not the command it asked for: a wrong or
+    unknown key (UNAUTHENTICATED), a key whose role is not `onboard` (FORBIDDEN), or a
+    sequence number it accepted before (REPLAYED without feedback; a repeated command id's
+    REPLAYED carries the first run's feedback). Sending again cannot help: the executive
+    holds safe and says why."""
+    codes = (msgs.ReplyCode.UNAUTHENTICATED, msgs.ReplyCode.FORBIDDEN)
+    return ack.code in codes or (ack.code is msgs.ReplyCode.REPLAYED and ack.feedback is None)
 
 
 def holds(snap: msgs.WorldSnapshot) -> str:
@@ -45,7 +55,14 @@ class ArmActions(CoreState):
         pending = self._forget(known=False)
         why = f"{pending.id} refused: {ack.code} {ack.message}"
         self._event(out, now, EK.STEP_FAILED, why)
-        self._unsuccessful(out, now, why)
+        if not signature_refused(ack):
+            self._unsuccessful(out, now, why)
+            return
+        self.arm.stale = True
+        if self.arm.wait is Wait.COMMAND:
+            self._wait(Wait.NONE)
+        self._hold(out, now, f"the arm refused the executive's signature ({why}): "
+                   "the arm link's keys must be fixed")  # fmt: skip
 
     def _on_step_succeeded(self, out: list[Output], now: float, fb: msgs.ArmFeedback) -> None:
         pending = self._forget(known=True)

@@ -113,11 +113,11 @@ class ExecutiveCore(GoalActions, ArmActions):
             return []
         if ack.code == msgs.ReplyCode.OK:
             return self._run(On.ACCEPTED, now)
-        if ack.code == msgs.ReplyCode.REPLAYED:
-            if ack.feedback is not None and ack.feedback.terminal:
+        if ack.code == msgs.ReplyCode.REPLAYED and ack.feedback is not None:
+            if ack.feedback.terminal:
                 return self.on_feedback(ack.feedback, now)
             return self._run(On.ACCEPTED, now)
-        return self._run(On.REFUSED, now, ack)
+        return self._run(On.REFUSED, now, ack)  # a REPLAYED without feedback: its signature
 
     def on_feedback(self, fb: msgs.ArmFeedback, now: float) -> list[Output]:
         """Feedback from the arm: the command in flight's, or late word of an older one."""
