@@ -26,6 +26,15 @@ def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) 
     )
     mode.add_argument("--summary", action="store_true", help="print a timeline, write a PNG")
     p.add_argument("--out", type=Path, default=None, help="timeline PNG (default FILE.png)")
+    p.add_argument(
+        "--keys",
+        type=Path,
+        action="append",
+        default=[],
+        metavar="DIR",
+        help="with --verify: the executive's key files, to re-check every recorded MAC "
+        "(without, the windows and roles are re-derived and the MAC outcomes taken as recorded)",
+    )
     play = p.add_argument_group("playback (no --verify/--summary)")
     play.add_argument("--rate", type=float, default=1.0, help="time scale (2 = twice as fast)")
     play.add_argument("--start", type=float, default=0.0, help="seconds from the first message")
@@ -62,11 +71,13 @@ def run(args: argparse.Namespace) -> int:
                 raise CommandError(ExitCode.ERROR, f"{args.file}: not every executive verified")
             return ExitCode.OK
 
-        report = verify(args.file, core_for(args.file))
+        report = verify(args.file, core_for(args.file), args.keys)
         print(
             f"{args.file}: {report.inputs} inputs, {report.outputs} outputs "
-            f"({report.plans} plans, {report.commands} commands)"
+            f"({report.plans} plans, {report.commands} commands, {report.verdicts} verdicts)"
         )
+        if report.auth:
+            print(f"  {report.auth}")
         if report.ok and report.cut:
             print(
                 f"verified {report.outputs} decisions up to t={report.span:.3f} s; "

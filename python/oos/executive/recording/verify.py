@@ -12,12 +12,18 @@ carries in its metadata, the arm checked against the recorded content hash), so 
 verifies on any host; a recording without them (older ones) names the scenario file by
 path, read from the host. A cut recording (no summary: the executive killed, a partial
 download) is verified up to its last complete record.
+
+The authentication verdicts are decisions too: each telecommand and query of a recording
+with authentication is judged again (`auth_replay`), the verdict compared with the recorded
+one (`exec/auth`, by everything but its message text) like any output, and only the
+telecommands the replay accepts reach the core.
 """
 
 from __future__ import annotations
 
 import json
 import tempfile
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -26,6 +32,8 @@ from oos.executive.domain.kinematics import Kinematics
 from oos.executive.node.core import ExecutiveCore
 from oos.executive.node.decider import output_record
 from oos.executive.node.inputs import Input, feed
+from oos.executive.node.tc_auth import ON_TC, QUERY_KINDS, VERDICT_TOPIC, judge, verdict_record
+from oos.executive.recording.auth_replay import RecordedVerifier, replay_verifier
 from oos.executive.recording.mcap_log import Record, TruncatedLog, metadata, read_all, read_log
 from oos.executive.recording.onboard import ARM_TEXT, SCENARIO_TEXT
 from oos.executive.scenario.loader import Scenario
@@ -59,6 +67,11 @@ class VerifyReport:
     """Why the recording ends early (None for a whole file): only what is there is compared."""
     span: float = 0.0
     """Seconds from the first record to the last one read."""
+    verdicts: int = 0
+    """Authentication verdicts re-derived (telecommands and queries)."""
+    auth: str = ""
+    """How the verdicts were checked (MACs re-checked or taken as recorded); empty for a
+    recording without authentication."""
 
     @property
     def ok(self) -> bool:
@@ -66,15 +79,21 @@ class VerifyReport:
 
 
 def _normal(topic: str, data: bytes) -> str:
-    """An output as text for comparison (plan wall time zeroed)."""
+    """An output as text for comparison (plan wall time zeroed, a verdict's message text
+    left out: the code, SPI, sequence number, role and action are the decision)."""
     obj: Any = json.loads(data)
     if topic.endswith("tm/plan") and isinstance(obj, dict):
         obj.get("planner", {})["time_ms"] = 0
+    if topic == VERDICT_TOPIC and isinstance(obj, dict):
+        obj.pop("message", None)
     return f"{topic} {json.dumps(obj, sort_keys=True)}"
 
 
-def verify(path: Path, core: ExecutiveCore) -> VerifyReport:
-    """Feeds the recorded inputs to `core` (fresh, from the recording's scenario) and compares."""
+def verify(path: Path, core: ExecutiveCore, key_sources: Sequence[Path] = ()) -> VerifyReport:
+    """Feeds the recorded inputs to `core` (fresh, from the recording's scenario) and compares.
+
+    `key_sources` (key files or directories) are the keys to re-check the MACs of the
+    recorded telecommands with; without them the recorded MAC outcomes are taken."""
     meta = metadata(path)
     ns = meta.get("namespace", keys.DEFAULT_NS)
     report = VerifyReport()
@@ -86,7 +105,8 @@ def verify(path: Path, core: ExecutiveCore) -> VerifyReport:
     replayed: list[tuple[str, bytes]] = []
     last_input = "start of the recording"
     produced_after: list[str] = []  # the input that preceded each replayed output
-    for r in records:
+    gate: _ReplayGate | None = None
+    for i, r in enumerate(records):
         if not r.topic.startswith("exec/in/"):
             continue
         item = Input(r.topic.removeprefix("exec/in/"), r.log_time / 10**9, r.data)  # exact
@@ -94,10 +114,25 @@ def verify(path: Path, core: ExecutiveCore) -> VerifyReport:
         last_input = (
             f"{item.kind} at {item.time:.3f}: {item.payload[:160].decode(errors='replace')}"
         )
+        if item.kind == "start":
+            gate = _ReplayGate.of_start(item.payload, ns, key_sources, str(path))
+        if gate is not None and (item.kind == ON_TC or item.kind in QUERY_KINDS):
+            following = records[i + 1] if i + 1 < len(records) else None
+            said = following.data if following and following.topic == VERDICT_TOPIC else None
+            verdict = gate.judge(item, said)
+            replayed.append((VERDICT_TOPIC, verdict))
+            produced_after.append(last_input)
+            report.verdicts += 1
+            if item.kind != ON_TC or json.loads(verdict)["code"] != "OK":
+                continue  # a query, or a refused telecommand: nothing for the core
+        elif item.kind in QUERY_KINDS:
+            continue
         outs, _ = feed(core, item)
         for o in outs:
             replayed.append(output_record(o, ns))
             produced_after.append(last_input)
+    if gate is not None:
+        report.auth = gate.describe()
     report.outputs = len(recorded)
     report.plans = sum(1 for t, _ in recorded if t.endswith("tm/plan"))
     report.commands = sum(1 for t, _ in recorded if t.endswith("/cmd"))
@@ -112,6 +147,47 @@ def verify(path: Path, core: ExecutiveCore) -> VerifyReport:
             )
             break
     return report
+
+
+class _ReplayGate:
+    """The recorded executive's gate, re-built from its start snapshot."""
+
+    def __init__(self, ns: str, verifier: RecordedVerifier | None, insecure: bool) -> None:
+        self.ns = ns
+        self.verifier = verifier
+        self.insecure = insecure
+
+    @classmethod
+    def of_start(
+        cls, payload: bytes, ns: str, key_sources: Sequence[Path], where: str
+    ) -> _ReplayGate | None:
+        """None for a recording without authentication (none was checked, or an older one)."""
+        snapshot = json.loads(payload or b"{}").get("auth")
+        if not isinstance(snapshot, dict):
+            return None
+        verifier = replay_verifier(snapshot, key_sources, where)
+        return cls(ns, verifier, bool(snapshot.get("insecure", False)))
+
+    def judge(self, item: Input, recorded: bytes | None) -> bytes:
+        """The verdict record the executive should have written for `item`."""
+        if self.verifier is not None:
+            self.verifier.now = item.time
+            self.verifier.recorded = json.loads(recorded) if recorded else None
+        verdict = judge(item.kind, item.payload, self.ns, self.verifier, self.insecure)
+        return verdict_record(item.kind, verdict)
+
+    def describe(self) -> str:
+        v = self.verifier
+        mode = "insecure (unsigned telecommands accepted)" if self.insecure else "signed"
+        if v is None:
+            return f"authentication: {mode}, no signatures checked onboard"
+        if v.macs_taken:
+            return (
+                f"authentication: {mode}; windows and roles re-derived; {v.macs_taken} MACs "
+                f"NOT re-checked (no key given: --keys DIR), taken as recorded"
+                + (f", {v.macs_checked} re-checked" if v.macs_checked else "")
+            )
+        return f"authentication: {mode}; windows, roles and {v.macs_checked} MACs re-checked"
 
 
 def core_for(path: Path, kinematics: Kinematics | None = None) -> ExecutiveCore:
@@ -133,8 +209,9 @@ def core_for(path: Path, kinematics: Kinematics | None = None) -> ExecutiveCore:
             check_arm(path, meta, scenario.arm, ARM_TEXT in meta)
             kinematics = kinematics_for(scenario)
     return ExecutiveCore(
-        scenario.state, kinematics, scenario.name, float(meta.get("step_timeout", "30"))
-    )
+        scenario.state, kinematics, scenario.name, float(meta.get("step_timeout", "30")),
+        insecure=meta.get("insecure") == "yes",
+    )  # fmt: skip
 
 
 def recorded_scenario(path: Path, meta: dict[str, str], tmp: Path) -> Scenario:

@@ -1,0 +1,144 @@
+"""`oos replay --verify` of the authentication verdicts: re-derived from the recording.
+
+An executive with authentication records, in its start input, the snapshot of its gate
+(`tc_auth.TcGate.snapshot`: mode, its SAs without their keys, and each SA's window at
+start), and after each telecommand and query its verdict (`exec/auth`). The replay runs
+`tc_auth.judge`, the gate's own decision, with `RecordedVerifier` in place of the SA
+database: the checks of `SecurityAssociationDB.verify` in its order (canonical form and
+`auth`, SPI known and valid at the input's time, MAC, exhausted SA, window, role), the
+windows kept in memory from the snapshot on. So every REPLAYED, FORBIDDEN and
+UNAUTHENTICATED is re-derived from the recorded payloads and sequence numbers.
+
+The MAC needs the key. With `oos replay --keys DIR`, each SA's key is checked against the
+recorded check value and every MAC is computed again. Without, the replay takes the
+recorded MAC outcome as given (a recorded "bad MAC" stays one) and says so.
+"""
+
+from __future__ import annotations
+
+import hmac
+from collections.abc import Iterable, Mapping
+from pathlib import Path
+from typing import Any
+
+from oos.msgs.codes import ReplyCode
+from oos.security.canonical import compute_mac
+from oos.security.keys import SecurityAssociation, load_key_files
+from oos.security.roles import Role, action_of, permits
+from oos.security.verdict import Verdict, parse_signed, read_auth
+from oos.security.window import DEFAULT_WINDOW, ReplayWindow
+
+__all__ = ["RecordedVerifier", "replay_verifier"]
+
+_NO_KEY = bytes(32)  # stands in for a key the replay does not have (never used for a MAC)
+
+
+class RecordedVerifier:
+    """`SecurityAssociationDB.verify` over the recorded SAs, with in-memory windows.
+
+    Set `now` (the input's time) and `recorded` (the recorded verdict, for the MAC outcome
+    when the key is missing) before each `verify`."""
+
+    def __init__(
+        self,
+        sas: Mapping[int, SecurityAssociation],
+        windows: Mapping[int, ReplayWindow],
+        keys: Mapping[int, bytes],
+    ) -> None:
+        self.sas = dict(sas)
+        self.windows = dict(windows)
+        self.keys = dict(keys)
+        self.now = 0.0
+        self.recorded: Mapping[str, Any] | None = None
+        self.macs_checked = 0
+        self.macs_taken = 0
+
+    def verify(self, payload: bytes, ns: str) -> Verdict:
+        parsed = parse_signed(payload)
+        if isinstance(parsed, Verdict):
+            return parsed
+        command = parsed
+        auth = read_auth(command)
+        if isinstance(auth, Verdict):
+            return auth
+        spi, seq = auth.spi, auth.seq
+        sa = self.sas.get(spi)
+        if sa is None:
+            return Verdict(ReplyCode.UNAUTHENTICATED, f"unknown SPI {spi}", command, spi, seq)
+
+        def refuse(code: ReplyCode, why: str, action: str | None = None) -> Verdict:
+            assert sa is not None
+            return Verdict(code, why, command, spi, seq, sa.role, sa.label, action)
+
+        unusable = sa.usable_at(self.now)
+        if unusable is not None:
+            return refuse(ReplyCode.UNAUTHENTICATED, unusable)
+        if not self._mac_ok(spi, command, ns, auth.mac):
+            return refuse(ReplyCode.UNAUTHENTICATED, f"bad MAC for SPI {spi}")
+        win = self.windows.get(spi, ReplayWindow(DEFAULT_WINDOW))
+        if win.exhausted:
+            return refuse(
+                ReplyCode.UNAUTHENTICATED,
+                f"SPI {spi} has accepted its last sequence number (2^64-1): a new key is needed",
+            )
+        check = win.check(seq)
+        if not check.fresh:
+            return refuse(ReplyCode.REPLAYED, f"{check.reason} (SPI {spi})")
+        self.windows[spi] = win.accepted(seq)
+        action = action_of(command)
+        if not permits(sa.role, action):
+            return refuse(
+                ReplyCode.FORBIDDEN, f"role {sa.role} (SPI {spi}) does not grant {action}", action
+            )
+        return Verdict(
+            ReplyCode.OK,
+            f"authenticated: SPI {spi} seq {seq}, role {sa.role}",
+            command, spi, seq, sa.role, sa.label, action,
+        )  # fmt: skip
+
+    def _mac_ok(self, spi: int, command: dict[str, Any], ns: str, mac: bytes) -> bool:
+        key = self.keys.get(spi)
+        if key is not None:
+            self.macs_checked += 1
+            return hmac.compare_digest(compute_mac(key, command, ns), mac)
+        self.macs_taken += 1
+        rec = self.recorded or {}
+        failed = rec.get("code") == ReplyCode.UNAUTHENTICATED and str(
+            rec.get("message", "")
+        ).startswith("bad MAC")
+        return not failed
+
+
+def replay_verifier(
+    snapshot: Mapping[str, Any], key_sources: Iterable[Path] = (), where: str = "the recording"
+) -> RecordedVerifier | None:
+    """The verifier of a recorded gate snapshot (None: the executive checked no signature).
+
+    `key_sources` (key files or directories) give the keys to re-check MACs with; a key
+    whose check value is not the recorded one is an error naming the SPI."""
+    if not snapshot.get("verified"):
+        return None
+    sas: dict[int, SecurityAssociation] = {}
+    checks: dict[int, str] = {}
+    for entry in snapshot.get("sas", []):
+        spi = int(entry["spi"])
+        sas[spi] = SecurityAssociation(
+            spi=spi, key=_NO_KEY, role=Role(entry["role"]), label=str(entry.get("label", "")),
+            valid_from=entry.get("valid_from"), retire_at=entry.get("retire_at"),
+        )  # fmt: skip
+        checks[spi] = str(entry.get("check", ""))
+    windows = {
+        int(spi): ReplayWindow(int(w["size"]), int(w["highest"]), int(w["bitmap"], 16))
+        for spi, w in snapshot.get("windows", {}).items()
+    }
+    keys: dict[int, bytes] = {}
+    for spi, sa in load_key_files(list(key_sources)).items():
+        if spi not in sas:
+            continue
+        if sa.check_value != checks[spi]:
+            raise ValueError(
+                f"{where}: the key given for SPI {spi} has check value {sa.check_value}, the "
+                f"executive ran with {checks[spi]}: not the key it verified with"
+            )
+        keys[spi] = sa.key
+    return RecordedVerifier(sas, windows, keys)
