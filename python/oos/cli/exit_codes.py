@@ -23,7 +23,7 @@ class ExitCode(IntEnum):
     """A file, argument or port that cannot be used; the message says which."""
     NO_PLAN = 3
     """The input is fine but no plan exists (or the executive refused the goal as
-    infeasible); the message says why."""
+    infeasible); the message says why (`oos plan`: after `infeasible:` when it is proved)."""
     INJECTED_CRASH = 17
     """`oos sim --crash-at N`: the simulated arm node killed itself on purpose, right after
     accepting command N, to test the executive's recovery. A value no other failure gives, so

@@ -2,7 +2,10 @@
 
 Exit codes (`ExitCode`): 0 a plan was found, 2 the scenario cannot be used (the message
 names the file, entry and field), 3 no plan exists (the message says why; with `--explain`
-the chain of tasks down to the one that failed follows it). The plan document is the one of
+the chain of tasks down to the one that failed follows it). A message that begins
+`infeasible:` is a proof that no plan exists at all (`domain.infeasibility`: a module that can
+never be picked, a goal cell that can never be approached, a goal no servicer pose can serve);
+any other says where the search found none. The plan document is the one of
 docs/domain.md#files.
 """
 

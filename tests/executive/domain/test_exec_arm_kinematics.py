@@ -456,3 +456,14 @@ def test_a_failed_servicer_pose_search_is_not_run_again(kin: ArmKinematics) -> N
 def _step(cell: tuple[int, int, int], face: int) -> tuple[int, int, int]:
     v = FACE_VECTORS[face]
     return (cell[0] + v[0], cell[1] + v[1], cell[2] + v[2])
+
+
+@pytest.mark.parametrize("name", sorted(p.name for p in SCENARIOS.glob("*.yaml")))
+def test_no_infeasibility_proof_refuses_a_packaged_scenario(kin: ArmKinematics, name: str) -> None:
+    """The proofs use the real model's complete inverse (every pose reaching a face) and
+    still refuse none of the packaged scenarios, which all have plans."""
+    from oos.executive.domain.infeasibility import complete_inverse, proof
+
+    assert complete_inverse(kin)
+    sc = load_scenario(SCENARIOS / name)
+    assert proof(sc.state, sc.goals, ArmKinematics(ARM, kin.model)) is None

@@ -10,12 +10,15 @@ from collections.abc import Sequence
 from typing import Any, TypeVar
 
 from exec_helpers import assert_valid_plan, plan_doc
+from fake_kinematics import FakeKinematics
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from plan_validator import Replay, add
 from random_clients import ClientSpec, Move, add_goals, grow_client
 
 from oos.executive.domain import plan_goals
+from oos.executive.domain.infeasibility import proof
+from oos.executive.domain.kinematics import SymbolicKinematics
 from oos.executive.htn import Limits
 from oos.executive.scenario import Goal, parse_scenario
 
@@ -123,3 +126,28 @@ def test_goal_in_front_of_a_payload_is_infeasible(doc: dict[str, Any], data: st.
     assert not out.ok and out.failure is not None
     facing = {m for c, m in fronts if c == cell}
     assert "payload" in out.failure and any(f"of {m} " in out.failure for m in facing)
+
+
+@st.composite
+def any_solvable(draw: st.DrawFn) -> dict[str, Any]:
+    """The property tests' clients (3..40 modules, unbounded layers) or bench/random_tasks.py's
+    kind (100 or 300 modules within five layers), goals from 1..9 legal moves."""
+    ch = DrawChooser(draw)
+    if draw(st.booleans()):
+        n = draw(st.integers(3, 40))
+        doc = grow_client(ch, ClientSpec(n, layers=None, payload_one_in=4))
+    else:
+        n = draw(st.sampled_from([100, 300]))
+        doc = grow_client(ch, ClientSpec(n, layers=5, spares=1 + n // 200, payload_one_in=12))
+    add_goals(ch, doc, draw(st.integers(1, 9)))
+    return doc
+
+
+@SETTINGS
+@given(any_solvable())
+def test_no_proof_refuses_goals_reached_by_legal_moves(doc: dict[str, Any]) -> None:
+    """Sound on the symbolic rules: a task made by legal moves has a plan, so no proof may
+    fire (with the geometric stand-in and with the symbolic kinematics)."""
+    for kin in (FakeKinematics(), SymbolicKinematics()):
+        sc = parse_scenario(doc)
+        assert proof(sc.state, sc.goals, kin) is None

@@ -49,6 +49,9 @@ class ArmKinematics:
     memoises_model_queries = True
     """poses_reaching keeps its answers (per relative shape) and reaches is a lookup in the
     model's reachable set: the planner needs no CachedKinematics around this."""
+    inverse_complete = True
+    """poses_reaching lists every pose of the model that reaches the targets (not a ranked
+    few), so the infeasibility proofs may conclude from it that no pose serves."""
 
     def __init__(
         self, arm: kin_core.ArmFile, model: kin_core.WorkspaceModel, scene_restarts: int = 3

@@ -7,6 +7,7 @@ displaced non-goal modules back where that is cheap (see docs/planner.md).
 
 from __future__ import annotations
 
+import time
 from collections.abc import Hashable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -15,6 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from oos.executive.domain.heuristics import PlanContext
+from oos.executive.domain.infeasibility import proof
 from oos.executive.domain.kinematics import Kinematics, memoised
 from oos.executive.domain.methods import build_domain
 from oos.executive.htn import Limits, Step, TreeNode, collector_paused, find_plan, task_text
@@ -31,6 +33,8 @@ PASS_SHARES = (0.05, 0.25, 1.0)
 """The share of the budget left that each pass of `CHAIN_DEPTHS` may spend (expansions and
 time): a shallow pass that cannot finish must not use up the budget of the deeper passes
 that may (the last pass gets all that is left)."""
+INFEASIBLE = "infeasible: "
+"""How a failure proved by `infeasibility.proof` begins (no plan exists at all)."""
 
 
 @dataclass
@@ -148,6 +152,12 @@ def plan_goals(
             elapsed += result.time_ms
             if result.plan is not None or (result.stopped and share == 1.0):
                 break
+            if depth == CHAIN_DEPTHS[0]:  # a plan found by the first pass needs no proof
+                t0 = time.perf_counter()
+                why = proof(state, goals, cached)
+                elapsed += (time.perf_counter() - t0) * 1e3
+                if why is not None:
+                    return PlanOutcome(None, elapsed, spent, f"{INFEASIBLE}{why}")
     if result.plan is None:
         path = [task_text(t) for t in result.failure_path]
         failure = result.failure
