@@ -29,10 +29,10 @@ from enum import Enum
 from typing import Any, TypeVar
 
 from oos import msgs
-from oos.executive.domain.steps import op_name, step_dict
 from oos.msgs import ArmFeedback, FeedbackStatus, ReplyCode
 from oos.msgs.plan import describe_step
 from oos.sim.faults import FaultPlan
+from oos.sim.oracle.wire import op_name, step_dict
 from oos.sim.truth import GroundTruth, Outcome
 
 log = logging.getLogger("oos.sim.arm")

@@ -14,8 +14,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from oos.executive.scenario.loader import read_yaml
 from oos.msgs import FACES, GRIPPER_FACE, WORKER_ARM, ReplyCode
+from oos.sim.oracle.scenario import read_yaml
 
 Port = tuple[str, str]
 LockKey = frozenset[Port]

@@ -20,7 +20,7 @@ from enum import StrEnum
 from pathlib import Path
 from typing import Any
 
-from oos.executive.scenario.loader import read_yaml
+from oos.sim.oracle.scenario import read_yaml
 
 
 class ScheduleError(ValueError):

@@ -1,10 +1,11 @@
-"""The ground truth the arm stub keeps: the real world, judged by the executive's own rules.
+"""The ground truth the arm stub keeps: the real world, judged by the independent oracle.
 
-Why the stub re-checks every step with `executive.domain.steps.apply_step` (and the real
-kinematics): a plan the executive believes in must still be refused when the true world
-disagrees, with the same sentence the planner would give, so that a wrong model shows up as
-INFEASIBLE instead of as a corrupted world. Injected faults are checked first, because a
-jammed lock or a slipping face is something the rules cannot know.
+Why the stub judges every step with `oos.sim.oracle` (and the real kinematics through
+oos.kin_core) instead of the executive's rules: a plan the executive believes in must
+still be refused when the true world or the rules of docs/domain.md disagree, so that a
+wrong model *or a wrong rule in the executive* shows up as INFEASIBLE naming the broken
+precondition, instead of as a corrupted world. Injected faults are checked first, because
+a jammed lock or a slipping face is something the rules cannot know.
 
 All methods take the one lock: the worker thread executes while the Zenoh handler threads
 answer `state` queries.
@@ -20,15 +21,8 @@ from typing import Any
 import msgspec
 
 from oos import msgs
-from oos.executive.domain.arm_files import kinematics_for
-from oos.executive.domain.arm_kinematics import ArmKinematics
-from oos.executive.domain.operators import Operators
-from oos.executive.domain.steps import apply_step
-from oos.executive.htn import Failure
-from oos.executive.scenario.loader import load_scenario
-from oos.executive.world import WORKER_TOOL, WorldState, check_invariants
-from oos.executive.world.snapshot import state_from_snapshot, world_snapshot
 from oos.msgs.plan import describe_step
+from oos.sim import oracle
 from oos.sim.faults import FaultPlan, lock_key
 
 
@@ -49,10 +43,9 @@ class Outcome:
 class GroundTruth:
     """The true world plus the arm's joints, the faults that showed, and an audit trail."""
 
-    def __init__(self, state: WorldState, kin: ArmKinematics, faults: FaultPlan) -> None:
-        self.state = state
+    def __init__(self, world: oracle.World, kin: oracle.Kinematics, faults: FaultPlan) -> None:
+        self.world = world
         self.kin = kin
-        self.ops = Operators(kin)
         self.faults = faults
         self.joints: tuple[float, ...] = ()
         self.known_faults: list[msgs.Fault] = []
@@ -62,17 +55,23 @@ class GroundTruth:
 
     @classmethod
     def from_scenario(cls, path: str | Path, faults: FaultPlan) -> GroundTruth:
-        """The start state of a scenario file, with the real kinematics of its arm."""
-        scenario = load_scenario(path)
-        return cls(scenario.state, kinematics_for(scenario), faults)
+        """The start state of a scenario file, with the real kinematics of its arm.
+        Raises oracle.ScenarioDocError (a ValueError naming the file) when the file cannot
+        be read or its start state breaks an invariant."""
+        where = str(path)
+        doc = oracle.read_scenario(path)
+        world = oracle.World(doc, where)
+        kin = oracle.ArmChecks.for_arm(oracle.arm_of(doc, where), oracle.edge_of(doc, where))
+        problems = oracle.invariant_errors(world, kin.body_cells(world.pose))
+        if problems:
+            raise oracle.ScenarioDocError(f"{where}: start state: {'; '.join(problems)}")
+        return cls(world, kin, faults)
 
     def check(self, step: msgs.Step) -> str | None:
         """Why `step` is impossible in the true world now, or None; changes nothing."""
-        with self.lock:
-            mark = self.state.mark()
-            result = apply_step(self.ops, self.state, step)
-            self.state.undo_to(mark)
-        return result.reason if isinstance(result, Failure) else None
+        with self.lock:  # (the kinematics serve one thread at a time)
+            trial = self.world.copy()
+            return oracle.apply_step(trial, oracle.step_dict(step), self.kin).reason
 
     def execute(self, command_id: str, step: msgs.Step) -> Outcome:
         """Applies `step` to the truth unless a fault or the rules stop it; then audits."""
@@ -82,14 +81,13 @@ class GroundTruth:
                 if fault not in self.known_faults:
                     self.known_faults.append(fault)
                 return Outcome(msgs.ReplyCode.EXECUTION_ERROR, _fault_text(fault), fault)
-            result = apply_step(self.ops, self.state, step)
-            if isinstance(result, Failure):
-                return Outcome(msgs.ReplyCode.INFEASIBLE, result.reason)
-            joints = dict(result.data).get("joints")
-            if joints is not None:
-                self.joints = tuple(float(q) for q in joints)
+            verdict = oracle.apply_step(self.world, oracle.step_dict(step), self.kin)
+            if verdict.reason is not None:
+                return Outcome(msgs.ReplyCode.INFEASIBLE, verdict.reason)
+            if isinstance(step, msgs.Pick | msgs.Place) and verdict.joints:
+                self.joints = verdict.joints
             self.executed.append(command_id)
-            problems = check_invariants(self.state, self.kin.servicer_fits)
+            problems = oracle.invariant_errors(self.world, self.kin.body_cells(self.world.pose))
             what = f"after {command_id} ({describe_step(step)})"
             self.violations += [f"{what}: {p}" for p in problems]
             return Outcome(msgs.ReplyCode.OK)
@@ -112,12 +110,12 @@ class GroundTruth:
             return self._arm_state()
 
     def _arm_state(self) -> msgs.ArmState:
-        return msgs.ArmState(joints=self.joints, grasped=self.state.partner.get(WORKER_TOOL))
+        return msgs.ArmState(joints=self.joints, grasped=self.world.grasp)
 
     def snapshot(self) -> tuple[msgs.ArmState, msgs.WorldSnapshot]:
         """Arm state and world snapshot (with the faults that showed) from one instant."""
         with self.lock:
-            return self._arm_state(), world_snapshot(self.state, self.known_faults)
+            return self._arm_state(), oracle.world_snapshot(self.world, self.known_faults)
 
     def report(self) -> dict[str, Any]:
         """The JSON summary `--report` writes: executed ids in order, invariant violations,
@@ -145,9 +143,7 @@ class GroundTruth:
         snap = msgspec.convert(saved["world"], msgs.WorldSnapshot)
         faults = msgspec.convert(saved["faults"], list[msgs.Fault])
         with self.lock:
-            jammed = self.state.jammed
-            self.state = state_from_snapshot(self.state, snap)
-            self.state.jammed = jammed
+            self.world = oracle.world_from_snapshot(self.world, snap)
             self.joints = tuple(float(q) for q in saved["joints"])
             self.known_faults = faults
             self.executed = [str(x) for x in saved["executed"]]
