@@ -157,6 +157,15 @@ def test_an_observers_abort_is_forbidden_and_uses_up_its_number(
     assert sadb.verify(payload, NS).code is ReplyCode.REPLAYED
 
 
+def test_a_huge_unknown_kind_is_forbidden_with_a_short_message(
+    sadb: SecurityAssociationDB, signer: SignerFactory, command: Cmd
+) -> None:
+    """The message goes back in an Ack (16 KiB at most): the sender's text is cut."""
+    verdict = sadb.verify(signer("operator").sign_bytes(command("x" * 50_000), NS), NS)
+    assert verdict.code is ReplyCode.FORBIDDEN
+    assert len(verdict.message) < 200 and "(50000 characters)" in verdict.message
+
+
 @pytest.mark.parametrize(
     ("role", "kind", "ok"),
     [

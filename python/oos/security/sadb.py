@@ -133,7 +133,7 @@ class SecurityAssociationDB(StateDB):
             return self._refuse(code, why, command, auth, sa)
         action = action_of(command)
         if not permits(sa.role, action):
-            what = action if action is not None else "this command (no action named)"
+            what = _named(action)
             return self._refuse(
                 ReplyCode.FORBIDDEN,
                 f"role {sa.role} (SPI {sa.spi}) does not grant {what}",
@@ -211,3 +211,13 @@ class SecurityAssociationDB(StateDB):
             "" if sa is None else sa.label,
             action,
         )
+
+
+def _named(action: str | None, limit: int = 64) -> str:
+    """`action` for a refusal's message, cut to `limit` characters: the message goes back
+    in an Ack, which has a size limit of its own, and the action is the sender's text."""
+    if action is None:
+        return "this command (no action named)"
+    if len(action) <= limit:
+        return action
+    return f"{action[:limit]}... ({len(action)} characters)"
