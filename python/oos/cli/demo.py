@@ -5,6 +5,10 @@ submits the module exchange of the paper's Fig. 4 (an inner module of a plate is
 spare; a neighbour must be moved away and back) from an in-process ground station, with one
 injected operator failure (a face the gripper cannot hold) and one ground blackout during
 execution. Shows live progress, prints a summary and writes before/after pictures.
+
+Every run makes its own keys in OUT/keys (`security.provision.make_credentials`): the
+ground station signs the goal with the operator key, the executive accepts only that
+(and the observer key), and `oos replay --verify` re-checks the recorded MACs with them.
 """
 
 from __future__ import annotations
@@ -29,6 +33,8 @@ from oos.ground.station import send
 from oos.ground.watcher import QUIET_EVENTS, GroundWatcher, follow
 from oos.msgs import keys
 from oos.msgs.session import session_config
+from oos.security import Signer
+from oos.security.provision import Credentials, make_credentials
 from oos.sim.link_cli import link_args
 
 DEFAULT_SCENARIO = SCENARIOS / "exchange-plate-3x3.yaml"
@@ -95,6 +101,8 @@ def run(args: argparse.Namespace) -> int:
 
     exec_port, link_port = free_port(), free_port()
     schedule = out / "contact.yaml"
+    creds = make_credentials(out / "keys")  # fresh keys and certificates for every run
+    signer = Signer.from_key_file(creds.operator_key)
     with running_nodes(out / "logs") as nodes:
         common = ["--lease-ms", str(LEASE_MS)]
         nodes.start(
@@ -110,6 +118,7 @@ def run(args: argparse.Namespace) -> int:
                 "--record",
                 str(args.record),
                 *common,
+                *creds.node_flags("exec"),
             ],
         )
         sim = [
@@ -123,6 +132,7 @@ def run(args: argparse.Namespace) -> int:
             "--report",
             str(out / "arm-report.json"),
             *common,
+            *creds.node_flags("sim"),
         ]
         if fault:
             sim += ["--ungraspable", f"{fault['module']}:{fault['face']}"]
@@ -155,7 +165,7 @@ def run(args: argparse.Namespace) -> int:
                     ExitCode.ERROR, f"the executive did not report the arm; see {out / 'logs'}"
                 )
             started = time.monotonic()
-            ack = send(session, ns, goal)
+            ack = send(session, ns, goal, signer=signer)
             console.print(f"goal {goal.id}: {ack.code} {ack.message}")
             if ack.code != msgs.ReplyCode.OK:
                 raise CommandError(ExitCode.NO_PLAN, f"goal {goal.id}: {ack.code} {ack.message}")
@@ -191,11 +201,12 @@ def _list(value: object) -> list[object]:
     return list(value) if isinstance(value, list) else []
 
 
-def _verify(recording: Path, console: Console) -> bool:
-    """Re-runs the executive offline on its own recording: the same decisions?"""
+def _verify(recording: Path, console: Console, keys_dir: Path) -> bool:
+    """Re-runs the executive offline on its own recording: the same decisions (the
+    authentication verdicts included, the MACs re-checked with `keys_dir`)?"""
     from oos.executive.recording.verify import core_for, verify
 
-    report = verify(recording, core_for(recording))
+    report = verify(recording, core_for(recording), [keys_dir])
     d = report.divergence
     what = "same decisions" if d is None else f"DIVERGES at output {d.index}"
     console.print(
@@ -265,7 +276,7 @@ def _summary(
     console.print(f"  time:              {elapsed:.1f} s at speed x{args.speed:g}")
     console.print(f"  picture:           {picture}")
     console.print(f"  logs:              {out / 'logs'}")
-    verified = _verify(args.record, console)
+    verified = _verify(args.record, console, Credentials(args.out / "keys").ground_keys)
     ok = (
         verified
         and st is not None

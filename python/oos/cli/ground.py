@@ -103,6 +103,7 @@ def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) 
         help="also serve the client in 3D to Foxglove (WebSocket)",
     )
     w.add_argument("--foxglove-port", type=int, default=8765)
+    add_key_arguments(w)  # watching sends nothing; taken so every ground node has one set
     add_session_arguments(w)
     add_fleet_arguments(w)
     w.set_defaults(run=run_watch)

@@ -2,6 +2,7 @@
 
     deployment: fleet        # names everything: namespaces oos-fleet-<host>, out/deploy/fleet
     lease_ms: 3000           # every node's --lease-ms (default 3000)
+    credentials: keys/       # optional: a folder of security.provision.make_credentials
     hosts:
       ground:
         - {kind: router, name: ground, port: 7447, connect: [space1, space2]}
@@ -21,6 +22,14 @@ servicer's `scenario`; `ground` (oos ground watch) and `recorder` (oos record) a
 stations of `servicers` (a list, or `all`). A node other than a router or link is a client
 of `router` (default: the one router of its host). `tls: DIR` (per node, or at the top for
 all) names a directory of `oos keys certs` holding `<node name>.pem` and `.key`.
+
+`credentials: DIR` (relative to this file) names the keys every node signs or verifies
+with, in the layout of `security.provision.make_credentials` (`ground/operator.key.json`,
+`ground/observer.key.json`, `onboard/arm.key.json`, `tls/`): the executives accept
+telecommands signed with `ground/`, the arms commands signed with `onboard/`, the ground
+stations and recorders sign with the operator key. Without it, `oos deploy up` makes a set
+in the run directory (`<out>/credentials`) the first time and uses it from then on, so a
+deployment runs signed without any setup; a real one names its own.
 
 `load_deployment` checks everything it can without running anything; an error names the
 file, the entry (`hosts.ground[1] (link space1)`) and the field.
@@ -96,6 +105,8 @@ class Deployment:
     hosts: tuple[str, ...]
     nodes: tuple[Node, ...]
     servicers: tuple[str, ...] = field(default=())
+    credentials: Path | None = None
+    """The credentials folder the file names (None: made in the run directory)."""
 
     def node(self, name: str) -> Node:
         return next(n for n in self.nodes if n.name == name)
@@ -131,7 +142,7 @@ def parse_deployment(doc: Any, path: Path) -> Deployment:
     ctx = _Ctx(path)
     if not isinstance(doc, dict):
         raise ctx.fail("top level", None, "expected a mapping with deployment and hosts")
-    unknown = set(doc) - {"deployment", "lease_ms", "hosts", "tls"}
+    unknown = set(doc) - {"deployment", "lease_ms", "hosts", "tls", "credentials"}
     if unknown:
         raise ctx.fail("top level", sorted(unknown)[0], "unknown field")
     name = _label(ctx, "top level", "deployment", doc.get("deployment"))
@@ -139,6 +150,9 @@ def parse_deployment(doc: Any, path: Path) -> Deployment:
     if isinstance(lease, bool) or not isinstance(lease, int) or lease < 100:
         raise ctx.fail("top level", "lease_ms", f"expected an integer >= 100, got {lease!r}")
     default_tls = _path(ctx, "top level", "tls", doc.get("tls"))
+    credentials = _path(ctx, "top level", "credentials", doc.get("credentials"))
+    if credentials is not None:
+        _check_credentials(ctx, credentials)
     hosts = doc.get("hosts")
     if not isinstance(hosts, dict) or not hosts:
         raise ctx.fail("top level", "hosts", "expected a mapping of host name -> list of nodes")
@@ -152,12 +166,29 @@ def parse_deployment(doc: Any, path: Path) -> Deployment:
     servicers = tuple(
         dict.fromkeys(n.servicer for n in nodes if n.kind == "executive" and n.servicer)
     )
-    dep = Deployment(name, path, lease, tuple(str(h) for h in hosts), tuple(nodes), servicers)
+    dep = Deployment(
+        name, path, lease, tuple(str(h) for h in hosts), tuple(nodes), servicers, credentials
+    )
     _check_links(ctx, dep)
     dep = replace(dep, nodes=tuple(_with_router(ctx, dep, n) for n in dep.nodes))
     _check_ports(ctx, dep)
     _check_tls(ctx, dep)
     return dep
+
+
+def _check_credentials(ctx: _Ctx, root: Path) -> None:
+    """The key files the nodes read from a credentials folder must be there."""
+    from oos.security.provision import Credentials
+
+    creds = Credentials(root)
+    for p in (creds.operator_key, creds.onboard_key):
+        if not p.is_file():
+            raise ctx.fail(
+                "top level",
+                "credentials",
+                f"{p}: missing (make the folder with security.provision.make_credentials, "
+                "or leave credentials out: oos deploy up makes one in its run directory)",
+            )
 
 
 def _label(ctx: _Ctx, entry: str, fld: str, v: Any) -> str:

@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from oos.deploy.deployment import Deployment, DeploymentError, Node
+from oos.security.provision import EXECUTIVE_CERT, Credentials, make_credentials
 
 PREFIX = "oos"
 SUBNET = "10.77"
@@ -71,6 +72,12 @@ class Layout:
 
     def dir(self, node: Node) -> Path:
         return self.out / node.host
+
+    @property
+    def credentials(self) -> Credentials:
+        """The keys the nodes sign and verify with: the folder the file names, else
+        `<out>/credentials` (made by `write_files`)."""
+        return Credentials(self.dep.credentials or self.out / "credentials")
 
 
 def place(dep: Deployment, mode: str, out: Path) -> Layout:
@@ -155,6 +162,7 @@ def command(layout: Layout, n: Node) -> list[str]:
             assert n.servicer is not None
             args = ["exec", "--servicer", n.servicer, "--scenario", str(n.scenario), *session]
             args += ["--state-db", str(d / f"{n.name}.sqlite")]
+            args += layout.credentials.node_flags("exec")
             args += ["--record", str(d / f"{n.name}.mcap")]
             if n.step_timeout is not None:
                 args += ["--step-timeout", str(n.step_timeout)]
@@ -163,13 +171,16 @@ def command(layout: Layout, n: Node) -> list[str]:
             args = ["sim", "--servicer", n.servicer, "--scenario", str(n.scenario), *session]
             args += ["--speed", str(n.speed), "--report", str(d / f"{n.name}-report.json")]
             args += ["--state-file", str(d / f"{n.name}-state.json")]
+            args += layout.credentials.node_flags("sim")
             if n.faults is not None:
                 args += ["--faults", str(n.faults)]
         elif n.kind == "ground":
             args = ["ground", "watch", *_servicer_flags(dep, n), *session]
+            args += layout.credentials.node_flags("ground")
         else:
             assert n.file is not None
             args = ["record", "--out", str(d / n.file), *_servicer_flags(dep, n), *session]
+            args += layout.credentials.node_flags("ground")  # it fetches onboard recordings
     return [*args, *n.args]
 
 
@@ -180,7 +191,12 @@ def _servicer_flags(dep: Deployment, n: Node) -> list[str]:
 
 
 def write_files(layout: Layout) -> None:
-    """What the nodes read that the deployment holds: each link's schedule."""
+    """What the nodes read that the deployment holds: each link's schedule, and the
+    credentials when the file names none and the run directory has none yet."""
+    creds = layout.credentials
+    if layout.dep.credentials is None and not creds.operator_key.exists():
+        names = {EXECUTIVE_CERT, "ground", "worker", *(n.name for n in layout.dep.nodes)}
+        make_credentials(creds.root, sorted(names))
     for n in layout.dep.of_kind("link"):
         d = layout.dir(n)
         d.mkdir(parents=True, exist_ok=True)

@@ -167,7 +167,8 @@ class Running:
 
 
 def client_flags(layout: Layout, host: str) -> list[str]:
-    """The session flags of a client of the router on `host` (the first one listed)."""
+    """The flags of a one-shot ground command on `host`: a client of its router (the first
+    one listed), signing with the deployment's ground credentials."""
     routers = [n for n in layout.dep.of_kind("router") if n.host == host]
     if not routers:
         raise ValueError(f"{layout.dep.path}: host {host} has no router to connect to")
@@ -179,6 +180,7 @@ def client_flags(layout: Layout, host: str) -> list[str]:
         f"tcp/127.0.0.1:{r.port}",
         "--lease-ms",
         str(layout.dep.lease_ms),
+        *layout.credentials.node_flags("ground"),
     ]
 
 
