@@ -75,7 +75,7 @@ def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) 
         action="store_true",
         help="LAB ONLY: also accept unsigned (oos.tc/1) telecommands; every status says so",
     )
-    add_session_arguments(p)
+    add_session_arguments(p, "executive")
     p.set_defaults(run=run)
 
 

@@ -32,7 +32,7 @@ from pathlib import Path
 import zenoh
 
 from oos.msgs import keys
-from oos.msgs.session import DEFAULT_LEASE_MS, session_config
+from oos.msgs.session import DEFAULT_LEASE_MS, TlsOptions, session_config
 
 log = logging.getLogger("oos.router")
 
@@ -49,20 +49,10 @@ def router_config(
     config_file: str | None = None,
     tls: tuple[Path, str] | None = None,
 ) -> zenoh.Config:
-    """The router's session config; `tls` = (directory, node name) for mutual TLS."""
-    if tls is not None:
-        from oos.security.transport import apply_fragment, tls_endpoint, tls_settings
-
-        listen = [tls_endpoint(e) for e in listen]
-        connect = [tls_endpoint(e) for e in connect]
-        conf = session_config(connect, listen, lease_ms, config_file, mode="router")
-        fragment = {
-            "transport/link/protocols": ["tls"],
-            "transport/link/tls": tls_settings(tls[0], tls[1]),
-        }
-        apply_fragment(conf, fragment)
-        return conf
-    return session_config(connect, listen, lease_ms, config_file, mode="router")
+    """The router's session config; `tls` = (directory, node name) for mutual TLS (the
+    nodes' `--tls` settings, without access control: a router forwards for everyone)."""
+    options = TlsOptions(tls[0], tls[1], kind=None) if tls is not None else None
+    return session_config(connect, listen, lease_ms, config_file, mode="router", tls=options)
 
 
 def run_router(

@@ -7,7 +7,17 @@ namespace `oos/<id>`), `--connect` and `--listen` (Zenoh endpoints such as
 `oos router`), `--lease-ms` and `--zenoh-config`. It opens its session with
 `zenoh.open(config_from_args(args))` inside a `with` block, and builds its keys under
 `namespace_from_args(args)`. `oos link` is no Zenoh node but a TCP relay: its `--listen`
-takes `[HOST:]PORT`.
+takes `[HOST:]PORT` (it relays TLS as well, byte for byte).
+
+`--tls DIR` (a directory of `oos keys certs`) turns on Zenoh's own transport security
+(`oos.security.transport`): TLS only, every `tcp/` endpoint given becoming a `tls/` one,
+mutual authentication with the CA of DIR, and access control by the certificate name of each
+neighbour. The node presents `DIR/<name>.pem`: by default the name of its kind of node
+(`oos exec`: `executive`; `oos sim`: its arm, `worker`; `oos ground`, `record`, `replay`:
+`ground`), or `--tls-name NAME`. The access-control table knows the neighbours' names as
+`executive`, `worker` and `ground`; `--tls-peer KIND:NAME` adds one (another ground
+station, an `oos router` between nodes: with a router the neighbour is the router).
+`oos router --tls` takes the same settings, without access control (`TlsOptions`).
 
 Defaults: peer mode (a client talks only through the router it connects to), multicast
 scouting and gossip off, so a node talks only to the endpoints it is given (the link
@@ -27,18 +37,57 @@ from __future__ import annotations
 import argparse
 import json
 from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Literal
 
 import zenoh
 
 from oos.msgs.keys import namespace
+from oos.msgs.names import GROUND_NODE, WORKER_ARM
 
 DEFAULT_LEASE_MS = 2000
 MODES = ("peer", "client")
 """The modes a node may take; `oos router` opens its session in `"router"` mode."""
 
+NodeKind = Literal["executive", "arm", "ground"]
+"""The kinds of node in the access-control table (`oos.security.transport`)."""
+TLS_NAMES: dict[str, str] = {"executive": "executive", "arm": WORKER_ARM, "ground": GROUND_NODE}
+"""The certificate name each kind of node presents unless told `--tls-name`."""
 
-def add_session_arguments(parser: argparse.ArgumentParser) -> None:
-    """Adds the shared flags to a node's argument parser."""
+
+@dataclass(frozen=True)
+class TlsOptions:
+    """Mutual TLS for one session: the directory of `oos keys certs`, the certificate
+    name to present, and (None for `oos router`) the kind of node for access control, with
+    extra neighbour names by kind (`--tls-peer`)."""
+
+    directory: Path
+    name: str
+    kind: NodeKind | None
+    extra_peers: tuple[tuple[NodeKind, str], ...] = field(default=())
+
+    def fragment(self) -> dict[str, object]:
+        """The config keys -> values that make a session TLS-only (and access-controlled)."""
+        from oos.security.transport import Peers, tls_settings, zenoh_security_config
+
+        if self.kind is None:
+            return {
+                "transport/link/protocols": ["tls"],
+                "transport/link/tls": tls_settings(self.directory, self.name),
+            }
+        names = {k: [n] for k, n in TLS_NAMES.items()}
+        names[self.kind].append(self.name)
+        for kind, name in self.extra_peers:
+            names[kind].append(name)
+        peers = Peers(executive=names["executive"], arms=names["arm"], ground=names["ground"])
+        return zenoh_security_config(self.directory, self.name, self.kind, peers)
+
+
+def add_session_arguments(parser: argparse.ArgumentParser, kind: NodeKind = "ground") -> None:
+    """Adds the shared flags to a node's argument parser; `kind` is what the node is to the
+    access control of `--tls` (and names its default certificate)."""
+    parser.set_defaults(tls_kind=kind)
     g = parser.add_argument_group("zenoh session")
     g.add_argument(
         "--servicer",
@@ -79,6 +128,38 @@ def add_session_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="FILE",
         help="a zenoh JSON5 config file to start from",
     )
+    g.add_argument(
+        "--tls",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="mutual TLS with the CA and certificates of DIR (oos keys certs): tcp/ "
+        "endpoints become tls/ ones, and neighbours are checked by certificate name",
+    )
+    g.add_argument(
+        "--tls-name",
+        default=TLS_NAMES[kind],
+        metavar="NAME",
+        help="the certificate this node presents, DIR/NAME.pem (default: %(default)s)",
+    )
+    g.add_argument(
+        "--tls-peer",
+        action="append",
+        default=[],
+        type=_tls_peer,
+        metavar="KIND:NAME",
+        help="one more neighbour certificate name for access control, KIND one of "
+        "executive, arm, ground (repeatable)",
+    )
+
+
+def _tls_peer(text: str) -> tuple[NodeKind, str]:
+    kind, sep, name = text.partition(":")
+    if not sep or kind not in TLS_NAMES or not name:
+        raise argparse.ArgumentTypeError(
+            f"expected KIND:NAME with KIND one of executive, arm, ground, got {text!r}"
+        )
+    return kind, name  # type: ignore[return-value]
 
 
 def session_config(
@@ -87,11 +168,16 @@ def session_config(
     lease_ms: int = DEFAULT_LEASE_MS,
     config_file: str | None = None,
     mode: str = "peer",
+    tls: TlsOptions | None = None,
 ) -> zenoh.Config:
     """A config (peer mode unless said: `client`, or `router` for `oos router`) talking only
-    to the given endpoints."""
+    to the given endpoints; with `tls`, only over mutual TLS (`tcp/` endpoints turned into
+    `tls/` ones)."""
     if mode not in (*MODES, "router"):
         raise ValueError(f"zenoh mode: expected peer, client or router, got {mode!r}")
+    fragment = tls.fragment() if tls is not None else {}  # raises first: a missing file
+    if tls is not None:
+        connect, listen = [_tls(e) for e in connect], [_tls(e) for e in listen]
     conf = zenoh.Config.from_file(config_file) if config_file else zenoh.Config()
     conf.insert_json5("mode", json.dumps(mode))
     conf.insert_json5("scouting/multicast/enabled", "false")
@@ -108,13 +194,32 @@ def session_config(
         '{"period_init_ms": 100, "period_max_ms": 500, "period_increase_factor": 1.5}',
     )
     conf.insert_json5("connect/exit_on_failure", "false")
+    for key, value in fragment.items():
+        conf.insert_json5(key, json.dumps(value))
     return conf
+
+
+def _tls(endpoint: str) -> str:
+    from oos.security.transport import tls_endpoint
+
+    return tls_endpoint(endpoint)
+
+
+def tls_from_args(args: argparse.Namespace) -> TlsOptions | None:
+    """The `--tls` settings of a node started with the shared flags (None without)."""
+    if getattr(args, "tls", None) is None:
+        return None
+    kind: NodeKind = getattr(args, "tls_kind", "ground")
+    peers = tuple(getattr(args, "tls_peer", ()))
+    return TlsOptions(Path(args.tls), args.tls_name, kind, peers)
 
 
 def config_from_args(args: argparse.Namespace) -> zenoh.Config:
     """The session config for a node started with the shared flags."""
     mode = getattr(args, "mode", "peer")
-    return session_config(args.connect, args.listen, args.lease_ms, args.zenoh_config, mode)
+    return session_config(
+        args.connect, args.listen, args.lease_ms, args.zenoh_config, mode, tls_from_args(args)
+    )
 
 
 def namespace_from_args(args: argparse.Namespace) -> str:

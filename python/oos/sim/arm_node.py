@@ -317,7 +317,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_guard_arguments(p)
     p.add_argument("-v", "--verbose", action="store_true", help="log every command")
     add_fault_arguments(p)
-    add_session_arguments(p)
+    add_session_arguments(p, "arm")
     return p
 
 
