@@ -8,7 +8,7 @@ CPP_SRC := $(shell find cpp -type f) CMakeLists.txt
 PY_PKGS := python/oos
 PY_SRC  := $(shell find $(PY_PKGS) -name '*.py' -o -name '*.pyi' | sort)
 
-.PHONY: demo demo-fleet test test-cpp test-py lint format-check bench soak faults clean setup
+.PHONY: demo demo-fleet test test-cpp test-py lint format-check bench soak faults fuzz clean setup
 
 setup: $(STAMPS)/install
 
@@ -93,6 +93,12 @@ soak: $(STAMPS)/install
 # about 10 minutes on 2 cores; a table, OUT/results.json and OUT/faults.png in out/faults.
 faults: $(STAMPS)/install
 	@$(PY) bench/faults.py --runs 200 --seed 1 --jobs 2 --out out/faults
+
+# The telecommand fuzz run (bench/fuzz_tc.py): 10,000 seeded malformed and mutated
+# telecommands against a running executive and arm stub, about two minutes; counts per reply
+# code and per mutation kind, and a valid goal done afterwards. A 100-case run is a test.
+fuzz: $(STAMPS)/install
+	@$(PY) bench/fuzz_tc.py --cases 10000 --seed 1
 
 clean:
 	rm -rf build $(STAMPS) .venv

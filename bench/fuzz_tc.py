@@ -1,0 +1,277 @@
+"""Fuzz run over Zenoh: malformed and mutated telecommands against a running executive.
+
+Starts `oos exec` and `oos sim` with the credentials of `oos.security.provision` (the flags
+of `Credentials.node_flags`, `--tls` with `--tls`), sends N cases of bench/tc_cases.py to
+`<ns>/tc` one after the other, seeded, and checks that:
+
+- every case is answered with a reply code (no query times out);
+- every answer is one the case may get (a changed byte never gets past the MAC, an
+  observer's command is FORBIDDEN, a replay REPLAYED, ...): "surprises" otherwise;
+- the executive and the arm are still running and their logs hold no traceback;
+- afterwards a valid signed goal is accepted and reaches `done` with the arm stub.
+
+A case that happened to be a valid goal (a goal without its optional `sender`) is accepted
+and started; the run aborts it at once with a signed abort, outside the counts.
+
+Prints the counts per reply code and per mutation kind. Not a CI test (10,000 cases take
+a few minutes); tests/executive/node/test_exec_tc_fuzz.py runs the same with 100.
+
+Run: .venv/bin/python bench/fuzz_tc.py [--cases 10000] [--seed 1] [--tls] [--json]
+     (or `make fuzz`)
+"""
+
+from __future__ import annotations
+
+import argparse
+import copy
+import json
+import sys
+import tempfile
+import time
+from collections import Counter
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import zenoh
+from tc_cases import NS, Case, CaseMaker, FuzzKeys
+
+from oos import msgs
+from oos.data import SCENARIOS
+from oos.deploy.processes import Nodes, endpoint, free_port, running_nodes, wait_for
+from oos.executive.scenario.goals import placement_message
+from oos.executive.scenario.loader import load_scenario
+from oos.msgs import keys
+from oos.msgs.names import GROUND_NODE
+from oos.msgs.session import session_config
+from oos.security import as_object, load_key_file
+from oos.security.provision import Credentials, make_credentials
+from oos.security.transport import Peers, apply_fragment, tls_endpoint, zenoh_security_config
+
+SCENARIO = SCENARIOS / "stack-10-move-3.yaml"
+QUERY_TIMEOUT = 10.0
+NO_REPLY = "NO_REPLY"
+DONE_TIMEOUT = 120.0
+
+
+@dataclass
+class Report:
+    """What one fuzz run found (see the module docstring)."""
+
+    cases: int = 0
+    codes: Counter[str] = field(default_factory=Counter)
+    kinds: dict[str, Counter[str]] = field(default_factory=dict)
+    surprises: list[str] = field(default_factory=list)
+    cleanups: int = 0
+    alive: dict[str, bool] = field(default_factory=dict)
+    tracebacks: dict[str, int] = field(default_factory=dict)
+    final: str = ""
+    seconds: float = 0.0
+
+    @property
+    def unanswered(self) -> int:
+        return self.codes[NO_REPLY]
+
+    @property
+    def clean(self) -> bool:
+        return (
+            self.unanswered == 0
+            and not self.surprises
+            and all(self.alive.values())
+            and not any(self.tracebacks.values())
+            and self.final == "done"
+        )
+
+    def take(self, case: Case, code: str, message: str) -> None:
+        self.cases += 1
+        self.codes[code] += 1
+        self.kinds.setdefault(case.kind, Counter())[code] += 1
+        if code not in case.allowed:
+            head = case.payload[:160].decode("ascii", "replace")
+            self.surprises.append(
+                f"#{case.n} {case.kind}: {code} {message[:200]} (payload of "
+                f"{len(case.payload)} bytes: {head})"
+            )
+
+    def table(self) -> str:
+        codes = sorted(self.codes, key=lambda c: -self.codes[c])
+        width = max(len(k) for k in self.kinds) if self.kinds else 4
+        lines = [f"{self.cases} telecommands in {self.seconds:.0f} s; per reply code:"]
+        lines += [f"  {c:<18} {self.codes[c]:>6}" for c in codes]
+        lines.append("per mutation kind:")
+        head = "".join(f"{c[:12]:>13}" for c in codes)
+        lines.append(f"  {'kind':<{width}} {'cases':>6}{head}")
+        for kind in sorted(self.kinds):
+            row = self.kinds[kind]
+            cells = "".join(f"{row[c] or '':>13}" for c in codes)
+            lines.append(f"  {kind:<{width}} {sum(row.values()):>6}{cells}")
+        lines.append(
+            f"unanswered {self.unanswered}, surprises {len(self.surprises)}, accepted goals "
+            f"aborted again {self.cleanups}, alive {self.alive}, tracebacks {self.tracebacks}, "
+            f"valid goal afterwards: {self.final}"
+        )
+        lines += [f"  surprise {s}" for s in self.surprises[:20]]
+        return "\n".join(lines)
+
+    def as_json(self) -> dict[str, object]:
+        return {
+            "cases": self.cases,
+            "codes": dict(self.codes),
+            "kinds": {k: dict(v) for k, v in self.kinds.items()},
+            "surprises": self.surprises,
+            "cleanups": self.cleanups,
+            "alive": self.alive,
+            "tracebacks": self.tracebacks,
+            "final": self.final,
+            "seconds": round(self.seconds, 1),
+            "clean": self.clean,
+        }
+
+
+def ask(session: zenoh.Session, payload: bytes) -> tuple[str, str]:
+    """(reply code, message) of the executive's answer to one telecommand payload."""
+    replies = session.get(keys.tc(NS), payload=payload, timeout=QUERY_TIMEOUT)
+    for reply in replies:
+        sample = reply.ok if reply.ok is not None else reply.err
+        if sample is None:
+            continue
+        try:
+            ack = msgs.decode(sample.payload.to_bytes(), msgs.Ack)
+        except msgs.DecodeError as e:
+            return "UNREADABLE_REPLY", str(e)
+        return str(ack.code), ack.message
+    return NO_REPLY, f"no reply within {QUERY_TIMEOUT} s"
+
+
+def _session_config(creds: Credentials, port: int, tls: bool) -> zenoh.Config:
+    if not tls:
+        return session_config(connect=[endpoint(port)])
+    conf = session_config(connect=[tls_endpoint(f"tcp/localhost:{port}")])
+    peers = Peers(executive=["executive"], arms=["worker"], ground=[GROUND_NODE])
+    apply_fragment(conf, zenoh_security_config(creds.tls, GROUND_NODE, "ground", peers))
+    return conf
+
+
+def _start(nodes: Nodes, creds: Credentials, work: Path, tls: bool) -> int:
+    """Starts the executive and the arm stub; returns the executive's port."""
+    exec_port, sim_port = free_port(), free_port()
+    exec_flags = creds.node_flags("exec", tls)
+    scenario = ["--scenario", str(SCENARIO)]
+    state = ["--state-db", str(work / "exec.sqlite")]
+    nodes.start("exec", ["exec", *scenario, *state, "--listen", endpoint(exec_port), *exec_flags])
+    nodes.start(
+        "sim",
+        [
+            "sim",
+            *scenario,
+            "--connect",
+            endpoint(exec_port),
+            "--listen",
+            endpoint(sim_port),
+            "--speed",
+            "0",
+            *creds.node_flags("sim", tls),
+        ],
+    )
+    return exec_port
+
+
+class StatusWatch:
+    """The latest `Status` of the executive, from `tm/status` (a ground token held)."""
+
+    def __init__(self, session: zenoh.Session) -> None:
+        self.sub = session.declare_subscriber(keys.tm_status(NS))
+        self.token = session.liveliness().declare_token(keys.alive(GROUND_NODE, NS))
+        self.status: msgs.Status | None = None
+
+    def latest(self) -> msgs.Status | None:
+        while (sample := self.sub.try_recv()) is not None:
+            self.status = msgs.decode(sample.payload.to_bytes(), msgs.Status)
+        return self.status
+
+    def until(self, predicate: Callable[[msgs.Status], bool], timeout: float) -> bool:
+        return wait_for(lambda: (s := self.latest()) is not None and predicate(s), timeout)
+
+
+def run(
+    count: int,
+    seed: int,
+    work: Path,
+    tls: bool = False,
+    progress: Callable[[str], None] | None = None,
+) -> Report:
+    """One fuzz run of `count` cases in `work` (keys, state, logs); the report."""
+    creds = make_credentials(work / "keys")
+    fuzz_keys = FuzzKeys(
+        load_key_file(creds.operator_key),
+        load_key_file(creds.observer_key),
+        load_key_file(creds.onboard_key),
+    )
+    placements = [as_object(placement_message(g)) for g in load_scenario(SCENARIO).goals]
+    maker = CaseMaker(seed, fuzz_keys, placements)
+    report = Report()
+    with running_nodes(work / "logs") as nodes:
+        port = _start(nodes, creds, work, tls)
+        with zenoh.open(_session_config(creds, port, tls)) as session:
+            watch = StatusWatch(session)
+            arm_up = lambda s: s.links.get("arm-worker") == msgs.LinkState.UP  # noqa: E731
+            if not watch.until(arm_up, 60):
+                raise RuntimeError(f"the executive never saw the arm: {nodes.log('exec')[-2000:]}")
+            t0 = time.monotonic()
+            for case in maker.cases(count):
+                code, message = ask(session, case.payload)
+                report.take(case, code, message)
+                if code == "OK" and case.goal:  # a valid goal after all: drop it again
+                    ask(session, maker.abort(case.n))
+                    report.cleanups += 1
+                if progress is not None and report.cases % 1000 == 0:
+                    progress(f"{report.cases} cases, {time.monotonic() - t0:.0f} s")
+            report.seconds = time.monotonic() - t0
+            report.final = final_goal(session, watch, maker, count)
+        report.alive = {name: child.poll() is None for name, child in nodes.children.items()}
+        report.tracebacks = {name: nodes.log(name).count("Traceback") for name in nodes.children}
+    return report
+
+
+def final_goal(session: zenoh.Session, watch: StatusWatch, maker: CaseMaker, n: int) -> str:
+    """Sends a signed abort (whatever the cases left) and then the scenario's goal, signed;
+    returns the state it ends in ("done" when it was reached)."""
+    ask(session, maker.abort(n))
+    settled = {msgs.ExecState.IDLE, msgs.ExecState.ABORTED, msgs.ExecState.DONE}
+    watch.until(lambda s: s.state in settled, 30)
+    goal = {
+        "schema": "oos.tc/2",
+        "kind": "goal",
+        "id": "fz-final",
+        "sender": "fuzz",
+        "placements": copy.deepcopy(maker.placements),
+    }
+    code, message = ask(session, maker.signed(goal))
+    if code != "OK":
+        return f"refused {code}: {message}"
+    done = watch.until(
+        lambda s: s.goal_id == "fz-final" and s.state == msgs.ExecState.DONE, DONE_TIMEOUT
+    )
+    status = watch.latest()
+    return "done" if done else f"not done: {status.state if status else 'no status'}"
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--cases", type=int, default=10_000)
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--tls", action="store_true", help="all nodes and this client over mTLS")
+    ap.add_argument("--keep", type=Path, default=None, help="keep keys, state and logs here")
+    ap.add_argument("--json", action="store_true")
+    args = ap.parse_args(argv)
+    with tempfile.TemporaryDirectory() as tmp:
+        work = args.keep or Path(tmp)
+        report = run(args.cases, args.seed, work, args.tls, lambda s: print(s, flush=True))
+    print(report.table())
+    if args.json:
+        print(json.dumps(report.as_json()))
+    return 0 if report.clean else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
