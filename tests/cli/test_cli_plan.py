@@ -33,7 +33,7 @@ def test_plan_listing_and_json(tmp_path: Path) -> None:
     assert "   2. pick               worker M9 by face" in out
     code, out, err = _run(p, json_out=True, explain=True)
     doc = json.loads(out)
-    assert doc["schema"] == "oos.plan/1" and len(doc["steps"]) == 7
+    assert doc["schema"] == "oos.plan/2" and len(doc["steps"]) == 7
     assert "decomposition:" in err and "process_goal()" in err
 
 

@@ -36,6 +36,9 @@ def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) 
     p.add_argument("--json", action="store_true", help="the plan document (docs/domain.md#files)")
     p.add_argument("--explain", action="store_true", help="show the decomposition tree")
     p.add_argument("--db", type=Path, default=None, help="workspace cache file")
+    p.add_argument(
+        "--no-motion", action="store_true", help="the task plan alone, without arm paths"
+    )
     p.set_defaults(run=run)
 
 
@@ -45,7 +48,9 @@ def run(args: argparse.Namespace) -> int:
     def kinematics(scenario: Scenario) -> Kinematics:
         return kinematics_for(scenario, args.db)
 
-    return plan_command(args.scenario, args.json, args.explain, kinematics)
+    return plan_command(
+        args.scenario, args.json, args.explain, kinematics, motion=not args.no_motion
+    )
 
 
 def format_plan(name: str, outcome: PlanOutcome) -> str:
@@ -57,6 +62,8 @@ def format_plan(name: str, outcome: PlanOutcome) -> str:
         f"plan for {name}: {len(steps)} steps, {outcome.time_ms:.2f} ms, "
         f"{outcome.expansions} expansions"
     )
+    if outcome.motion_ms:
+        head += f", arm motion {outcome.motion_ms:.0f} ms"
     lines = [f"{i:4d}. {describe_step(s, op_width=18)}" for i, s in enumerate(steps, 1)]
     return "\n".join([head, *lines]) + "\n"
 
@@ -69,21 +76,25 @@ def plan_command(
     limits: Limits | None = None,
     out: TextIO | None = None,
     err: TextIO | None = None,
+    motion: bool = True,
 ) -> int:
-    """Loads, plans and prints; returns `ExitCode.OK`.
+    """Loads, plans and prints; returns `ExitCode.OK`. With `motion` (and kinematics of a
+    real arm), every step carries its arm path (`domain.motion`).
 
     `json_out` prints exactly the plan document on `out`. `explain` adds the decomposition
     tree (on `out`, or on `err` with `json_out`). A scenario that cannot be used raises
     `ScenarioError` (a ValueError); no plan raises `CommandError(NO_PLAN)` with the reason,
     and with `explain` the chain of tasks down to the one that failed as its detail.
     """
+    from oos.executive.domain.motion import motion_for
     from oos.executive.domain.planner import plan_document, plan_scenario
     from oos.executive.scenario.loader import load_scenario
 
     out = out or sys.stdout
     err = err or sys.stderr
     scenario = load_scenario(path)
-    outcome = plan_scenario(scenario, kinematics(scenario), limits, explain)
+    kin = kinematics(scenario)
+    outcome = plan_scenario(scenario, kin, limits, explain, motion_for(kin) if motion else None)
     if not outcome.ok:
         detail: list[str] = []
         if explain and outcome.failure_path:

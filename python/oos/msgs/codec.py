@@ -53,6 +53,7 @@ MAX_BYTES: dict[str, int] = {
     "oos.tm.event/1": 8 * KIB,
     "oos.tm.world/1": 1024 * KIB,
     "oos.plan/1": 4096 * KIB,
+    "oos.plan/2": 4096 * KIB,
 }
 """Largest payload accepted per schema (bytes of JSON), checked before decoding."""
 DEFAULT_MAX_BYTES = 1024 * KIB

@@ -22,6 +22,7 @@ __all__ = [
     "Fault",
     "JammedLock",
     "ModuleState",
+    "MotionCollision",
     "ServicerPose",
     "UngraspableFace",
     "WorldSnapshot",
@@ -97,8 +98,18 @@ class UngraspableFace(Part, frozen=True, kw_only=True, tag_field="kind", tag="un
         v.check_face_ref("face", self.face)
 
 
-Fault = JammedLock | UngraspableFace
-"""A known fault, told apart on the wire by `kind`."""
+class MotionCollision(Part, frozen=True, kw_only=True, tag_field="kind", tag="motion_collision"):
+    """The arm's motion for a step would collide, so the step was not carried out: `part` is
+    what hits (`link e1`, `grasped module M4`, `servicer body`), `obstacle` what it hits (a
+    module id, `servicer body`, `link a1`). It lasts only for that step (the world is
+    unchanged); the executive replans from the arm's state."""
+
+    part: str
+    obstacle: str
+
+
+Fault = JammedLock | UngraspableFace | MotionCollision
+"""A fault, told apart on the wire by `kind`."""
 
 
 class ArmState(Part, frozen=True, kw_only=True):

@@ -2,7 +2,10 @@
 JSON form, or a reason why no plan exists.
 
 The top-level task list is `[process_goal, restore]`: reach every goal placement, then put
-displaced non-goal modules back where that is cheap (see docs/planner.md).
+displaced non-goal modules back where that is cheap (see docs/planner.md). With a motion
+planner (`domain.motion`), every pick and place of the task plan then gets its joint path;
+a step whose motion is not found is refused from its servicer pose and the task is planned
+again (`MOTION_BLOCKS` times at most).
 """
 
 from __future__ import annotations
@@ -19,13 +22,14 @@ from oos.executive.domain.heuristics import PlanContext
 from oos.executive.domain.infeasibility import proof
 from oos.executive.domain.kinematics import Kinematics, memoised
 from oos.executive.domain.methods import build_domain
+from oos.executive.domain.motion import MotionBlocks, MotionPlanner, MotionStart
 from oos.executive.htn import Limits, Step, TreeNode, collector_paused, find_plan, task_text
 from oos.executive.scenario.goals import Goal, goal_problems
 from oos.executive.scenario.loader import Scenario
 from oos.executive.world.geometry import Face, rpy_of
 from oos.executive.world.state import WorldState
 
-PLAN_SCHEMA = "oos.plan/1"
+PLAN_SCHEMA = "oos.plan/2"
 CHAIN_DEPTHS = (1, 3, 12)
 """Iterative deepening on how far Move Somewhere may recurse: shallow passes fail fast
 and make DFS try other goal orders before it digs deep obstacle chains."""
@@ -35,6 +39,8 @@ time): a shallow pass that cannot finish must not use up the budget of the deepe
 that may (the last pass gets all that is left)."""
 INFEASIBLE = "infeasible: "
 """How a failure proved by `infeasibility.proof` begins (no plan exists at all)."""
+MOTION_BLOCKS = 40
+"""Most steps refused for their motion before a plan with motion gives up."""
 
 
 @dataclass
@@ -48,6 +54,10 @@ class PlanOutcome:
     failure: str | None = None
     failure_path: list[str] = field(default_factory=list)
     tree: TreeNode | None = None
+    motion_ms: float = 0.0
+    """Time spent planning arm motion (task plans planned again included in `time_ms`)."""
+    motion_blocks: list[str] = field(default_factory=list)
+    """The steps refused for their motion, with why, in the order found."""
 
     @property
     def ok(self) -> bool:
@@ -119,9 +129,12 @@ def plan_goals(
     limits: Limits | None = None,
     max_options: int = 4,
     explain: bool = False,
+    motion: MotionPlanner | None = None,
+    joints: Sequence[float] | None = None,
 ) -> PlanOutcome:
     """Plan from `state` (left at the plan's final state on success) to `goals`; with
-    `explain`, the outcome keeps the decomposition tree (`oos plan --explain`).
+    `explain`, the outcome keeps the decomposition tree (`oos plan --explain`). With
+    `motion`, every step gets its arm path, the arm starting at `joints` (default: stowed).
 
     Goals no plan can reach (the anchor moved, a goal cell in front of a payload, two goals
     in one cell) give a failure at once, with the same reason the scenario loader gives;
@@ -129,6 +142,61 @@ def plan_goals(
     growing obstacle-chain depth (`CHAIN_DEPTHS`) sharing one expansion and time budget,
     each pass allowed its share (`PASS_SHARES`) of what is left.
     """
+    if motion is not None:
+        return _plan_with_motion(state, goals, kin, limits, max_options, explain, motion, joints)
+    return _plan_task(state, goals, kin, limits, max_options, explain)
+
+
+def _plan_with_motion(
+    state: WorldState,
+    goals: tuple[Goal, ...],
+    kin: Kinematics,
+    limits: Limits | None,
+    max_options: int,
+    explain: bool,
+    motion: MotionPlanner,
+    joints: Sequence[float] | None,
+) -> PlanOutcome:
+    """The task plan, then its motions; a step without a motion is refused from its pose
+    (`MotionBlocks`) and the task planned again from the same start."""
+    q0 = motion.stow if joints is None or len(joints) != motion.arm.dof else np.array(joints)
+    start = MotionStart.of(state, np.array(q0, dtype=float))
+    blocks = MotionBlocks(kin)
+    mark = state.mark()
+    spent, elapsed, motion_ms, why = 0, 0.0, 0.0, list[str]()
+    while True:
+        outcome = _plan_task(state, goals, blocks, limits, max_options, explain)
+        spent, elapsed = spent + outcome.expansions, elapsed + outcome.time_ms
+        outcome.expansions, outcome.time_ms, outcome.motion_blocks = spent, elapsed, why
+        if outcome.steps is None:
+            if why and outcome.failure is not None:
+                outcome.failure += f"; refused for their motion: {'; '.join(why)}"
+            outcome.motion_ms = motion_ms
+            return outcome
+        t0 = time.perf_counter()
+        got = motion.paths(start, outcome.steps)
+        motion_ms += (time.perf_counter() - t0) * 1e3
+        outcome.motion_ms = motion_ms
+        if isinstance(got, list):
+            outcome.steps = got
+            return outcome
+        why.append(got.reason)
+        if got.question is None or got.question in blocks.blocked or len(why) > MOTION_BLOCKS:
+            outcome.steps, outcome.failure = None, f"no collision-free arm motion: {got.reason}"
+            return outcome
+        blocks.blocked.add(got.question)
+        state.undo_to(mark)
+
+
+def _plan_task(
+    state: WorldState,
+    goals: tuple[Goal, ...],
+    kin: Kinematics,
+    limits: Limits | None,
+    max_options: int,
+    explain: bool,
+) -> PlanOutcome:
+    """The task plan alone (`plan_goals` without motion)."""
     problems = goal_problems(state, goals)
     if problems:
         i, fieldname, msg = problems[0]
@@ -172,10 +240,14 @@ def plan_goals(
 
 
 def plan_scenario(
-    scenario: Scenario, kin: Kinematics, limits: Limits | None = None, explain: bool = False
+    scenario: Scenario,
+    kin: Kinematics,
+    limits: Limits | None = None,
+    explain: bool = False,
+    motion: MotionPlanner | None = None,
 ) -> PlanOutcome:
     """`plan_goals` on a loaded scenario (its state is advanced to the plan's end)."""
-    return plan_goals(scenario.state, scenario.goals, kin, limits, explain=explain)
+    return plan_goals(scenario.state, scenario.goals, kin, limits, explain=explain, motion=motion)
 
 
 def plan_document(scenario_name: str, outcome: PlanOutcome) -> dict[str, Any]:
@@ -183,6 +255,10 @@ def plan_document(scenario_name: str, outcome: PlanOutcome) -> dict[str, Any]:
     return {
         "schema": PLAN_SCHEMA,
         "scenario": scenario_name,
-        "planner": {"time_ms": round(outcome.time_ms, 3), "expansions": outcome.expansions},
+        "planner": {
+            "time_ms": round(outcome.time_ms, 3),
+            "expansions": outcome.expansions,
+            "motion_ms": round(outcome.motion_ms, 3),
+        },
         "steps": outcome.steps or [],
     }

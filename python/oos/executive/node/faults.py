@@ -23,8 +23,8 @@ class KnownFaults:
 
     def record(self, fault: msgs.Fault | None, model: WorldState) -> None:
         """Adds a reported fault (repeats are ignored) and marks it in the model."""
-        if fault is None or fault in self._order:
-            return
+        if fault is None or fault in self._order or isinstance(fault, msgs.MotionCollision):
+            return  # a motion collision lasts for its step only: the replan goes round it
         self._order.append(fault)
         if isinstance(fault, msgs.UngraspableFace):
             self.ungraspable.add((fault.face[0], fault.face[1]))
