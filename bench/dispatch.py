@@ -3,23 +3,40 @@
 1. Command round trip: this process plays the executive and sends 1000 `ArmCommand`s (a
    `position_servicer` to where the servicer already is: legal, instant at `--speed 0`) to an
    arm stub process; the time from `get` to the stub's accepting `Ack`. Median and p99.
-2. Replanning latency: an executive and an arm stub (which fails one command), the time from
+2. The same round trip secured, in the same run, against an insecure arm stub: this process
+   signs each command as the executive does (its onboard key, sequence numbers reserved 64
+   at a time) and talks to an arm stub that verifies it (`--keys`), over mutual TLS with
+   access control (`--tls`); the arm's anti-replay windows on the state disk (each accepted
+   command fsyncs its window before it acts) and, to show what that costs, on /dev/shm. The
+   three stubs run side by side and take blocks of commands in turn, so drift of the
+   machine touches all alike.
+3. Replanning latency: an executive and an arm stub (which fails one command), the time from
    the failed feedback to the next command the executive dispatches, as seen by a third
    session listening to both (feedback on the arm's key, `step_started` on the executive's).
+4. Verification of a signed goal telecommand in process (`SecurityAssociationDB.verify`,
+   bench/verify.py): the parse + canonical form + HMAC check alone, and with the durable
+   commit of the anti-replay window, split.
 
-Run: .venv/bin/python bench/dispatch.py [--json]
+The machine-speed probe (bench/paper_tables.py) is printed beside the figures.
+
+Run: .venv/bin/python bench/dispatch.py [--commands N] [--json]
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
+import shutil
 import statistics
 import tempfile
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import zenoh
+from paper_tables import speed_probe_ms
+from verify import verification
 
 from oos import msgs
 from oos.data import SCENARIOS
@@ -28,7 +45,9 @@ from oos.executive.scenario.goals import placement_message
 from oos.executive.scenario.loader import load_scenario
 from oos.executive.world.snapshot import pose_message
 from oos.msgs import keys
-from oos.msgs.session import session_config
+from oos.msgs.session import TlsOptions, session_config
+from oos.security import Signer, load_key_file
+from oos.security.provision import Credentials, make_credentials
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIO = SCENARIOS / "stack-10-move-3.yaml"
@@ -36,20 +55,30 @@ NS = "oos/servicer1"
 
 
 def round_trips(n: int, logs: Path) -> list[float]:
-    """Milliseconds from sending each command to its accepting Ack."""
+    """Milliseconds from sending each command to its accepting Ack (an insecure stub)."""
     port = free_port()
     with running_nodes(logs) as nodes:
-        nodes.start(
-            "sim", ["sim", "--scenario", str(SCENARIO), "--listen", endpoint(port), "--speed", "0"]
-        )
+        args = ["--listen", endpoint(port), "--speed", "0", "--insecure"]
+        nodes.start("sim", ["sim", "--scenario", str(SCENARIO), *args])
         with zenoh.open(session_config(connect=[endpoint(port)])) as s:
             return measure_round_trips(s, n)
 
 
-def measure_round_trips(s: zenoh.Session, n: int, ns: str = NS) -> list[float]:
+Encode = Callable[[msgs.ArmCommand], bytes]
+
+
+def measure_round_trips(
+    s: zenoh.Session,
+    n: int,
+    ns: str = NS,
+    encode: Encode = msgs.encode,
+    warmup: int = 20,
+    prefix: str = "bench",
+) -> list[float]:
     """Over an open session that reaches the arm stub of `ns` (running SCENARIO at speed
     0), directly or through routers: milliseconds from each command to its accepting Ack,
-    after 20 not counted."""
+    after `warmup` not counted. `encode` makes the payload (and signs it, for a stub that
+    verifies); ids are `<prefix>-<i>`."""
     pose = pose_message(load_scenario(SCENARIO).state.pose)
     out: list[float] = []
     fb = s.declare_subscriber(keys.arm_feedback("worker", ns))
@@ -58,9 +87,9 @@ def measure_round_trips(s: zenoh.Session, n: int, ns: str = NS) -> list[float]:
         lambda: any(r.ok is not None for r in alive.get(keys.alive("arm-worker", ns), timeout=1)),
         60,
     )
-    for i in range(n + 20):
+    for i in range(n + warmup):
         cmd = msgs.ArmCommand(
-            id=f"bench-{i}",
+            id=f"{prefix}-{i}",
             deadline=time.time() + 30,
             step=msgs.PositionServicer(pose=pose),
         )
@@ -68,7 +97,7 @@ def measure_round_trips(s: zenoh.Session, n: int, ns: str = NS) -> list[float]:
         replies = list(
             s.get(
                 keys.arm_cmd("worker", ns),
-                payload=msgs.encode(cmd),
+                payload=encode(cmd),
                 timeout=5,
                 congestion_control=zenoh.CongestionControl.BLOCK,
             )
@@ -76,31 +105,74 @@ def measure_round_trips(s: zenoh.Session, n: int, ns: str = NS) -> list[float]:
         dt = (time.perf_counter() - t) * 1e3
         ack = msgs.decode(replies[0].ok.payload.to_bytes(), msgs.Ack)  # type: ignore[union-attr]
         assert ack.code == msgs.ReplyCode.OK, ack
-        if i >= 20:  # warm-up excluded
+        if i >= warmup:
             out.append(dt)
         while True:  # wait for its terminal feedback before the next command
             sample = fb.recv()
             f = msgs.decode(sample.payload.to_bytes(), msgs.ArmFeedback)
             if f.id == cmd.id and f.terminal:
                 break
+    fb.undeclare()  # type: ignore[no-untyped-call]
     return out
+
+
+SECURE_LINKS = ("plain", "signed+TLS", "signed+TLS, window on /dev/shm")
+
+
+def secure_round_trips(n: int, logs: Path, block: int = 50) -> dict[str, list[float]]:
+    """Milliseconds per command to an insecure stub, to a verifying stub over TLS (windows
+    on the state disk) and to the same on /dev/shm; `n` each, blocks of `block` in turn."""
+    creds = make_credentials(logs / "keys")
+    ports = [free_port() for _ in SECURE_LINKS]
+    shm = Path(tempfile.mkdtemp(dir="/dev/shm")) if Path("/dev/shm").is_dir() else logs
+    base = ["sim", "--scenario", str(SCENARIO), "--speed", "0"]
+    with running_nodes(logs) as nodes, contextlib.ExitStack() as stack:
+        stack.callback(shutil.rmtree, shm, True)
+        nodes.start("sim-plain", [*base, "--listen", endpoint(ports[0]), "--insecure"])
+        secure = [*base, *creds.node_flags("sim", tls=True)]
+        nodes.start("sim-tls", [*secure, "--listen", endpoint(ports[1])])
+        sa_state = ["--sa-state", str(shm / "windows.sqlite")]
+        nodes.start("sim-tls-shm", [*secure, *sa_state, "--listen", endpoint(ports[2])])
+        sessions = [stack.enter_context(zenoh.open(session_config(connect=[endpoint(ports[0])])))]
+        sessions += [stack.enter_context(zenoh.open(_tls_config(creds, p))) for p in ports[1:]]
+        signer = stack.enter_context(
+            Signer(load_key_file(creds.onboard_key), logs / "arm-signer.sqlite", reserve=64)
+        )
+        encoders: list[Encode] = [msgs.encode] + [lambda c: signer.sign_bytes(c, NS)] * 2
+        out: dict[str, list[float]] = {name: [] for name in SECURE_LINKS}
+        for b in range(-(-n // block)):
+            for name, s, encode in zip(SECURE_LINKS, sessions, encoders, strict=True):
+                k = min(block, n - b * block)
+                warm = 20 if b == 0 else 0
+                out[name] += measure_round_trips(s, k, NS, encode, warm, f"b{b}")
+        for name in nodes.children:
+            assert "Traceback" not in nodes.log(name), nodes.log(name)
+    return out
+
+
+def _tls_config(creds: Credentials, port: int) -> zenoh.Config:
+    """A session of the executive's certificate, to the TLS endpoint on `port`."""
+    options = TlsOptions(creds.tls, "executive", "executive")
+    return session_config(connect=[endpoint(port)], tls=options)
 
 
 def replan_latency(logs: Path, repeats: int) -> list[float]:
     """Milliseconds from a failed feedback to the executive's next dispatch."""
     sc = load_scenario(SCENARIO)
     placements = tuple(placement_message(g) for g in sc.goals)
+    creds = make_credentials(logs / "keys")
     out: list[float] = []
     for r in range(repeats):
         exec_port, sim_port = free_port(), free_port()
         with running_nodes(logs / f"run{r}") as nodes:
-            nodes.start(
-                "exec", ["exec", "--scenario", str(SCENARIO), "--listen", endpoint(exec_port)]
-            )
+            exec_args = ["--scenario", str(SCENARIO), "--listen", endpoint(exec_port)]
+            exec_args += ["--state-db", str(logs / f"run{r}" / "exec.sqlite")]
+            nodes.start("exec", ["exec", *exec_args, *creds.node_flags("exec")])
             nodes.start(
                 "sim",
                 [
                     "sim",
+                    *creds.node_flags("sim"),
                     "--scenario",
                     str(SCENARIO),
                     "--connect",
@@ -129,7 +201,9 @@ def replan_latency(logs: Path, repeats: int) -> list[float]:
 
                 assert wait_for(arm_up, 60)
                 goal = msgs.Goal(id=f"bench{r}", placements=placements)
-                list(s.get(keys.tc(NS), payload=msgs.encode(goal), timeout=10))
+                with Signer.from_key_file(creds.operator_key) as ground:
+                    signed = ground.sign_bytes(goal, NS)
+                list(s.get(keys.tc(NS), payload=signed, timeout=10))
                 # Stale events are told apart by the nodes' own stamps (one clock, one
                 # machine); the latency is measured by when this process received each.
                 failed: tuple[float, float] | None = None  # (stamp, received)
@@ -154,32 +228,94 @@ def replan_latency(logs: Path, repeats: int) -> list[float]:
     return out
 
 
+def _ms(samples: list[float]) -> tuple[float, float]:
+    """(median, p99) of `samples`, rounded."""
+    ordered = sorted(samples)
+    p99 = ordered[min(len(ordered) - 1, int(0.99 * len(ordered)))]
+    return round(statistics.median(ordered), 3), round(p99, 3)
+
+
+def verification_figures(n: int, tmp: Path) -> dict[str, float]:
+    """Verification of the goal telecommand of SCENARIO, signed, in process (microseconds):
+    `check` (parse, canonical form, HMAC), `durable` (verify, the window committed),
+    `commit` (the difference of the medians), `no_fsync` (verify with synchronous=OFF)."""
+    placements = tuple(map(placement_message, load_scenario(SCENARIO).goals))
+    goal = msgs.Goal(id="g-1", sender="ground-1", placements=placements)
+    rows, size = verification(tmp, json.loads(msgs.encode(goal)), n)
+    names = {"check": "check", "durable": "verify", "no_fsync": "verify_no_fsync"}
+    figures = {
+        f"verify_{name}_{q}_us": float(rows[row][f"{q}_us"])
+        for name, row in names.items()
+        for q in ("median", "p99")
+    }
+    commit = figures["verify_durable_median_us"] - figures["verify_check_median_us"]
+    figures["verify_commit_median_us"] = round(commit, 1)
+    figures["verify_payload_bytes"] = size
+    return figures
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--commands", type=int, default=1000)
     parser.add_argument("--replans", type=int, default=5)
+    parser.add_argument("--verifies", type=int, default=1000, help="durable verifications")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args()
+    probe_before = speed_probe_ms()
     with tempfile.TemporaryDirectory() as tmp:
-        rt = sorted(round_trips(args.commands, Path(tmp) / "rt"))
+        secured = secure_round_trips(args.commands, Path(tmp) / "secure")
         rp = sorted(replan_latency(Path(tmp) / "replan", args.replans))
-    p99 = rt[min(len(rt) - 1, int(0.99 * len(rt)))]
-    figures = {
+        (Path(tmp) / "verify").mkdir()
+        ver = verification_figures(args.verifies, Path(tmp) / "verify")
+    probe_after = speed_probe_ms()
+    rt = secured[SECURE_LINKS[0]]
+    plain_median, plain_p99 = _ms(rt)
+    figures: dict[str, float | int | None] = {
+        "probe_before_ms": round(probe_before, 1),
+        "probe_after_ms": round(probe_after, 1),
         "commands": len(rt),
-        "round_trip_median_ms": round(statistics.median(rt), 3),
-        "round_trip_p99_ms": round(p99, 3),
+        "round_trip_median_ms": plain_median,
+        "round_trip_p99_ms": plain_p99,
         "replans": len(rp),
         "replan_latency_median_ms": round(statistics.median(rp), 2) if rp else None,
         "replan_latency_max_ms": round(max(rp), 2) if rp else None,
+        **ver,
     }
+    print(f"machine-speed probe {probe_before:.1f} ms before, {probe_after:.1f} ms after")
     print(
-        f"command round trip over {len(rt)} commands: median {figures['round_trip_median_ms']} ms "
-        f"(target <= 2 ms), p99 {figures['round_trip_p99_ms']} ms"
+        f"command round trip over {len(rt)} commands: median {plain_median} ms "
+        f"(target <= 2 ms), p99 {plain_p99} ms"
     )
+    for name, key in zip(SECURE_LINKS[1:], ("secure", "secure_shm"), strict=True):
+        median, p99 = _ms(secured[name])
+        figures[f"round_trip_{key}_median_ms"] = median
+        figures[f"round_trip_{key}_p99_ms"] = p99
+        figures[f"round_trip_{key}_ratio"] = round(median / plain_median, 2)
+        print(
+            f"  {name}: median {median} ms = {median / plain_median:.2f}x plain "
+            f"(target <= 1.5x), p99 {p99} ms"
+        )
     print(
         f"replanning latency, failure report -> next dispatch, {len(rp)} runs: median "
         f"{figures['replan_latency_median_ms']} ms (target <= 20 ms), "
         f"max {figures['replan_latency_max_ms']} ms"
+    )
+    print(
+        f"verification of a signed goal telecommand ({ver['verify_payload_bytes']} bytes), "
+        "in process, per telecommand:"
+    )
+    print(
+        f"  parse + canonical form + HMAC: median {ver['verify_check_median_us']} us, "
+        f"p99 {ver['verify_check_p99_us']} us (target <= 50 us)"
+    )
+    print(
+        f"  verify with the window committed (synchronous=FULL): median "
+        f"{ver['verify_durable_median_us']} us, p99 {ver['verify_durable_p99_us']} us; of "
+        f"which the durable commit {ver['verify_commit_median_us']} us"
+    )
+    print(
+        f"  the window's SQLite work without its fsync: median {ver['verify_no_fsync_median_us']}"
+        f" us, p99 {ver['verify_no_fsync_p99_us']} us"
     )
     if args.json:
         print(json.dumps(figures))

@@ -25,6 +25,7 @@ import tempfile
 import time
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 from oos.security import (
     SecurityAssociationDB,
@@ -70,6 +71,45 @@ def summary(name: str, samples: list[float]) -> dict[str, float | str | int]:
     }
 
 
+def verification(
+    d: Path, command: dict[str, Any], n: int, checks: int = 20_000
+) -> tuple[dict[str, dict[str, float | str | int]], int]:
+    """Microseconds per telecommand of the verification of `command` (signed afresh with
+    numbers 1, 2, ... by a new operator key in `d`): `check` (parse, canonical form, auth,
+    HMAC, constant-time compare: no database), `verify` (the real path, the window committed
+    with synchronous=FULL) and `verify_no_fsync` (the same with synchronous=OFF: the window's
+    SQLite work without its fsync); and the size of the signed payload in bytes."""
+    new_key_file(d / "op.key.json", 1, "operator")
+    sa = load_key_file(d / "op.key.json")
+    count = max(n, checks)
+    payloads = [
+        canonical_bytes(sign(dict(command, id=f"g-{i}"), sa, NS, i + 1)) for i in range(count)
+    ]
+
+    def check(i: int) -> bool:
+        parsed = parse_signed(payloads[i])
+        assert isinstance(parsed, dict)
+        auth = read_auth(parsed)
+        assert isinstance(auth, AuthFields)
+        return hmac.compare_digest(compute_mac(sa.key, parsed, NS), auth.mac)
+
+    def verify_with(db: SecurityAssociationDB) -> Callable[[int], None]:
+        def verify(i: int) -> None:
+            assert db.verify(payloads[i], NS).ok
+
+        return verify
+
+    out = {"check": summary("check (parse, canonical, HMAC; no database)", timed(check, checks))}
+    with SecurityAssociationDB.from_files([d / "op.key.json"], d / "sa.sqlite") as db:
+        durable = timed(verify_with(db), n)
+    out["verify"] = summary("verify (check + window commit, synchronous=FULL)", durable)
+    with SecurityAssociationDB.from_files([d / "op.key.json"], d / "off.sqlite") as db:
+        db._conn.execute("PRAGMA synchronous=OFF")  # comparison only: not durable
+        no_fsync = timed(verify_with(db), n)
+    out["verify_no_fsync"] = summary("verify, synchronous=OFF (SQLite without fsync)", no_fsync)
+    return out, len(payloads[0])
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--dir", type=Path, default=None, help="where the state files go")
@@ -78,42 +118,15 @@ def main() -> None:
     args = ap.parse_args()
     with tempfile.TemporaryDirectory(dir=args.dir) as tmp:
         d = Path(tmp)
-        new_key_file(d / "op.key.json", 1, "operator")
+        rows, payload_bytes = verification(d, GOAL, args.n)
+        results = list(rows.values())
         sa = load_key_file(d / "op.key.json")
-        payloads = [
-            canonical_bytes(sign(dict(GOAL, id=f"g-{i}"), sa, NS, i + 1))
-            for i in range(max(args.n, 20_000))
-        ]
-
-        def check(i: int) -> bool:
-            command = parse_signed(payloads[i])
-            assert isinstance(command, dict)
-            auth = read_auth(command)
-            assert isinstance(auth, AuthFields)
-            return hmac.compare_digest(compute_mac(sa.key, command, NS), auth.mac)
-
-        results = [summary("check (parse, canonical, HMAC; no database)", timed(check, 20_000))]
-
-        def verify_with(db: SecurityAssociationDB) -> Callable[[int], None]:
-            def verify(i: int) -> None:
-                assert db.verify(payloads[i], NS).ok
-
-            return verify
-
-        with SecurityAssociationDB.from_files([d / "op.key.json"], d / "sa.sqlite") as db:
-            durable = timed(verify_with(db), args.n)
-        results.append(summary("verify (check + window commit, synchronous=FULL)", durable))
-        with SecurityAssociationDB.from_files([d / "op.key.json"], d / "off.sqlite") as db:
-            db._conn.execute("PRAGMA synchronous=OFF")  # comparison only: not durable
-            no_fsync = timed(verify_with(db), args.n)
-        results.append(summary("verify, synchronous=OFF (SQLite without fsync)", no_fsync))
         with Signer(sa, d / "signer.sqlite") as signer:
             signing = timed(lambda i: signer.sign_bytes(GOAL, NS), args.n)
         results.append(summary("sign (counter commit + HMAC)", signing))
         with Signer(sa, d / "blocks.sqlite", reserve=64) as signer:
             blocks = timed(lambda i: signer.sign_bytes(GOAL, NS), args.n)
         results.append(summary("sign, reserve=64 (one commit per 64 numbers)", blocks))
-        payload_bytes = len(payloads[0])
     if args.json:
         print(json.dumps({"payload_bytes": payload_bytes, "results": results}))
         return
