@@ -75,6 +75,28 @@ def test_methods_tried_in_declaration_order() -> None:
     assert r.tree.children[0].method == "m_second"
 
 
+def test_expansions_count_operators_applied_and_methods_asked() -> None:
+    asked: list[str] = []
+    d = _domain()
+
+    def m_even_first(s: Counter) -> list[Task]:
+        asked.append("even_first")
+        return [("push", 1), ("odd", 2)]
+
+    def m_odd(s: Counter) -> list[Task]:
+        asked.append("odd")
+        return [("push", 3)]
+
+    d.declare_methods("both", m_even_first, m_odd)
+    r = find_plan(d, Counter(), [("both",)])
+    assert r.plan is not None and [st.task for st in r.plan] == [("push", 3)]
+    # both (m_even_first), push 1, odd 2 (fails), both (m_odd, asked on backtracking), push 3
+    assert asked == ["even_first", "odd"] and r.expansions == 5
+    # m_first (a Failure), m_second, push 7; chain n: n + 1 methods and n pushes
+    assert find_plan(d, Counter(), [("two",)]).expansions == 3
+    assert find_plan(d, Counter(), [("chain", 4)]).expansions == 9
+
+
 def test_failure_explains_deepest_reason_and_restores_state() -> None:
     s = Counter()
     s.items.append(1)

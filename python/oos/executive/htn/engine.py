@@ -24,7 +24,9 @@ Why it is built this way:
   for `oos plan --explain`) and turned into `TreeNode`s once the search ends.
 - Explanations: operators and methods fail with a `Failure(reason)`; the engine keeps the
   failure that happened furthest into the plan, with the chain of tasks above it.
-- Expansions (operators applied and methods asked) are counted in one place, `_Search.ask`.
+- Expansions (operators applied and methods asked) are counted where they happen: one per
+  pass of the search loop (the task's operator applied, or its first method asked), and one
+  per further method of a task that backtracking comes to (`_Search.alternatives`).
 - Deterministic: no sets, no clocks in decisions (the time limit only stops the search).
 """
 
@@ -35,14 +37,12 @@ import time
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, field
-from typing import Any
 
 from oos.executive.htn.domain import (
     Choice,
     Domain,
     Failure,
     Method,
-    Operator,
     Options,
     Step,
     Success,
@@ -114,11 +114,6 @@ class _Search:
             {} if keep_tree else None
         )
 
-    def ask(self, f: Operator | Method, task: Task) -> Any:
-        """Apply an operator or ask a method about `task`: one expansion."""
-        self.expansions += 1
-        return f(self.state, *task[1:])
-
     def fail(self, node: Node, reason: str) -> None:
         """Keep `reason` if no failure so far happened further into the plan."""
         depth = len(self.plan)
@@ -126,13 +121,17 @@ class _Search:
             self.best_failure = (depth, reason, _path(node))
 
     def alternatives(
-        self, node: Node, methods: Sequence[Method]
+        self, node: Node, methods: Sequence[Method], first: list[Task] | Options | Failure
     ) -> Iterator[tuple[Choice, list[Task]]]:
         """The decompositions of the task at `node`, method by method in declaration order:
-        each method is asked only when the search comes to it, in the state it is in then."""
-        task = node[0]
-        for m in methods:
-            yield from self.decompositions(node, m, self.ask(m, task))
+        those in `first` (the first method's answer, asked by the search loop), then each
+        further method's, that method asked (one expansion) only when the search comes to
+        it, in the state it is in then."""
+        yield from self.decompositions(node, methods[0], first)
+        args = node[0][1:]
+        for m in methods[1:]:
+            self.expansions += 1
+            yield from self.decompositions(node, m, m(self.state, *args))
 
     def decompositions(
         self, node: Node, m: Method, got: list[Task] | Options | Failure
@@ -233,6 +232,7 @@ def find_plan(
     t0 = time.perf_counter()
     deadline = t0 + limits.max_seconds
     s = _Search(domain, state, keep_tree)
+    operators, methods_of = domain.operators, domain.methods  # (read once: the loop is hot)
     root: Node = ((), None)
     start = state.mark()
     agenda = s.expand(root, None, list(tasks), None)
@@ -250,10 +250,12 @@ def find_plan(
             break
         node, rest = agenda
         task = node[0]
-        op = domain.operators.get(task[0])
+        name = task[0]
+        op = operators.get(name)
+        s.expansions += 1  # the task's operator applied, or its first method asked
         if op is not None:
             mark = state.mark()
-            got = s.ask(op, task)
+            got = op(state, *task[1:])
             if isinstance(got, Success):
                 s.plan.append(Step(task, got.data))
                 agenda = rest
@@ -261,24 +263,26 @@ def find_plan(
             state.undo_to(mark)
             s.fail(node, got.reason)
         else:
-            methods = domain.methods.get(task[0])
-            if methods is None:
-                raise ValueError(f"unknown task {task[0]!r} (neither operator nor method)")
+            try:
+                methods = methods_of[name]
+            except KeyError:
+                raise ValueError(f"unknown task {name!r} (neither operator nor method)") from None
+            method = methods[0]
+            answer = method(state, *task[1:])
+            if len(methods) == 1:
+                if isinstance(answer, list):
+                    # Speed: one decomposition from a task's only method leaves nothing to
+                    # come back to, so no choice point (and no generator) is made. Every
+                    # compound task of the OOS domain has one method: this saves about 3 % of
+                    # a plan's instructions (callgrind, the paper's stacks).
+                    agenda = s.expand(node, (method.__name__, None), answer, rest)
+                    continue
+                alternatives = s.decompositions(node, method, answer)
+            else:
+                alternatives = s.alternatives(node, methods, answer)
             # The first decomposition at once; the choice point keeps the others for
             # backtracking, which returns to the state from before the first was asked for
-            # (methods only read the state).
-            if len(methods) == 1:
-                # Speed: a task's only method is asked here, and if it gives one
-                # decomposition there is nothing to come back to, so no choice point (and no
-                # generator) is made. Every compound task of the OOS domain has one method:
-                # this saves about 3 % of a plan's instructions (callgrind, the paper's stacks).
-                got = s.ask(methods[0], task)
-                if isinstance(got, list):
-                    agenda = s.expand(node, (methods[0].__name__, None), got, rest)
-                    continue
-                alternatives = s.decompositions(node, methods[0], got)
-            else:
-                alternatives = s.alternatives(node, methods)
+            # (methods only read the state, so that is the state now).
             mark = state.mark()
             first = next(alternatives, None)
             if first is not None:
