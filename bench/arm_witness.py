@@ -27,7 +27,6 @@ from itertools import product
 from typing import Any
 
 from exec_helpers import arm_validator_kinematics
-from plan_validator import validate_plan
 from random_clients import Move, RandomTask
 
 from oos import kin_core
@@ -40,6 +39,7 @@ from oos.executive.world.geometry import FACE_NAMES, Cell, neighbour
 from oos.executive.world.pose import ServicerPose
 from oos.executive.world.state import INTERFACE, WORKER_TOOL, WorldState
 from oos.msgs import WORKER_ARM
+from oos.sim.oracle import validate_plan
 
 
 @dataclass

@@ -15,8 +15,8 @@ exist.
 
 Beyond the paper: N = 100 and 1000 with k = 9 (ratio to N = 10, which should stay <= 1.5)
 and k = 25, 50 at N = 100 (growth with the number of modules moved). Every plan is checked
-by the independent validator of tests/executive/plan_validator.py (workspace-model reach
-and servicer body included) or, if that is not importable, replayed with `apply_step`; the
+by the oracle of the simulated arm, oos.sim.oracle (the rules written apart from the
+executive; workspace-model reach, IK + collision and the servicer body included); the
 repeats of one cell must give the same plan (determinism).
 
 The machine's speed is printed too, before and after the timed runs: the best of three
@@ -35,7 +35,6 @@ import json
 import os
 import platform
 import statistics
-import sys
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -46,12 +45,11 @@ from oos.data import ARMS
 from oos.executive.domain.arm_kinematics import ArmKinematics
 from oos.executive.domain.kinematics import Kinematics
 from oos.executive.domain.planner import PlanOutcome, plan_goals
-from oos.executive.domain.steps import replay_symbolic
 from oos.executive.scenario.loader import parse_scenario
 from oos.executive.scenario.writer import stack_scenario
 from oos.kin_core import workspace
+from oos.sim import oracle
 
-ROOT = Path(__file__).resolve().parent.parent
 BLOCKS = (10, 12, 14, 16, 20)
 MOVES = (1, 3, 6, 9)
 PAPER: dict[bool, dict[int, list[float]]] = {
@@ -77,23 +75,16 @@ Validator = Callable[[dict[str, Any], list[dict[str, Any]]], list[str]]
 
 
 def _validator(kin: ArmKinematics) -> tuple[str, Validator]:
-    """The independent validator (workspace-model reach, and the servicer body's cells of
-    its own from the arm file), else a replay with apply_step."""
-    sys.path.insert(0, str(ROOT / "tests" / "executive"))
-    try:
-        from exec_helpers import arm_validator_kinematics  # type: ignore[import-not-found]
-        from plan_validator import validate_plan  # type: ignore[import-not-found]
-    except ImportError:
-        return "apply_step replay", replay_symbolic
-    finally:
-        sys.path.pop(0)
-    callables = arm_validator_kinematics(kin, kin.arm_file)
+    """The oracle (oos.sim.oracle), with kinematics of its own: workspace-model reach, then
+    IK + collision in its own scene, and the servicer body's cells from the arm file's box."""
+    body = kin.arm_file.model.description.servicer_body
+    cells = oracle.servicer_body_cells(tuple(body.center), tuple(body.size), kin.edge)
+    checks = oracle.ArmChecks(kin.arm_file, kin.model, body=cells)
 
     def check(doc: dict[str, Any], steps: list[dict[str, Any]]) -> list[str]:
-        errors: list[str] = validate_plan(doc, steps, **callables)
-        return errors
+        return oracle.validate_plan(doc, steps, kinematics=checks)
 
-    return "tests/executive/plan_validator.py", check
+    return "the oracle (oos.sim.oracle)", check
 
 
 Cell = tuple[int, int, bool]

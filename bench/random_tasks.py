@@ -5,8 +5,8 @@ Each task is a random connected client from the property tests' generator
 within five layers, about 8 % of its modules with one payload face, every touching
 interface pair locked, 1 + size // 200 spare modules docked on it, the servicer above it.
 Its goals are where k random legal whole-module moves from the start take the modules
-(legal by the independent validator's rules, tests/executive/plan_validator.py, not by the
-planner's code), listed in random order: a symbolic plan exists. A task is named
+(legal by the rules of the simulator's oracle, oos.sim.oracle, not by the planner's code),
+listed in random order: a symbolic plan exists. A task is named
 `n<size>-k<k>-s<seed>` and is a function of its name alone (`--only NAME` reruns it). Task i
 of a run with `--seed S` has seed S * 10000 + i; sizes and k go round (size fastest), so
 every size gets the same share of tasks and of each k.
@@ -55,7 +55,6 @@ sys.path.insert(0, str(ROOT / "tests" / "executive"))  # the shared generator, t
 from arm_witness import ArmWalk, feasibility  # noqa: E402
 from exec_helpers import arm_validator_kinematics  # noqa: E402
 from paper_tables import speed_probe_ms, time_plan  # noqa: E402
-from plan_validator import validate_plan  # noqa: E402
 from random_clients import ClientSpec, RandomTask, SeededChooser, random_task  # noqa: E402
 
 from oos import kin_core  # noqa: E402
@@ -66,6 +65,7 @@ from oos.executive.htn import Limits  # noqa: E402
 from oos.executive.scenario.loader import parse_scenario  # noqa: E402
 from oos.executive.scenario.writer import stack_scenario, write_scenario  # noqa: E402
 from oos.kin_core import workspace  # noqa: E402
+from oos.sim.oracle import validate_plan  # noqa: E402
 
 SIZES = (30, 100, 300, 1000)
 MOVES = (3, 4, 5, 6, 7, 8, 9)
@@ -226,7 +226,7 @@ def report(s: dict[str, Any], rows: list[Row], bench: Bench, probes: list[float]
     """The figures on standard output."""
     print(
         f"oos planner on random clients, real kinematics (LWR 4+ workspace model + KDL IK + "
-        f"FCL); {s['tasks']} tasks; plans checked by tests/executive/plan_validator.py"
+        f"FCL); {s['tasks']} tasks; plans checked by the oracle (oos.sim.oracle)"
     )
     print(
         f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "

@@ -6,13 +6,13 @@ from collections.abc import Callable, Sequence
 from typing import Any
 
 from fake_kinematics import FakeKinematics, body_cells
-from plan_validator import FACES, servicer_body_cells, validate_plan
 
 from oos.executive.domain import PlanOutcome, plan_scenario
 from oos.executive.htn import Limits
 from oos.executive.scenario import parse_scenario
 from oos.executive.world.geometry import Cell
 from oos.executive.world.pose import ServicerPose
+from oos.sim.oracle import FACES, ArmChecks, servicer_body_cells, validate_plan
 
 _FACE_OF = {v: i for i, v in enumerate(FACES.values())}
 
@@ -30,14 +30,13 @@ def validator_kinematics(
 
 
 def arm_validator_kinematics(kin: Any, arm: Any) -> dict[str, Any]:
-    """`validate_plan`'s callables for the real arm: reach from the kinematics, but the
-    servicer body's cells worked out by the validator itself from the arm file's body box
-    (so a fault in the planner's own body cells cannot pass unseen)."""
+    """`validate_plan`'s kinematics for the real arm, all the oracle's own: reach is the
+    workspace model's lookup then IK + collision in the oracle's scene (kin_core directly,
+    not the planner's adapter), and the servicer body's cells are worked out from the arm
+    file's body box (so a fault in the planner's own body cells cannot pass unseen)."""
     body = arm.model.description.servicer_body
-    return {
-        "reaches": validator_kinematics(kin)["reaches"],
-        "body_cells": servicer_body_cells(tuple(body.center), tuple(body.size), kin.edge),
-    }
+    cells = servicer_body_cells(tuple(body.center), tuple(body.size), kin.edge)
+    return {"kinematics": ArmChecks(arm, kin.model, body=cells)}
 
 
 def plan_doc(doc: dict[str, Any], limits: Limits | None = None) -> PlanOutcome:

@@ -12,7 +12,7 @@ client is connected. The servicer starts above the client (two cells over its hi
 module, arm pointing down).
 
 Goals come from a random walk of whole-module moves from the start, each legal by the
-rules of docs/domain.md as the independent validator (`plan_validator.Replay`) models
+rules of docs/domain.md as the independent validator (`oos.sim.oracle.World`) models
 them, never by the planner's code: the module is not the anchor, has three empty
 neighbours and a free interface face to grasp, nothing hangs from it (opening its locks
 with the gripper closed leaves nothing floating); the target is empty, has three empty
@@ -35,7 +35,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any, NamedTuple, Protocol, TypeVar
 
-from plan_validator import FACES, TOOL, Replay, Vec, add
+from oos.sim.oracle import FACES, TOOL, Vec, World, add
 
 T = TypeVar("T")
 
@@ -133,7 +133,7 @@ def grow_client(ch: Chooser, spec: ClientSpec, name: str = "random") -> dict[str
         "servicer": _servicer_above(cells),
         "goal": [],
     }
-    w = Replay(doc)
+    w = World(doc)
     for m in modules:
         if ch.integer(0, spec.payload_one_in - 1) == 0:
             free = [f for f in FACES if add(w.at[m["id"]], w.world(m["id"], f)) not in w.cells]
@@ -184,7 +184,7 @@ class _Walker:
     walk never turns a module), and the legality of single moves in it."""
 
     def __init__(self, doc: dict[str, Any]) -> None:
-        self.w = Replay(doc)
+        self.w = World(doc)
         self.dirs = {m: {f: self.w.world(m, f) for f in FACES} for m in self.w.at}
 
     def grasp_faces(self, m: str) -> list[str]:

@@ -8,7 +8,6 @@ from typing import Any
 import numpy as np
 import pytest
 from exec_helpers import arm_validator_kinematics
-from plan_validator import servicer_body_cells, validate_plan
 
 from oos import kin_core
 from oos.data import ARMS, SCENARIOS
@@ -20,6 +19,7 @@ from oos.executive.world.geometry import FACE_VECTORS, world_face
 from oos.executive.world.pose import ServicerPose
 from oos.executive.world.state import INTERFACE, ModuleSpec, WorldState
 from oos.kin_core import workspace
+from oos.sim.oracle import servicer_body_cells, validate_plan
 
 ARM = kin_core.load_arm(ARMS / "lwr4.yaml")
 

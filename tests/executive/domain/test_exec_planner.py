@@ -9,12 +9,12 @@ from typing import Any
 import pytest
 from exec_helpers import assert_valid_plan, ops, plan_doc
 from fake_kinematics import FakeKinematics
-from plan_validator import wasted_work
 
 from oos.executive.domain import PLAN_SCHEMA, plan_document, plan_goals, step_json, steps_json
 from oos.executive.htn import Step
 from oos.executive.scenario import Goal, exchange_scenario, parse_scenario, stack_scenario
 from oos.executive.world import ServicerPose, check_invariants
+from oos.sim.oracle import wasted_work
 
 
 @pytest.mark.parametrize("n", [10, 12, 14, 16, 20])

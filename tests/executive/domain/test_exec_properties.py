@@ -13,7 +13,6 @@ from exec_helpers import assert_valid_plan, plan_doc
 from fake_kinematics import FakeKinematics
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from plan_validator import Replay, add
 from random_clients import ClientSpec, Move, add_goals, grow_client
 
 from oos.executive.domain import plan_goals
@@ -21,6 +20,7 @@ from oos.executive.domain.infeasibility import proof
 from oos.executive.domain.kinematics import SymbolicKinematics
 from oos.executive.htn import Limits
 from oos.executive.scenario import Goal, parse_scenario
+from oos.sim.oracle import World, add
 
 T = TypeVar("T")
 SETTINGS = settings(
@@ -112,7 +112,7 @@ def test_moving_the_anchor_is_infeasible(doc: dict[str, Any], data: st.DataObjec
 def test_goal_in_front_of_a_payload_is_infeasible(doc: dict[str, Any], data: st.DataObject) -> None:
     from fake_kinematics import FakeKinematics
 
-    w = Replay(doc)
+    w = World(doc)
     fronts = sorted((add(w.at[m], w.world(m, f)), m) for m in w.at for f in w.payload[m])
     movers = sorted(m for m in w.at if m != "M0")
     if not fronts or not movers:

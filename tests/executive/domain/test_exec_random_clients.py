@@ -6,11 +6,18 @@ from __future__ import annotations
 
 import pytest
 import yaml
-from plan_validator import FACES, Replay, add, servicer_body_cells, validate_plan
 from random_clients import ClientSpec, SeededChooser, random_task, walk_steps
 
 from oos.data import ARMS
 from oos.executive.scenario import parse_scenario
+from oos.sim.oracle import (
+    FACES,
+    World,
+    add,
+    invariant_errors,
+    servicer_body_cells,
+    validate_plan,
+)
 
 CASES = [(30, 3, "a"), (30, 9, "b"), (100, 6, "c"), (300, 9, "d")]
 
@@ -33,7 +40,7 @@ def test_clients_are_connected_within_their_layers(size: int, k: int, seed: str)
     grown = [m for m in doc["modules"] if m["id"].startswith("M")]
     assert len(grown) == size and grown[0]["cell"] == [0, 0, 0]
     assert all(0 <= m["cell"][2] < 5 for m in grown)
-    w = Replay({**doc, "goal": []})
+    w = World({**doc, "goal": []})
     assert len(w.cells) == len(w.at), "two modules share a cell"
     assert w.floating() == []
     # Every module touches another one (the polycube and the docked spares).
@@ -41,7 +48,7 @@ def test_clients_are_connected_within_their_layers(size: int, k: int, seed: str)
     # Payload faces face empty cells, and the LWR 4+ servicer body starts clear of the client.
     body = yaml.safe_load((ARMS / "lwr4.yaml").read_text())["servicer_body"]
     cells = servicer_body_cells(tuple(body["center"]), tuple(body["size"]), 0.40)
-    assert w.invariant_errors(cells(doc["servicer"])) == []
+    assert invariant_errors(w, cells(doc["servicer"])) == []
     parse_scenario(doc)  # the loader's own checks (invariants, goals) pass too
 
 
@@ -66,3 +73,29 @@ def test_an_illegal_walk_is_refused() -> None:
     m = task.walk[0]
     broken = [m._replace(cell=(40, 40, 40)), *task.walk[1:]]
     assert validate_plan(task.doc, walk_steps(task.doc, broken)) != []
+
+
+BENCH_SIZES = [(1000, 9, "e"), (1000, 6, "f"), (300, 9, "g")]
+
+
+@pytest.mark.parametrize(("size", "k", "seed"), BENCH_SIZES)
+def test_bench_sized_tasks_are_planned_and_validate(size: int, k: int, seed: str) -> None:
+    """bench/random_tasks.py's largest kind of task (1000 modules in five layers, spares,
+    payloads, 9 moves) with the fake kinematics: planned, valid, at most 1.2 picks per move."""
+    from exec_helpers import assert_valid_plan, plan_doc
+
+    from oos.executive.htn import Limits
+
+    spec = ClientSpec(size, 5, spares=1 + size // 200, payload_one_in=12)
+    task = random_task(SeededChooser(f"bench-{seed}"), spec, k)
+    steps = assert_valid_plan(task.doc, plan_doc(task.doc, Limits(max_seconds=20.0)))
+    assert sum(1 for s in steps if s["op"] == "pick") <= 1.2 * len(task.walk)
+
+
+@pytest.mark.soak
+@pytest.mark.parametrize("seed", range(40))
+def test_bench_sized_tasks_soak(seed: int) -> None:
+    """More of them (`make soak`): sizes 30 to 1000 and k 3 to 9 as bench/random_tasks.py
+    goes round them."""
+    size = (30, 100, 300, 1000)[seed % 4]
+    test_bench_sized_tasks_are_planned_and_validate(size, 3 + (seed // 4) % 7, f"soak-{seed}")

@@ -17,7 +17,7 @@ import numpy as np
 
 from oos import kin_core
 from oos.kin_core import workspace
-from oos.sim.oracle.checks import Joints
+from oos.sim.oracle.checks import BodyFn, Joints
 from oos.sim.oracle.geometry import DIRECTIONS, FACES, Vec, cell_of
 from oos.sim.oracle.world import World
 
@@ -36,9 +36,14 @@ class ArmChecks:
     """`Kinematics` of one arm file at one cell edge (the workspace model from the cache,
     built on first use)."""
 
-    def __init__(self, arm: kin_core.ArmFile, model: kin_core.WorkspaceModel) -> None:
+    def __init__(
+        self, arm: kin_core.ArmFile, model: kin_core.WorkspaceModel, body: BodyFn | None = None
+    ) -> None:
+        """`body`: the servicer body's cells worked out elsewhere (`servicer_body_cells`,
+        the numpy geometry), instead of kin_core's rasterisation."""
         self.arm = arm
         self.model = model
+        self._body_fn = body
         options = kin_core.IkOptions()
         options.max_restarts = IK_RESTARTS
         self.confirmer = kin_core.GraspConfirmer(arm.model, model, options)
@@ -70,6 +75,8 @@ class ArmChecks:
 
     def body_cells(self, pose: dict[str, Any]) -> Sequence[Vec]:
         """The cells the servicer body occupies at `pose`."""
+        if self._body_fn is not None:
+            return self._body_fn(pose)
         kind = pose_kind(pose)
         rel = self._body.get(kind)
         if rel is None:
