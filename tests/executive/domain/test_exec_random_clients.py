@@ -75,7 +75,8 @@ def test_an_illegal_walk_is_refused() -> None:
     assert validate_plan(task.doc, walk_steps(task.doc, broken)) != []
 
 
-BENCH_SIZES = [(1000, 9, "e"), (1000, 6, "f"), (300, 9, "g")]
+BENCH_SIZES = [(1000, 6, "f"), (300, 9, "g")]
+"""Two in CI: validating a plan on a 1000-module client takes seconds (the soak has more)."""
 
 
 @pytest.mark.parametrize(("size", "k", "seed"), BENCH_SIZES)
