@@ -170,7 +170,7 @@ def test_a_goal_reaches_done_over_a_signed_arm_link(
     port = free_port()
     exec_args = ["exec", "--scenario", str(SCENARIO), "--listen", endpoint(port)]
     exec_args += ["--state-db", str(tmp_path / "exec.sqlite"), "--lease-ms", str(LEASE)]
-    nodes.start("exec", [*exec_args, *exec_flags(creds)], cache_env)
+    nodes.start("exec", [*exec_args, *creds.node_flags("exec")], cache_env)
     report = start_sim(nodes, tmp_path, *creds.node_flags("sim"), "--connect", endpoint(port))
     ground = open_session(client, port)
     with Signer.from_key_file(creds.operator_key, tmp_path / "operator.seq") as operator:
@@ -199,12 +199,6 @@ def test_a_goal_reaches_done_over_a_signed_arm_link(
     nodes.stop("sim")
     assert len(ran(report)) == final.step_total
     assert "refused" not in nodes.log("sim")
-
-
-def exec_flags(creds: Credentials, tls: bool = False) -> list[str]:
-    """The executive's credentials; `--keys` of the ground's keys, if `node_flags` lacks it."""
-    flags = creds.node_flags("exec", tls)
-    return flags if "--keys" in flags else [*flags, "--keys", str(creds.ground_keys)]
 
 
 def goal_message(goal_id: str) -> msgs.Goal:

@@ -107,18 +107,6 @@ def start_sim(nodes: Nodes, tmp_path: Path, creds: Credentials, *flags: str) -> 
     return report
 
 
-def exec_flags(creds: Credentials) -> list[str]:
-    """The executive's credentials; `--keys` of the ground's keys, if `node_flags` lacks it."""
-    flags = creds.node_flags("exec", True)
-    return flags if "--keys" in flags else [*flags, "--keys", str(creds.ground_keys)]
-
-
-def ground_flags(creds: Credentials) -> list[str]:
-    """The ground's credentials; `--key` of the operator, if `node_flags` lacks it."""
-    flags = creds.node_flags("ground", True)
-    return flags if "--key" in flags else [*flags, "--key", str(creds.operator_key)]
-
-
 def test_intruders_on_the_arms_network_get_nothing_done(
     tmp_path: Path, creds: Credentials, nodes: Nodes, sessions: list[zenoh.Session]
 ) -> None:
@@ -166,7 +154,7 @@ def test_a_goal_reaches_done_with_tls_on_every_link(
     exec_port, link_port = free_port(), free_port()
     exec_args = ["exec", "--scenario", str(SCENARIO), "--listen", endpoint(exec_port)]
     exec_args += ["--state-db", str(tmp_path / "exec.sqlite"), "--lease-ms", str(LEASE)]
-    nodes.start("exec", [*exec_args, *exec_flags(creds)], cache_env)
+    nodes.start("exec", [*exec_args, *creds.node_flags("exec", True)], cache_env)
     nodes.start("link", ["link", "--listen", str(link_port), "--target", f"127.0.0.1:{exec_port}"])
     report = start_sim(nodes, tmp_path, creds, "--connect", endpoint(link_port))
     ground = tls_session(sessions, creds.tls, "ground", "ground", exec_port)
@@ -187,7 +175,7 @@ def test_a_goal_reaches_done_with_tls_on_every_link(
         submit = ["submit", str(SCENARIO), "--id", "g1", "--connect", endpoint(exec_port)]
         code = (
             "import sys; from oos.cli.main import main; "
-            f"sys.exit(main(['ground', *{[*submit, *ground_flags(creds)]!r}]))"
+            f"sys.exit(main(['ground', *{[*submit, *creds.node_flags('ground', True)]!r}]))"
         )
         out = subprocess.run(
             [sys.executable, "-c", code], capture_output=True, text=True, timeout=60
