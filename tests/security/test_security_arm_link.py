@@ -113,6 +113,16 @@ def test_an_arm_without_keys_refuses_to_start() -> None:
     assert "--keys" in out.stderr and "--insecure" in out.stderr
 
 
+def test_an_executive_without_an_onboard_arm_key_refuses_to_start(creds: Credentials) -> None:
+    base = ["exec", "--scenario", str(SCENARIO), "--keys", str(creds.ground_keys)]
+    for extra, said in [([], "--arm-key"), (["--arm-key", str(creds.operator_key)], "onboard")]:
+        code = f"import sys; from oos.cli.main import main; sys.exit(main({[*base, *extra]!r}))"
+        out = subprocess.run(
+            [sys.executable, "-c", code], capture_output=True, text=True, timeout=60
+        )
+        assert out.returncode == 2 and said in out.stderr, out.stderr
+
+
 def test_the_arm_refuses_what_it_cannot_verify_and_runs_none_of_it(
     tmp_path: Path, creds: Credentials, nodes: Nodes, client: list[zenoh.Session]
 ) -> None:
