@@ -1,4 +1,5 @@
-"""`oos ground status` as a query to a real `oos exec` process, and the Foxglove port error."""
+"""`oos ground status` as a query to a real `oos exec` process (signed, and refused when it
+is not), and the Foxglove port error."""
 
 from __future__ import annotations
 
@@ -14,6 +15,7 @@ from oos.data import SCENARIOS
 from oos.deploy.processes import endpoint, free_port, running_nodes, wait_for
 from oos.msgs import keys
 from oos.msgs.session import session_config
+from oos.security.provision import Credentials
 
 NS = keys.DEFAULT_NS
 LEASE = "500"
@@ -25,9 +27,13 @@ def _alive(session: zenoh.Session, node: str) -> bool:
 
 
 def test_status_of_an_idle_executive(
-    tmp_path: Path, cache_env: dict[str, str], capsys: pytest.CaptureFixture[str]
+    tmp_path: Path,
+    cache_env: dict[str, str],
+    credentials: Credentials,
+    capsys: pytest.CaptureFixture[str],
 ) -> None:
-    """No ground token, no telemetry subscription: the executive answers the query."""
+    """No ground token, no telemetry subscription: the executive answers the query, signed
+    by an observer; unsigned, it is refused UNAUTHENTICATED (exit 2, one error line)."""
     port = free_port()
     scenario = SCENARIOS / "stack-10-move-1.yaml"
     flags = ["--connect", endpoint(port), "--lease-ms", LEASE]
@@ -40,17 +46,25 @@ def test_status_of_an_idle_executive(
             endpoint(port),
             "--lease-ms",
             LEASE,
+            "--windows",
+            str(tmp_path / "windows.sqlite"),
+            *credentials.node_flags("exec"),
         ]
         nodes.start("exec", args, cache_env)
         with zenoh.open(session_config(connect=[endpoint(port)], lease_ms=500)) as probe:
             up = wait_for(lambda: _alive(probe, "executive"), 60)
         assert up, nodes.log("exec")
         capsys.readouterr()
-        code = main(["ground", "status", "--timeout", "10", *flags])
+        observer = ["--key", str(credentials.observer_key)]
+        code = main(["ground", "status", "--timeout", "10", *flags, *observer])
         out, err = capsys.readouterr()
         assert code == ExitCode.OK, err + nodes.log("exec")
+        unsigned = main(["ground", "status", "--timeout", "10", *flags])
+        _, refused = capsys.readouterr()
     assert out.startswith("[idle] goal - step 0/0 ") and out.count("\n") == 1, out
     assert "arm-worker:down" in out and err == ""
+    assert unsigned == ExitCode.BAD_INPUT and refused.count("\n") == 1, refused
+    assert refused.startswith("oos ground: error: UNAUTHENTICATED: unsigned"), refused
 
 
 def test_status_without_an_executive_is_one_error_line(

@@ -28,6 +28,8 @@ from oos.deploy.processes import endpoint, free_port, running_nodes, wait_for
 from oos.ground.station import send
 from oos.msgs import keys
 from oos.msgs.session import DEFAULT_LEASE_MS, session_config
+from oos.security import Signer
+from oos.security.provision import Credentials
 
 NS = keys.DEFAULT_NS
 TELECOMMANDS = 1000
@@ -67,14 +69,16 @@ def stall(pid: int, done: threading.Event) -> None:
 
 @pytest.mark.soak
 def test_no_telecommand_goes_unanswered_and_no_link_is_lost_under_starvation(
-    tmp_path: Path, cache_env: dict[str, str], hogs: None
+    tmp_path: Path, cache_env: dict[str, str], hogs: None, credentials: Credentials
 ) -> None:
     port = free_port()
     lease = str(DEFAULT_LEASE_MS)
     scenario = str(SCENARIOS / "stack-10-move-3.yaml")
     with running_nodes(tmp_path / "logs") as nodes:
         args = ["exec", "--scenario", scenario, "--listen", endpoint(port), "--lease-ms", lease]
+        args += ["--windows", str(tmp_path / "windows.sqlite"), *credentials.node_flags("exec")]
         child = nodes.start("exec", args, cache_env)
+        signer = Signer.from_key_file(credentials.operator_key, tmp_path / "seq.sqlite")
         conf = session_config(connect=[endpoint(port)], lease_ms=DEFAULT_LEASE_MS)
         with zenoh.open(conf) as ground:
             events: list[msgs.Event] = []
@@ -85,7 +89,7 @@ def test_no_telecommand_goes_unanswered_and_no_link_is_lost_under_starvation(
             token = ground.liveliness().declare_token(keys.alive("ground", NS))
             up = wait_for(
                 lambda: (
-                    send(ground, NS, msgs.Pause(id=f"w{time.monotonic()}"), 2.0).code
+                    send(ground, NS, msgs.Pause(id=f"w{time.monotonic()}"), 2.0, signer).code
                     != msgs.ReplyCode.TIMEOUT
                 ),
                 120,
@@ -97,7 +101,7 @@ def test_no_telecommand_goes_unanswered_and_no_link_is_lost_under_starvation(
             unanswered = 0
             try:
                 for i in range(TELECOMMANDS):
-                    ack = send(ground, NS, msgs.Pause(id=f"p{i}"), 10.0)
+                    ack = send(ground, NS, msgs.Pause(id=f"p{i}"), 10.0, signer)
                     unanswered += ack.code == msgs.ReplyCode.TIMEOUT
                     time.sleep(0.01)
             finally:

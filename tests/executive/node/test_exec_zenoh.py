@@ -28,23 +28,33 @@ from oos.ground.station import send
 from oos.ground.watcher import GroundWatcher
 from oos.msgs import keys
 from oos.msgs.session import session_config
+from oos.security import Signer
+from oos.security.provision import Credentials
 from oos.sim.link_cli import link_args
 
 NS = "oos/servicer1"
 LEASE = 500
 EXCHANGE = SCENARIOS / "exchange-plate-3x3.yaml"
 STACK = SCENARIOS / "stack-10-move-3.yaml"
+CREDENTIALS_ENV = "OOS_TEST_CREDENTIALS"
+"""Where `cache_env` says the session's credentials are (harmless in a child's environment)."""
 
 
 @pytest.fixture(scope="module")
-def cache_env(tmp_path_factory: pytest.TempPathFactory) -> dict[str, str]:
-    """A workspace cache built once, shared by every child process."""
+def cache_env(tmp_path_factory: pytest.TempPathFactory, credentials: Credentials) -> dict[str, str]:
+    """A workspace cache built once, shared by every child process; and where the session's
+    credentials are (`start_exec` and `start_sim` take the nodes' flags from them)."""
     from oos import kin_core
     from oos.kin_core import workspace
 
     cache = tmp_path_factory.mktemp("cache")
     workspace.load_or_build(kin_core.load_arm(ARMS / "lwr4.yaml"), cache / "workspace.sqlite")
-    return {"OOS_CACHE_DIR": str(cache)}
+    return {"OOS_CACHE_DIR": str(cache), CREDENTIALS_ENV: str(credentials.root)}
+
+
+def creds_of(env: dict[str, str]) -> Credentials:
+    """The credentials `cache_env` points at."""
+    return Credentials(Path(env[CREDENTIALS_ENV]))
 
 
 @dataclass
@@ -55,6 +65,11 @@ class Station:
     sub: zenoh.Subscriber[zenoh.Handler[zenoh.Sample]]
     watcher: GroundWatcher
     token: zenoh.LivelinessToken  # held: the executive buffers telemetry while it is gone
+    signer: Signer
+
+    def send(self, tc: msgs.Telecommand, timeout: float = 10.0) -> msgs.Ack:
+        """A telecommand signed with the operator key, and the executive's reply."""
+        return send(self.session, NS, tc, timeout, self.signer)
 
     def drain(self) -> None:
         while (s := self.sub.try_recv()) is not None:
@@ -75,8 +90,9 @@ class Station:
 
 
 @pytest.fixture
-def station_at() -> Iterator[object]:
+def station_at(credentials: Credentials, tmp_path: Path) -> Iterator[object]:
     opened: list[zenoh.Session] = []
+    signer = Signer.from_key_file(credentials.operator_key, tmp_path / "operator.seq.sqlite")
 
     def open_at(port: int) -> Station:
         session = zenoh.open(session_config(connect=[endpoint(port)], lease_ms=LEASE))
@@ -85,11 +101,12 @@ def station_at() -> Iterator[object]:
         # token, and the subscription must already be known to it by then.
         sub = session.declare_subscriber(keys.all_tm(NS))
         token = session.liveliness().declare_token(keys.alive("ground", NS))
-        return Station(session, sub, GroundWatcher(), token)
+        return Station(session, sub, GroundWatcher(), token, signer)
 
     yield open_at
     for s in opened:
         s.close()
+    signer.close()
 
 
 def goal(path: Path, goal_id: str = "g1") -> msgs.Goal:
@@ -115,6 +132,7 @@ def start_exec(
             str(LEASE),
             "--step-timeout",
             "10",
+            *creds_of(env).node_flags("exec"),
         ],
         env,
     )
@@ -132,7 +150,7 @@ def start_sim(
     """The arm stub, connected to the executive at `port`, fast unless told otherwise."""
     args = ["--scenario", str(scenario), "--connect", endpoint(port), "--speed", str(speed)]
     args += ["--lease-ms", str(LEASE), "--report", str(report), *extra]
-    nodes.start("sim", ["sim", *args], env)
+    nodes.start("sim", ["sim", *args, *creds_of(env).node_flags("sim")], env)
 
 
 def arm_up(st: Station) -> bool:
@@ -166,7 +184,7 @@ def test_goal_reached_truth_equals_model_and_no_invariant_broken(
         start_sim(nodes, port, EXCHANGE, cache_env, tmp_path / "report.json")
         st = station_at(port)
         assert st.until(lambda: arm_up(st), 60), nodes.log("exec") + nodes.log("sim")
-        assert send(st.session, NS, goal(EXCHANGE)).code == msgs.ReplyCode.OK
+        assert st.send(goal(EXCHANGE)).code == msgs.ReplyCode.OK
         assert st.until(st.watcher.finished, 90), nodes.log("exec")
         assert st.state() == "done"
         assert st.until(lambda: st.watcher.worlds and not st.watcher.gaps(), 5)
@@ -187,7 +205,7 @@ def test_injected_failure_replans_and_reaches_the_goal(
         )
         st = station_at(port)
         assert st.until(lambda: arm_up(st), 60)
-        assert send(st.session, NS, goal(STACK)).code == msgs.ReplyCode.OK
+        assert st.send(goal(STACK)).code == msgs.ReplyCode.OK
         assert st.until(st.watcher.finished, 90), nodes.log("exec")
     kinds = [e.kind for e in st.watcher.events]
     assert "step_failed" in kinds and "replan" in kinds
@@ -206,7 +224,7 @@ def test_arm_link_drop_waits_then_completes(
         start_sim(nodes, port, STACK, cache_env, tmp_path / "report.json", "--drop-link", "4:3")
         st = station_at(port)
         assert st.until(lambda: arm_up(st), 60)
-        assert send(st.session, NS, goal(STACK)).code == msgs.ReplyCode.OK
+        assert st.send(goal(STACK)).code == msgs.ReplyCode.OK
 
         def seen_all() -> bool:
             if st.watcher.status is not None:
@@ -230,7 +248,7 @@ def test_killed_executive_resumes_without_repeating_or_skipping(
         start_sim(nodes, port, STACK, cache_env, tmp_path / "report.json")
         st = station_at(port)
         assert st.until(lambda: arm_up(st), 60)
-        assert send(st.session, NS, goal(STACK)).code == msgs.ReplyCode.OK
+        assert st.send(goal(STACK)).code == msgs.ReplyCode.OK
         assert st.until(
             lambda: st.watcher.status is not None and st.watcher.status.step_index >= 6, 60
         )
@@ -264,7 +282,7 @@ def test_ground_blackout_loses_no_telemetry(
         start_sim(nodes, port, STACK, cache_env, tmp_path / "report.json", speed=1.5)
         ground = station_at(link_port)  # the only ground station, behind the link
         assert ground.until(lambda: arm_up(ground), 60), nodes.log("exec") + nodes.log("link")
-        assert send(ground.session, NS, goal(STACK)).code == msgs.ReplyCode.OK
+        assert ground.send(goal(STACK)).code == msgs.ReplyCode.OK
         assert ground.until(ground.watcher.finished, 90), nodes.log("exec") + nodes.log("link")
         assert ground.until(lambda: not ground.watcher.gaps(), 10)
     kinds = [e.message for e in ground.watcher.events if e.kind == "link_lost"]
@@ -285,20 +303,17 @@ def test_bad_telecommands_get_codes_and_the_executive_keeps_serving(
         assert st.until(lambda: st.watcher.status is not None, 60), nodes.log("exec")
         C = msgs.ReplyCode
         assert st.raw_tc(b"not json").code == C.FORMAT_ERROR
-        assert (
-            st.raw_tc(b'{"schema": "oos.tc/1", "kind": "launch", "id": "x"}').code == C.FORMAT_ERROR
-        )
-        bad_angle = (
-            b'{"schema":"oos.tc/1","kind":"goal","id":"g","placements":'
-            b'[{"module":"M9","cell":[1,2,3],"orientation":[45,0,0]}]}'
-        )
-        assert st.raw_tc(bad_angle).code == C.VALIDATION_ERROR
+        launch = {"schema": "oos.tc/2", "kind": "launch", "id": "x"}
+        assert st.raw_tc(st.signer.sign_bytes(launch, NS)).code == C.FORBIDDEN  # no role grants it
+        placement = {"module": "M9", "cell": [1, 2, 3], "orientation": [45, 0, 0]}
+        bad_angle = {"schema": "oos.tc/2", "kind": "goal", "id": "g", "placements": [placement]}
+        assert st.raw_tc(st.signer.sign_bytes(bad_angle, NS)).code == C.VALIDATION_ERROR
         unknown = msgs.Goal(id="g2", placements=(msgs.Placement(module="M42", cell=(5, 5, 5)),))
-        ack = send(st.session, NS, unknown)
+        ack = st.send(unknown)
         assert ack.code == C.VALIDATION_ERROR and "M42" in ack.message
-        assert send(st.session, NS, msgs.Resume(id="r1")).code == C.INFEASIBLE
+        assert st.send(msgs.Resume(id="r1")).code == C.INFEASIBLE
         # Still serving: a good goal is accepted (no arm: it waits for the link).
-        assert send(st.session, NS, goal(STACK, "g3")).code == C.OK
+        assert st.send(goal(STACK, "g3")).code == C.OK
         assert st.until(lambda: st.state() == "waiting_link", 10)
         assert nodes.children["exec"].poll() is None
 
@@ -327,7 +342,7 @@ def test_soak_random_faults_still_reach_the_goal(
         start_sim(nodes, port, EXCHANGE, cache_env, tmp_path / "report.json", *faults)
         st = station_at(port)
         assert st.until(lambda: arm_up(st), 60)
-        assert send(st.session, NS, goal(EXCHANGE)).code == msgs.ReplyCode.OK
+        assert st.send(goal(EXCHANGE)).code == msgs.ReplyCode.OK
         assert st.until(st.watcher.finished, 180), f"{faults}\n" + nodes.log("exec")
     assert st.state() == "done", faults
     report = final_report(tmp_path / "report.json")
@@ -349,6 +364,7 @@ def test_pause_resume_abort_and_the_ground_cli(
     doc = yaml.safe_load(STACK.read_text())
     goal_file.write_text(yaml.safe_dump({"goal": doc["goal"]}))
     flags = ["--connect", endpoint(port), "--lease-ms", str(LEASE)]
+    flags += creds_of(cache_env).node_flags("ground")
     with running_nodes(tmp_path / "logs") as nodes:
         start_exec(nodes, port, STACK, cache_env, tmp_path / "exec.sqlite")
         start_sim(nodes, port, STACK, cache_env, tmp_path / "report.json", speed=2)
@@ -395,16 +411,23 @@ def test_ground_fetches_the_onboard_log(
                 str(LEASE),
                 "--record",
                 str(tmp_path / "onboard.mcap"),
+                "--windows",
+                str(tmp_path / "tc-windows.sqlite"),
+                *creds_of(cache_env).node_flags("exec"),
             ],
             cache_env,
         )
         start_sim(nodes, port, STACK, cache_env, tmp_path / "report.json")
         st = station_at(port)
         assert st.until(lambda: arm_up(st), 60)
-        assert send(st.session, NS, goal(STACK)).code == msgs.ReplyCode.OK
+        assert st.send(goal(STACK)).code == msgs.ReplyCode.OK
         assert st.until(st.watcher.finished, 90)
         out = tmp_path / "fetched.mcap"
-        assert main(["ground", "fetch-log", "--out", str(out), "--connect", endpoint(port)]) == 0
+        signed = creds_of(cache_env).node_flags("ground")
+        assert (
+            main(["ground", "fetch-log", "--out", str(out), "--connect", endpoint(port), *signed])
+            == 0
+        )
     topics = []
     with pytest.raises(TruncatedLog):  # still being written: no summary yet, all records readable
         for r in read_log(out):
