@@ -42,6 +42,8 @@ from oos.executive.scenario.loader import load_scenario
 from oos.ground.station import NoReply, Refused, query_status
 from oos.msgs import keys
 from oos.msgs.session import session_config
+from oos.security import Signer
+from oos.security.provision import Credentials, make_credentials
 from oos.sim.link_cli import link_args
 
 
@@ -162,12 +164,17 @@ class Run:
         self.threads: list[threading.Thread] = []
         self.fault_ends: list[float] = []
         self.abort: Tc | None = None
+        keys_dir = work / "keys"
+        self.creds = (
+            Credentials(keys_dir) if (keys_dir / "ground").exists() else make_credentials(keys_dir)
+        )
 
     # -- processes ---------------------------------------------------------------------
     def _exec_args(self) -> list[str]:
         return ["exec", "--scenario", self.mix.scenario, "--listen", endpoint(self.ports["exec"]),
                 "--state-db", str(self.work / "exec.sqlite"), "--lease-ms", str(self.cfg.lease_ms),
-                "--step-timeout", str(self.cfg.step_timeout)]  # fmt: skip
+                "--step-timeout", str(self.cfg.step_timeout),
+                *self.creds.node_flags("exec")]  # fmt: skip
 
     def _sim_args(self) -> list[str]:
         return ["sim", "--scenario", self.mix.scenario, "--speed", "0",
@@ -175,7 +182,7 @@ class Run:
                 "--listen", endpoint(self.ports["inspect"]), "--lease-ms", str(self.cfg.lease_ms),
                 "--report", str(self.work / "arm-report.json"),
                 "--state-file", str(self.work / "arm-state.json"), "-v",
-                *self.mix.sim_flags()]  # fmt: skip
+                *self.mix.sim_flags(), *self.creds.node_flags("sim")]  # fmt: skip
 
     def _link_args(self, name: str, kind: str) -> list[str]:
         schedule = self.work / f"{name}.yaml"
@@ -194,7 +201,9 @@ class Run:
                 nodes.start("arm_link", self._link_args("arm_link", "arm_link_fade"), env)
                 nodes.start("ground_link", self._link_args("ground_link", "ground_blackout"), env)
                 nodes.start("sim", self._sim_args(), env)
-                ground = Ground(self.ports["ground_link"], self.cfg.lease_ms)
+                ground = Ground(
+                    self.ports["ground_link"], self.cfg.lease_ms, self.creds.operator_key
+                )
                 tg = self._start(nodes, ground)
                 if tg is not None:
                     self._phase("start", t_start)
@@ -258,7 +267,9 @@ class Run:
     def _send(self, tc: Tc, ground: Ground) -> None:
         self.tcs.append(tc)
         until = time.monotonic() + self.cfg.timeout + 10
-        t = threading.Thread(target=tc.run, args=(ground.session, until, self.stop), daemon=True)
+        t = threading.Thread(
+            target=tc.run, args=(ground.session, until, self.stop, ground.sign), daemon=True
+        )
         self.threads.append(t)
         t.start()
 
@@ -405,12 +416,20 @@ class Run:
         checks.telecommands(o, self.tcs)
 
     def _inspect(self) -> msgs.StateReply | None:
-        """The arm's true world, asked directly on its own port (not through the executive)."""
+        """The arm's true world, asked directly on its own port (not through the executive),
+        signed with the onboard key as the arm requires: the run is over by then, so its
+        sequence numbers cannot crowd the executive's out of the arm's window."""
         conf = session_config(connect=[endpoint(self.ports["inspect"])], lease_ms=self.cfg.lease_ms)
         end = time.monotonic() + 10.0
-        with zenoh.open(conf) as s:
+        with (
+            zenoh.open(conf) as s,
+            Signer.from_key_file(
+                self.creds.onboard_key, self.work / "inspect.seq.sqlite"
+            ) as signer,
+        ):
             while time.monotonic() < end:
-                for r in s.get(keys.arm_state("worker", NS), timeout=2.0):
+                request = signer.sign_bytes(msgs.StateRequest(id="inspect"), NS)
+                for r in s.get(keys.arm_state("worker", NS), payload=request, timeout=2.0):
                     if r.ok is not None:
                         return msgs.decode(r.ok.payload.to_bytes(), msgs.StateReply)
                 time.sleep(0.2)
@@ -422,7 +441,7 @@ class Run:
         end, why = time.monotonic() + 6.0, ""
         while time.monotonic() < end:
             try:
-                return query_status(ground.session, NS, timeout=3.0)
+                return query_status(ground.session, NS, timeout=3.0, signer=ground.signer)
             except (NoReply, Refused) as e:
                 why = str(e)
                 time.sleep(0.3)

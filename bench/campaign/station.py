@@ -1,12 +1,20 @@
 """The campaign's ground station: telecommands resent until answered, and telemetry kept in
 arrival order with its own `seq` bookkeeping (a `seq` used for two different messages is
-seen here, where `GroundWatcher` would drop the second as a repeat)."""
+seen here, where `GroundWatcher` would drop the second as a repeat).
+
+Every telecommand that is a JSON object is signed with the operator key as it is sent
+(`Ground.sign`), each send with a fresh sequence number: a resend is the same command (same
+id), which the executive answers REPLAYED from its memory of ids. Payloads that are not a
+JSON object (the malformed ones) go as they are."""
 
 from __future__ import annotations
 
 import contextlib
+import json
 import threading
 import time
+from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 import zenoh
@@ -16,6 +24,8 @@ from oos.deploy.processes import endpoint
 from oos.ground.watcher import GroundWatcher, missing_seqs
 from oos.msgs import keys
 from oos.msgs.session import session_config
+from oos.msgs.tc import TC_SCHEMA, TC_SCHEMA_UNSIGNED
+from oos.security import Signer
 
 NS = keys.DEFAULT_NS
 FINAL = {msgs.ExecState.DONE, msgs.ExecState.HOLDING_SAFE, msgs.ExecState.ABORTED}
@@ -33,13 +43,18 @@ class Tc:
         self.answers: list[tuple[float, str, str]] = []  # (time, code, message)
         self.done = threading.Event()
 
-    def run(self, session: zenoh.Session, until: float, stop: threading.Event) -> None:
+    def run(
+        self,
+        session: zenoh.Session,
+        until: float,
+        stop: threading.Event,
+        sign: Callable[[bytes], bytes] | None = None,
+    ) -> None:
         try:
             while not stop.is_set() and time.monotonic() < until:
                 self.sends += 1
-                for reply in session.get(
-                    keys.tc(NS), payload=self.payload, timeout=self.reply_timeout
-                ):
+                payload = self.payload if sign is None else sign(self.payload)
+                for reply in session.get(keys.tc(NS), payload=payload, timeout=self.reply_timeout):
                     sample = reply.ok if reply.ok is not None else reply.err
                     if sample is not None:
                         self.answers.append((time.monotonic(), *_ack_text(sample)))
@@ -64,7 +79,8 @@ def _ack_text(sample: zenoh.Sample) -> tuple[str, str]:
 class Ground:
     """The ground station: telemetry in arrival order, with its own seq bookkeeping."""
 
-    def __init__(self, port: int, lease_ms: int) -> None:
+    def __init__(self, port: int, lease_ms: int, key: Path | None = None) -> None:
+        self.signer = Signer.from_key_file(key) if key is not None else None
         self.session = zenoh.open(session_config(connect=[endpoint(port)], lease_ms=lease_ms))
         self.sub = self.session.declare_subscriber(keys.all_tm(NS))  # before the token
         self.token = self.session.liveliness().declare_token(keys.alive("ground", NS))
@@ -99,6 +115,21 @@ class Ground:
                 elif msg.state not in FINAL:
                     self.final_at = None
 
+    def sign(self, payload: bytes) -> bytes:
+        """`payload` signed for NS (an `oos.tc/1` one as `oos.tc/2`), if it is a JSON object
+        and there is a key; else as it is."""
+        if self.signer is None:
+            return payload
+        try:
+            obj = json.loads(payload)
+        except (ValueError, RecursionError):
+            return payload
+        if not isinstance(obj, dict):
+            return payload
+        if obj.get("schema") == TC_SCHEMA_UNSIGNED:
+            obj["schema"] = TC_SCHEMA
+        return self.signer.sign_bytes(obj, NS)
+
     def restarted(self) -> None:
         """The executive was just restarted: wait for a status of its new instance."""
         self.not_before = time.time()
@@ -112,6 +143,8 @@ class Ground:
             self.token.undeclare()  # type: ignore[no-untyped-call]
         with contextlib.suppress(Exception):
             self.session.close()
+        if self.signer is not None:
+            self.signer.close()
 
 
 def _tm_type(key: str) -> type[Any]:
