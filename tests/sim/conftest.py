@@ -26,6 +26,7 @@ from oos.data import ARMS, SCENARIOS
 from oos.deploy import processes
 from oos.deploy.processes import free_port
 from oos.executive.domain.arm_kinematics import ArmKinematics
+from oos.executive.domain.motion import motion_for
 from oos.executive.domain.planner import plan_goals
 from oos.executive.domain.steps import step_message
 from oos.executive.scenario.loader import load_scenario
@@ -63,7 +64,8 @@ def plan_steps(sim_env: dict[str, str]) -> list[msgs.Step]:
     model, _ = kin_core.workspace.load_or_build(
         arm, Path(sim_env["OOS_CACHE_DIR"]) / "workspace.sqlite"
     )
-    out = plan_goals(sc.state, sc.goals, ArmKinematics(arm, model))
+    kin = ArmKinematics(arm, model)
+    out = plan_goals(sc.state, sc.goals, kin, motion=motion_for(kin))
     assert out.steps is not None, out.failure
     return [step_message(s) for s in out.steps]
 

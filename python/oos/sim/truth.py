@@ -19,11 +19,13 @@ from pathlib import Path
 from typing import Any
 
 import msgspec
+import numpy as np
 
 from oos import msgs
 from oos.msgs.plan import describe_step
 from oos.sim import oracle
 from oos.sim.faults import FaultPlan, lock_key
+from oos.sim.motion import ArmMotion
 
 
 @dataclass(frozen=True)
@@ -48,6 +50,7 @@ class GroundTruth:
         self.kin = kin
         self.faults = faults
         self.joints: tuple[float, ...] = ()
+        self.motion = ArmMotion.of(kin)  # the arm follows each step's path (sim.motion)
         self.known_faults: list[msgs.Fault] = []
         self.executed: list[str] = []
         self.violations: list[str] = []
@@ -81,16 +84,26 @@ class GroundTruth:
                 if fault not in self.known_faults:
                     self.known_faults.append(fault)
                 return Outcome(msgs.ReplyCode.EXECUTION_ERROR, _fault_text(fault), fault)
+            if self.motion is not None:  # the arm's motion, checked in the true world
+                refused = self.motion.refuses(self.world, step, lambda: self._rules(step))
+                if refused is not None:
+                    return Outcome(msgs.ReplyCode.EXECUTION_ERROR, refused.message, refused.fault)
             verdict = oracle.apply_step(self.world, oracle.step_dict(step), self.kin)
             if verdict.reason is not None:
                 return Outcome(msgs.ReplyCode.INFEASIBLE, verdict.reason)
             if isinstance(step, msgs.Pick | msgs.Place) and verdict.joints:
                 self.joints = verdict.joints
+            if self.motion is not None:
+                self.joints = self.motion.joints_now()
             self.executed.append(command_id)
             problems = oracle.invariant_errors(self.world, self.kin.body_cells(self.world.pose))
             what = f"after {command_id} ({describe_step(step)})"
             self.violations += [f"{what}: {p}" for p in problems]
             return Outcome(msgs.ReplyCode.OK)
+
+    def _rules(self, step: msgs.Step) -> str | None:
+        """Why the rules refuse `step` now (on a copy of the world), or None."""
+        return oracle.apply_step(self.world.copy(), oracle.step_dict(step), self.kin).reason
 
     def _fault_for(self, step: msgs.Step) -> msgs.Fault | None:
         if (
@@ -145,12 +158,16 @@ class GroundTruth:
         with self.lock:
             self.world = oracle.world_from_snapshot(self.world, snap)
             self.joints = tuple(float(q) for q in saved["joints"])
+            if self.motion is not None and len(self.joints) == self.motion.arm.dof:
+                self.motion.joints, self.motion.grasp = np.array(self.joints), None
             self.known_faults = faults
             self.executed = [str(x) for x in saved["executed"]]
             self.violations = [str(x) for x in saved["violations"]]
 
 
 def _fault_text(fault: msgs.Fault) -> str:
+    if isinstance(fault, msgs.MotionCollision):
+        return f"the arm's motion collides: {fault.part} hits {fault.obstacle}"
     if isinstance(fault, msgs.JammedLock):
         return (
             f"lock {fault.a[0]} {fault.a[1]} / {fault.b[0]} {fault.b[1]} is jammed: it did not open"

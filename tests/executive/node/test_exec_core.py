@@ -239,7 +239,7 @@ def test_decisions_are_deterministic(arm_kinematics: ArmKinematics, scenarios: P
             m = p.message
             if isinstance(m, msgs.Plan):  # the planner's own time is measured, not decided
                 m = msgspec.structs.replace(
-                    m, planner=msgspec.structs.replace(m.planner, time_ms=0.0)
+                    m, planner=msgspec.structs.replace(m.planner, time_ms=0.0, motion_ms=0.0)
                 )
             decided.append(msgs.encode(m))
         return decided

@@ -3,8 +3,9 @@ stow before every position_servicer (paper section 4: the task plan checks only 
 
 `MotionPlanner.paths` replays a plan's steps from the world it starts in. The arm goes from
 its joints to the next step's: to the stow configuration of the arm file at a
-position_servicer (then the servicer body moves straight to the new pose, which must cross no
-module), to the step's joints at a pick or a place, the carried module in the gripper. Each
+position_servicer when it carries nothing (a carrying arm rides along as it is); then the
+servicer body moves to the new pose, straight or round the client, crossing no module; to
+the step's joints at a pick or a place, the carried module in the gripper. Each
 motion is kin_core's `JointPathPlanner`: the straight joint path if it is free, else a retreat
 along the face's normal and an approach through the stow configuration, else RRTConnect; the
 scene is every module near the base (payload keep-outs included), the carried one held as it
@@ -158,9 +159,14 @@ class _Replay:
 
     # -- the steps -----------------------------------------------------------------------
     def position_servicer(self, s: dict[str, Any]) -> str | None:
-        """Stow, then move the body; a body move across a module blocks the next step."""
+        """Stow the empty arm (a carrying arm rides along as it is: a stowed arm would hold
+        the module against its own links or, at the new pose, against the client), then
+        move the body; a body move across a module blocks the next step."""
         pose = ServicerPose.from_json(s["pose"])
-        why = self._move(s, self.mp.stow, None)
+        if self.arm.held is not None:  # arm and module ride along as they are
+            s["path"], why = [], None
+        else:
+            why = self._move(s, self.mp.stow, None)
         if why is not None:
             return f"no stow from the last configuration: {why}"
         cells = [c for m, c in self.cell.items() if self.arm.held is None or m != self.arm.held[0]]

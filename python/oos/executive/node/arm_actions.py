@@ -70,6 +70,7 @@ class ArmActions(CoreState):
         result = apply_step(self.ops, self.model, step)
         p = self.progress
         p.index, p.attempts = pending.index + 1, 0
+        self._arm_moved(step)
         self._event(out, now, EK.STEP_SUCCEEDED, f"{pending.id} {op_name(step)}")
         if isinstance(result, Success):
             self._world(out, now)
@@ -77,6 +78,13 @@ class ArmActions(CoreState):
             self.arm.stale, p.replan = True, True
         if self.arm.wait is Wait.COMMAND:
             self._wait(Wait.NONE)
+
+    def _arm_moved(self, step: msgs.Step) -> None:
+        """Where a finished step left the arm: its joints, or stowed after position_servicer."""
+        if isinstance(step, msgs.Pick | msgs.Place) and step.joints:
+            self.arm_joints = step.joints
+        elif isinstance(step, msgs.PositionServicer) and self.motion is not None:
+            self.arm_joints = tuple(float(q) for q in self.motion.stow)
 
     def _on_step_failed(self, out: list[Output], now: float, fb: msgs.ArmFeedback) -> None:
         pending = self._forget(known=True)
@@ -193,6 +201,7 @@ class ArmActions(CoreState):
         for f in reply.world.faults:
             self.faults.record(f, model)
         self.model = model
+        self.arm_joints = reply.arm.joints
         if changes:
             self._event(out, now, EK.WORLD_RECONCILED, "; ".join(changes))
             self._world(out, now)

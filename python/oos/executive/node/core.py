@@ -63,6 +63,7 @@ class ExecutiveCore(GoalActions, ArmActions):
         plan_limits: Limits | None = None,
         timing: Timing | None = None,
         insecure: bool = False,
+        motion: bool = True,
     ) -> None:
         timing = timing or Timing()
         if timing.step_timeout != step_timeout:
@@ -70,6 +71,8 @@ class ExecutiveCore(GoalActions, ArmActions):
         super().__init__(model, kin, scenario, timing, plan_limits)
         self.insecure = insecure
         self.tc_memory = TcMemory()
+        if not motion:  # the task plan alone: steps without arm paths
+            self.motion = None
 
     # -- the table -----------------------------------------------------------------------
     def _run(self, on: On, now: float, arg: object = None) -> list[Output]:

@@ -11,6 +11,7 @@ import msgspec
 
 from oos import msgs
 from oos.executive.domain.kinematics import Kinematics
+from oos.executive.domain.motion import MotionPlanner, motion_for
 from oos.executive.domain.operators import Operators
 from oos.executive.domain.planner import plan_goals
 from oos.executive.domain.steps import step_message
@@ -84,6 +85,11 @@ class CoreState:
         self.scenario = scenario
         self.timing = timing
         self.plan_limits = plan_limits or Limits()
+        self.motion: MotionPlanner | None = motion_for(kin)
+        """Plans every step's arm path when the kinematics have a real arm (`domain.motion`)."""
+        self.arm_joints: tuple[float, ...] = ()
+        """The arm's joints as last known (its state, or a step it finished): where the next
+        plan's first motion starts (empty: stowed). Not persisted: a restart reads the arm."""
         self.progress = Progress()
         self.arm = ArmSide()
         self.insecure = False
@@ -280,14 +286,20 @@ class CoreState:
         placements = msgspec.convert(p.goals, list[msgs.Placement])
         goals = tuple(goal_from_placement(g) for g in placements)
         scratch = state_from_snapshot(self.model, world_snapshot(self.model))
-        outcome = plan_goals(scratch, goals, self.kin, self.plan_limits)
+        outcome = plan_goals(
+            scratch, goals, self.kin, self.plan_limits, motion=self.motion, joints=self.arm_joints
+        )
         if outcome.steps is None:
             p.plan, p.index = [], 0
             self._event(out, now, EK.NO_PLAN, outcome.failure or "no plan")
             self._set_mode(out, now, Mode.HOLDING, f"no plan exists: {outcome.failure}")
             return
         p.plan, p.index = outcome.steps, 0
-        stats = msgs.PlannerStats(time_ms=round(outcome.time_ms, 3), expansions=outcome.expansions)
+        stats = msgs.PlannerStats(
+            time_ms=round(outcome.time_ms, 3),
+            expansions=outcome.expansions,
+            motion_ms=round(outcome.motion_ms, 3),
+        )
         steps = tuple(step_message(s) for s in outcome.steps)
         out.append(Publish(msgs.Plan(
             scenario=self.scenario, goal_id=p.goal_id, seq=self._seq(), planner=stats, steps=steps

@@ -5,7 +5,8 @@ The recording (`oos exec --record`) holds every input in the order the executive
 (`exec/in/*`) and every output after it. A fresh `ExecutiveCore` built from the same
 scenario and arm is fed the inputs through `executive.node.inputs.feed`, the function the
 node itself uses; its outputs must match the recorded ones one by one. The planner's own
-wall time (`planner.time_ms` of a plan) is measured, not decided, and is not compared.
+wall times (`planner.time_ms` and `motion_ms` of a plan) are measured, not decided, and are
+not compared.
 
 The scenario and the arm come from the recording itself (the texts `oos exec --record`
 carries in its metadata, the arm checked against the recorded content hash), so a recording
@@ -84,6 +85,8 @@ def _normal(topic: str, data: bytes) -> str:
     obj: Any = json.loads(data)
     if topic.endswith("tm/plan") and isinstance(obj, dict):
         obj.get("planner", {})["time_ms"] = 0
+        if "motion_ms" in obj.get("planner", {}):
+            obj["planner"]["motion_ms"] = 0
     if topic == VERDICT_TOPIC and isinstance(obj, dict):
         obj.pop("message", None)
     return f"{topic} {json.dumps(obj, sort_keys=True)}"

@@ -1,0 +1,345 @@
+"""The simulated arm's motion: it follows each commanded path and checks it in the TRUE world.
+
+Why the stub checks motion itself: the planner checks its paths in its model of the world;
+the stub's truth may differ (a module elsewhere), and a plan without paths (`oos.plan/1`, or
+planned without motion) moves the arm straight in joint space. So every motion the arm makes
+is checked here with kin_core alone, independently of the executive: the path as the arm
+runs it (its current joints first, then the commanded `path`, then the step's joints; at a
+position_servicer the path ends where the arm rides, empty: it rides as it is), sampled by
+`JointPathChecker` (no point of a link or of the carried module moves more than 1 cm between
+samples) against the true scene: every module a box, payload faces keep-out boxes, the
+carried module in the gripper as it was grasped. At a position_servicer the servicer body then moves straight (or
+by way of `via`) to the new pose and may cross no module. A place must put the module square
+in its cell with its orientation. A failed check fails the step with EXECUTION_ERROR and a
+`msgs.MotionCollision` naming what hits what; the world and the arm stay as they were.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any, Protocol
+
+import numpy as np
+from numpy.typing import NDArray
+
+from oos import kin_core, msgs
+
+Vector = NDArray[np.float64]
+FACE_NAMES = msgs.FACES
+BODY_STEP = 0.01
+"""Largest move (m) of a point of the servicer body between two checked samples."""
+FLUSH = 0.001
+"""A body flush with a module is not in it: module boxes of the body check are this much
+smaller each side."""
+LANDING = (1e-3, 1e-2)
+"""How far (m, rad) a placed module may be from its cell's centre and orientation."""
+
+
+class TrueWorld(Protocol):
+    """What the check reads of the stub's world (the oracle's `World` has it)."""
+
+    @property
+    def at(self) -> Mapping[str, tuple[int, int, int]]: ...  # module -> cell
+    @property
+    def rot(self) -> Mapping[str, Any]: ...  # module -> 3x3 rotation, local -> client frame
+    @property
+    def payload(self) -> Mapping[str, Mapping[str, str]]: ...  # module -> face -> kind
+    @property
+    def pose(self) -> Mapping[str, Any]: ...  # the servicer pose, as in files
+    @property
+    def grasp(self) -> tuple[str, str] | None: ...  # what the gripper holds
+
+
+@dataclass(frozen=True)
+class Refusal:
+    """Why a motion was not made: the message, and the fault when something collides."""
+
+    message: str
+    fault: msgs.MotionCollision | None = None
+
+
+class ArmMotion:
+    """The arm's joints and grasp, and the check of each motion (one thread at a time)."""
+
+    def __init__(self, arm: kin_core.ArmFile, edge: float) -> None:
+        self.arm = arm.model
+        self.stow: Vector = np.array(arm.stow, dtype=float)
+        self.edge = edge
+        self.checker = kin_core.JointPathChecker(self.arm)
+        self.joints: Vector = self.stow.copy()
+        self.grasp: kin_core.GraspedModule | None = None
+        self.touching: str | None = None  # the module whose face the gripper is at
+
+    @classmethod
+    def of(cls, kin: object) -> ArmMotion | None:
+        """The motion of the arm of `kin` (its `arm` file and workspace `model`'s edge, as
+        the oracle's ArmChecks has them), or None for kinematics without an arm."""
+        arm, model = getattr(kin, "arm", None), getattr(kin, "model", None)
+        if isinstance(arm, kin_core.ArmFile) and isinstance(model, kin_core.WorkspaceModel):
+            return cls(arm, model.edge)
+        return None
+
+    def refuses(
+        self, world: TrueWorld, step: msgs.Step, rules: Callable[[], str | None]
+    ) -> Refusal | None:
+        """`follow`, but only for a step the rules allow (`rules()`: why not, or None), so
+        that a step the rules refuse is answered by them; the refusal, or None when the arm
+        has moved."""
+        if not isinstance(step, msgs.PositionServicer | msgs.Pick | msgs.Place):
+            return None
+        if rules() is not None:
+            return None
+        return self.follow(world, step)
+
+    def joints_now(self) -> tuple[float, ...]:
+        """The arm's joints to report: where its last motion left it."""
+        return tuple(float(q) for q in self.joints)
+
+    def follow(self, world: TrueWorld, step: msgs.Step) -> Refusal | None:
+        """Checks `step`'s motion in `world` (before the step) and, if it is free, moves
+        the arm along it; the refusal otherwise (nothing changes)."""
+        if world.grasp is not None and self.grasp is None:  # held since before a restart
+            self._grasp(world, world.grasp[0])
+        if isinstance(step, msgs.PositionServicer):
+            return self._position(world, step)
+        if isinstance(step, msgs.Pick | msgs.Place):
+            return self._arm_step(world, step)
+        return None
+
+    # -- the steps -----------------------------------------------------------------------
+    def _position(self, world: TrueWorld, step: msgs.PositionServicer) -> Refusal | None:
+        """The arm along the path at the old pose (to the stow; empty: it stays as it is),
+        then the body to the new one."""
+        ids = _ids(world)
+        held = world.grasp[0] if world.grasp else None
+        goal = np.array(step.path[-1], dtype=float) if step.path else self.joints
+        got = self._check(world, ids, step.path, goal, held, [])
+        if got is not None:
+            return got
+        hit = _body_hit(self.arm, world, held, self.edge, world.pose, step)
+        if hit is not None:
+            return Refusal(
+                f"the servicer body's move to {list(step.pose.cell)} hits {hit}",
+                msgs.MotionCollision(part="servicer body", obstacle=hit),
+            )
+        self.joints, self.touching = goal, None
+        return None
+
+    def _arm_step(self, world: TrueWorld, step: msgs.Pick | msgs.Place) -> Refusal | None:
+        ids = _ids(world)
+        goal = np.array(step.joints, dtype=float) if step.joints else self.joints
+        base = _base(world.pose, self.edge)
+        if isinstance(step, msgs.Pick):
+            got = self._check(world, ids, step.path, goal, None, [step.module])
+            if got is not None:
+                return got
+            self.joints, self.touching = goal, None
+            self._grasp(world, step.module)
+            return None
+        got = self._check(world, ids, step.path, goal, step.module, [])
+        if got is not None:
+            return got
+        landed = self._landing(world, step, base, goal)
+        if landed is not None:
+            return Refusal(landed)
+        self.joints, self.touching, self.grasp = goal, step.module, None
+        return None
+
+    def _grasp(self, world: TrueWorld, module: str) -> None:
+        """The gripper holds `module` where it stands, at the arm's joints."""
+        base = _base(world.pose, self.edge)
+        frame = _module_frame(world, module, self.edge)
+        in_tool = np.linalg.inv(base @ self.arm.forward(self.joints)) @ frame
+        self.grasp = kin_core.GraspedModule(in_tool, [self.edge] * 3, _ids(world)[module])
+
+    # -- the checks ----------------------------------------------------------------------
+    def _check(
+        self,
+        world: TrueWorld,
+        ids: dict[str, int],
+        path: Sequence[Sequence[float]],
+        goal: Vector,
+        held: str | None,
+        touch: list[str],
+    ) -> Refusal | None:
+        """The arm's run from its joints through `path` to `goal`, in the true scene."""
+        run = _dedupe([self.joints, *(np.array(q, dtype=float) for q in path), goal])
+        if len(run) < 2:
+            return None
+        if any(len(q) != self.arm.dof for q in run):
+            return Refusal(f"the path's configurations need {self.arm.dof} joints")
+        scene = kin_core.CollisionScene(self.arm)
+        occ = _occupancy(world, ids, held)
+        kin_core.add_module_boxes(scene, occ, list(_cell(world.pose)), self.edge)
+        touched = [ids[m] for m in [*touch, self.touching] if m is not None and m in ids]
+        grasp = self.grasp if held is not None else None
+        base = _base(world.pose, self.edge)
+        result = self.checker.check(scene, base, np.array(run), grasp, touched)
+        if result.ok:
+            return None
+        names = {i: m for m, i in ids.items()}
+        part, obstacle = _named(result.part, names), _named(result.obstacle, names)
+        return Refusal(
+            f"the arm's motion collides: {part} hits {obstacle} "
+            f"(segment {result.segment} of {len(run) - 1}, at {result.fraction:.0%})",
+            msgs.MotionCollision(part=part, obstacle=obstacle),
+        )
+
+    def _landing(
+        self, world: TrueWorld, step: msgs.Place, base: Vector, goal: Vector
+    ) -> str | None:
+        """Why the module, held as grasped, would not sit square in its cell at `goal`."""
+        if self.grasp is None:
+            return None
+        frame = base @ self.arm.forward(goal) @ self.grasp.pose_in_tool
+        centre = self.edge * (np.array(step.cell, dtype=float) - np.array(_cell(world.pose)))
+        want = _rotation(step.orientation)
+        off = float(np.linalg.norm(frame[:3, 3] - centre))
+        turn = float(np.linalg.norm(frame[:3, :3] - want))
+        if off <= LANDING[0] and turn <= LANDING[1]:
+            return None
+        return (
+            f"the place joints leave {step.module} {off * 1e3:.1f} mm from the centre of "
+            f"{list(step.cell)} and off its orientation {list(step.orientation)}"
+        )
+
+
+# -- the world as kin_core sees it ---------------------------------------------------------
+def _ids(world: TrueWorld) -> dict[str, int]:
+    return {m: i for i, m in enumerate(sorted(world.at))}
+
+
+def _cell(pose: Mapping[str, Any]) -> tuple[int, int, int]:
+    c = pose["cell"]
+    return (int(c[0]), int(c[1]), int(c[2]))
+
+
+def _offset_index(pose: Mapping[str, Any]) -> int:
+    ox, oy, oz = pose.get("offset", (0, 0, 0))
+    return int(ox) + 2 * int(oy) + 4 * int(oz)
+
+
+def _base(pose: Mapping[str, Any], edge: float) -> Vector:
+    """The arm base in the frame of the pose's cell."""
+    return kin_core.base_transform([0, 0, 0], _offset_index(pose), int(pose["orientation"]), edge)
+
+
+def _module_frame(world: TrueWorld, module: str, edge: float) -> Vector:
+    frame = np.eye(4)
+    frame[:3, :3] = np.asarray(world.rot[module], dtype=float)
+    frame[:3, 3] = edge * (np.array(world.at[module], dtype=float) - np.array(_cell(world.pose)))
+    return frame
+
+
+def _occupancy(world: TrueWorld, ids: dict[str, int], held: str | None) -> kin_core.CellOccupancy:
+    """Every module but `held` in its cell, a bit per world direction a payload faces."""
+    occ = kin_core.CellOccupancy()
+    for m, cell in world.at.items():
+        if m == held:
+            continue
+        rot = np.asarray(world.rot[m], dtype=float)
+        bits = 0
+        for face in world.payload[m]:
+            i = FACE_NAMES.index(face)
+            local = np.zeros(3)
+            local[i // 2] = 1.0 if i % 2 == 0 else -1.0
+            w = np.rint(rot @ local).astype(int)
+            axis = int(np.argmax(np.abs(w)))
+            bits |= 1 << (2 * axis + (0 if w[axis] > 0 else 1))
+        occ.occupy(list(cell), ids[m], bits)
+    return occ
+
+
+def _rotation(rpy: Sequence[int]) -> Vector:
+    """R = Rz(yaw) Ry(pitch) Rx(roll) of `[roll, pitch, yaw]` degrees (docs/domain.md)."""
+    r, p, y = (math.radians(a) for a in rpy)
+    rx = np.array([[1, 0, 0], [0, math.cos(r), -math.sin(r)], [0, math.sin(r), math.cos(r)]])
+    ry = np.array([[math.cos(p), 0, math.sin(p)], [0, 1, 0], [-math.sin(p), 0, math.cos(p)]])
+    rz = np.array([[math.cos(y), -math.sin(y), 0], [math.sin(y), math.cos(y), 0], [0, 0, 1]])
+    out: Vector = rz @ ry @ rx
+    return out
+
+
+def _named(text: str, names: dict[int, str]) -> str:
+    """`module 3` / `grasped module 3` with the module's id for its number."""
+    head, _, number = text.rpartition(" ")
+    if head.endswith("module") and number.isdigit() and int(number) in names:
+        return f"{head} {names[int(number)]}"
+    return text
+
+
+def _dedupe(run: list[Vector]) -> list[Vector]:
+    out: list[Vector] = []
+    for q in run:
+        if not out or not np.array_equal(out[-1], q):
+            out.append(q)
+    return out
+
+
+# -- the servicer body's move --------------------------------------------------------------
+def _body_hit(
+    arm: kin_core.ArmModel,
+    world: TrueWorld,
+    held: str | None,
+    edge: float,
+    old: Mapping[str, Any],
+    step: msgs.PositionServicer,
+) -> str | None:
+    """The module the servicer body crosses on its way from `old` to `step.pose` (straight,
+    or leg by leg through `step.via`, the base turning about the client x axis on the middle
+    leg, the short way round), or None."""
+    new = {"cell": step.pose.cell, "offset": step.pose.offset, "orientation": step.pose.orientation}
+    origin = edge * np.array(_cell(old), dtype=float)
+    points = [_position(old, edge), *(np.array(p, dtype=float) for p in step.via)]
+    points.append(_position(new, edge))
+    o0, o1 = int(old["orientation"]), int(step.pose.orientation)
+    middle = (len(points) - 1) // 2
+    boxes = [(m, edge * np.array(c, dtype=float) - origin) for m, c in sorted(world.at.items())]
+    boxes = [(m, c) for m, c in boxes if m != held]
+    scene = _boxes(arm, [c for _, c in boxes], edge)
+    body = arm.description.servicer_body
+    reach = float(np.linalg.norm(np.abs(body.center) + 0.5 * body.size))
+    for k in range(len(points) - 1):
+        turn = (o0 if k <= middle else o1, o1 if k >= middle else o0)
+        frame = _leg(scene, points[k] - origin, points[k + 1] - origin, turn, reach)
+        if frame is not None:
+            for m, c in boxes:
+                if _boxes(arm, [c], edge).body_collides(frame):
+                    return m
+            return "a module"
+    return None
+
+
+def _boxes(arm: kin_core.ArmModel, centres: list[Vector], edge: float) -> kin_core.CollisionScene:
+    scene = kin_core.CollisionScene(arm)
+    for c in centres:
+        scene.add_box(c, [edge - 2 * FLUSH] * 3)
+    return scene
+
+
+def _position(pose: Mapping[str, Any], edge: float) -> Vector:
+    c = np.array(_cell(pose), dtype=float)
+    o = np.array(pose.get("offset", (0, 0, 0)), dtype=float)
+    out: Vector = edge * (c + 0.5 * o)
+    return out
+
+
+def _leg(
+    scene: kin_core.CollisionScene, p: Vector, q: Vector, turn: tuple[int, int], reach: float
+) -> Vector | None:
+    """The first base frame at which the body overlaps a box of `scene` on the straight leg
+    `p` -> `q` (turning from orientation `turn[0]` to `turn[1]`), or None."""
+    angle = math.radians(45.0) * ((turn[1] - turn[0] + 4) % 8 - 4)
+    n = max(1, math.ceil((float(np.linalg.norm(q - p)) + abs(angle) * reach) / BODY_STEP))
+    for i in range(n + 1):
+        t = i / n
+        a = math.radians(45.0) * turn[0] + t * angle
+        c, s = math.cos(a), math.sin(a)
+        frame = np.eye(4)
+        frame[:3, :3] = np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+        frame[:3, 3] = (1 - t) * p + t * q
+        if scene.body_collides(frame):
+            return frame
+    return None
