@@ -155,3 +155,12 @@ def test_windows_live_next_to_the_state_file_or_in_the_user_state_directory(
 def test_a_gate_without_key_files_is_an_error(tmp_path: Path) -> None:
     with pytest.raises(ValueError, match="no key files"):
         TcGate.from_keys([tmp_path], tmp_path / "w.sqlite", NS)
+
+
+def test_a_window_that_cannot_be_written_refuses_and_never_accepts(
+    gate: TcGate, credentials: Credentials
+) -> None:
+    assert gate.sadb is not None
+    gate.sadb.close()  # every window transaction now fails
+    v = gate.check(ON_TC, _signed(msgs.Abort(id="a"), credentials.operator_key, 3), 1.0)
+    assert v.code == C.EXECUTION_ERROR and "windows" in v.message

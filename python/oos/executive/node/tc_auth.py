@@ -20,6 +20,7 @@ from __future__ import annotations
 import json
 import logging
 import os
+import sqlite3
 from collections.abc import Iterable, Mapping
 from dataclasses import replace
 from pathlib import Path
@@ -179,9 +180,19 @@ class TcGate:
         return cls(ns, sadb, insecure, now)
 
     def check(self, on: str, payload: bytes, now: float) -> Verdict:
-        """The verdict on `payload` arrived on `on` at `now` (the window is committed)."""
+        """The verdict on `payload` arrived on `on` at `now` (the window is committed).
+
+        A window that cannot be written refuses the command EXECUTION_ERROR (it did not
+        act, and may be resent): nothing is accepted that a restart could accept again."""
         self._now.t = now
-        return judge(on, payload, self.ns, self.sadb, self.insecure)
+        try:
+            return judge(on, payload, self.ns, self.sadb, self.insecure)
+        except (sqlite3.Error, OSError) as e:
+            log.error("cannot write the telecommand windows: %s", e)
+            return Verdict(
+                msgs.ReplyCode.EXECUTION_ERROR,
+                f"not accepted: the executive cannot write its telecommand windows ({e}); resend",
+            )
 
     def snapshot(self) -> dict[str, Any]:
         """What a replay needs to decide as this gate did: the mode, the SAs (no keys) and
