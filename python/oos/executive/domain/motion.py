@@ -226,8 +226,8 @@ class _Replay:
         position_servicer) and puts the path in the step; why not. It leaves the face it
         touches along that face's normal and comes in along the goal face's."""
         a = self.arm
-        if np.array_equal(a.q, goal):
-            s["path"] = []
+        if np.array_equal(a.q, goal):  # a stow is said even so: the arm rides stowed
+            s["path"] = [goal.tolist()] if s["op"] == "position_servicer" else []
             return None
         base = base_of(a.pose, self.mp.edge)
         touched = [self.ids[m] for m in (a.touching, goal_touch) if m is not None]

@@ -1,0 +1,156 @@
+"""The arm stub's motion check (oos.sim.motion): planned paths pass it, colliding ones fail
+the step with EXECUTION_ERROR naming the link and the module, and the executive replans
+around such a failure.
+
+No Zenoh here: the stub's `GroundTruth` is driven directly, and in the last test it plays the
+arm for an `ExecutiveCore`.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from oos import kin_core, msgs
+from oos.data import ARMS, SCENARIOS
+from oos.executive.domain.arm_kinematics import ArmKinematics
+from oos.executive.domain.motion import motion_for
+from oos.executive.domain.planner import plan_goals
+from oos.executive.domain.steps import step_message
+from oos.executive.node.core import Dispatch, ExecutiveCore, Output, Publish, QueryArmState
+from oos.executive.scenario.goals import placement_message
+from oos.executive.scenario.loader import load_scenario
+from oos.sim import oracle
+from oos.sim.faults import FaultPlan
+from oos.sim.motion import ArmMotion
+from oos.sim.truth import GroundTruth
+
+SCENARIO = SCENARIOS / "stack-10-move-1.yaml"
+ARM = kin_core.load_arm(ARMS / "lwr4.yaml")
+OFF_STOW = (-2.769, 1.442, 0.251, -0.471, 0.285, 0.928, -0.703)
+"""A free configuration at the start pose of stack-10-move-1 whose straight way to the stow
+hits module M1 with link a4 (found once by a seeded search; a planned way exists)."""
+
+
+@pytest.fixture(scope="module")
+def model(sim_env: dict[str, str]) -> kin_core.WorkspaceModel:
+    db = Path(sim_env["OOS_CACHE_DIR"]) / "workspace.sqlite"
+    got, _ = kin_core.workspace.load_or_build(ARM, db)
+    return got
+
+
+def truth(model: kin_core.WorkspaceModel, joints: tuple[float, ...] | None = None) -> GroundTruth:
+    t = GroundTruth(oracle.World(oracle.read_scenario(SCENARIO)), oracle.ArmChecks(ARM, model),
+                    FaultPlan())  # fmt: skip
+    if joints is not None:
+        assert t.motion is not None
+        t.motion.joints, t.joints = np.array(joints), joints
+    return t
+
+
+def plan(model: kin_core.WorkspaceModel, motion: bool) -> list[msgs.Step]:
+    sc = load_scenario(SCENARIO)
+    kin = ArmKinematics(ARM, model)
+    out = plan_goals(sc.state, sc.goals, kin, motion=motion_for(kin) if motion else None)
+    assert out.steps is not None, out.failure
+    return [step_message(s) for s in out.steps]
+
+
+def test_every_planned_path_passes_the_stub(model: kin_core.WorkspaceModel) -> None:
+    t = truth(model)
+    steps = plan(model, motion=True)
+    for i, step in enumerate(steps):
+        got = t.execute(f"c{i}", step)
+        assert got.ok, (i, got.message)
+    assert t.violations == []
+    joints = tuple(float(q) for q in np.round(ARM.stow, 6))
+    for s in steps:  # each path runs from where the last step left the arm to the next
+        if isinstance(s, msgs.Pick | msgs.Place):
+            assert s.path == () and s.joints == joints or s.path[-1] == s.joints, s
+            assert s.path == () or s.path[0] == joints, s
+            joints = s.joints
+
+
+def test_a_colliding_path_fails_with_the_link_and_the_module(
+    model: kin_core.WorkspaceModel,
+) -> None:
+    t = truth(model, OFF_STOW)
+    first = plan(model, motion=True)[0]  # planned from the stow: the arm stays stowed
+    assert isinstance(first, msgs.PositionServicer) and len(first.path) == 1
+    before = t.snapshot()
+    got = t.execute("c0", first)
+    assert got.code == msgs.ReplyCode.EXECUTION_ERROR
+    assert got.fault == msgs.MotionCollision(part="link a4", obstacle="module M1")
+    assert "link a4 hits module M1" in got.message
+    assert t.snapshot() == before and t.executed == []  # nothing moved
+
+
+def test_a_plan_without_paths_collides_somewhere(model: kin_core.WorkspaceModel) -> None:
+    t = truth(model)
+    codes = [t.execute(f"c{i}", s).code for i, s in enumerate(plan(model, motion=False))]
+    assert msgs.ReplyCode.EXECUTION_ERROR in codes
+
+
+def test_a_place_must_land_the_module_square() -> None:
+    """A grasp that holds the module at the gripper point, not in front of it: the place
+    joints would leave it out of its cell, and the stub says so."""
+    world = oracle.World(oracle.read_scenario(SCENARIO))
+    arm = ArmMotion(ARM, 0.4)
+    pick = msgs.Pick(arm="worker", module="M9", face="+x", joints=tuple(arm.joints.tolist()))
+    arm.grasp = kin_core.GraspedModule(np.eye(4), [0.4] * 3, 9)  # held at the gripper point
+    place = msgs.Place(arm="worker", module="M9", cell=(9, 0, 0), orientation=(0, 0, 0),
+                       joints=pick.joints)  # fmt: skip
+    world.grasp = ("M9", "+x")
+    got = arm._landing(world, place, np.eye(4), arm.joints)
+    assert got is not None and "M9" in got and "[9, 0, 0]" in got
+
+
+def test_the_executive_replans_around_a_motion_failure(model: kin_core.WorkspaceModel) -> None:
+    t = truth(model, OFF_STOW)
+    sc = load_scenario(SCENARIO)
+    core = ExecutiveCore(sc.state, ArmKinematics(ARM, model), "test")
+    core.on_link("arm-worker", True, 999.0)
+    goal = msgs.Goal(id="g1", placements=tuple(placement_message(g) for g in sc.goals))
+    ack, out = core.on_telecommand(goal, 1000.0)
+    assert ack.code == msgs.ReplyCode.OK
+    events = [p.message for p in drive(core, t, out) if isinstance(p.message, msgs.Event)]
+    failed = [e.message for e in events if e.kind == msgs.EventKind.STEP_FAILED]
+    assert core.state == msgs.ExecState.DONE
+    assert failed and "link a4 hits module M1" in failed[0]
+    assert core.progress.replans >= 1 and t.violations == []
+    assert all(t.world.at[g.module] == g.cell for g in sc.goals)
+
+
+def drive(core: ExecutiveCore, t: GroundTruth, outputs: list[Output]) -> list[Publish]:
+    """Carries out the core's outputs with the stub's truth as the arm (as the node would:
+    a tick whenever something is due), until nothing is left."""
+    published: list[Publish] = []
+    queue, now = list(outputs), 1000.0
+    for _ in range(500):
+        if not queue:
+            due = core.wake_at()
+            if due == float("inf"):
+                break
+            now = max(now, due)
+            queue += core.on_tick(now)
+            continue
+        o = queue.pop(0)
+        now += 1.0
+        if isinstance(o, Publish):
+            published.append(o)
+        elif isinstance(o, Dispatch):
+            cid = o.command.id
+            queue += core.on_ack(cid, msgs.Ack(id=cid, code=msgs.ReplyCode.OK), now)
+            got = t.execute(cid, o.command.step)
+            status = msgs.FeedbackStatus.SUCCEEDED if got.ok else msgs.FeedbackStatus.FAILED
+            arm, _ = t.snapshot()
+            fb = msgs.ArmFeedback(id=cid, time=now, status=status, code=got.code,
+                                  message=got.message, arm=arm, fault=got.fault)  # fmt: skip
+            queue += core.on_feedback(fb, now)
+        elif isinstance(o, QueryArmState):
+            arm, world = t.snapshot()
+            reply = msgs.StateReply(id=o.request.id, time=now, arm=arm, world=world)
+            queue += core.on_arm_state(reply, now)
+    return published
