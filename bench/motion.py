@@ -1,4 +1,4 @@
-"""Arm motion: how long it takes to check and to plan the joint path of a pick or a place.
+"""Arm motion: what it takes to check and to plan the joint paths of whole plans.
 
 Two parts, both with kin_core's JointPathChecker (every sample 1 cm apart at most, FCL) and
 JointPathPlanner (straight; retreat and approach through the stow configuration; RRTConnect):
@@ -7,26 +7,25 @@ JointPathPlanner (straight; retreat and approach through the stow configuration;
    module's face, then on another's, a third module between them on the straight way. Timed
    `--repeats` times: the check of the straight path, and the plan round the module.
 2. The paper's stacks (Tables 1 and 2, N = 10..20, k = 1..9, same and reversed order) and the
-   Fig. 4 exchange, planned by the executive as today (no motion). Their pick and place steps
-   are replayed in order: the arm goes from the previous step's joints to the next, the held
-   module in the gripper. "today" checks the straight joint path the arm would take now
-   (it keeps its joints while the servicer moves); "planned" first stows the arm at each
-   position_servicer and plans every motion with JointPathPlanner, with the face normals
-   (minus the gripper's z axis at a grasp) for the retreat and approach lines. The scene: each
-   module near the base a box (payload keep-outs for unturned modules), the held module left
-   out and held as it was at its pick. "turned" counts places whose joints hold the module
-   off the grid (the place's free roll): no motion puts such a module in its cell.
+   Fig. 4 exchange, each planned twice by `plan_goals`: the task plan alone ("without
+   motion", the Tables 1-2 cell, median of `--repeats` runs) and with `domain.motion`'s
+   MotionPlanner ("with motion", one run: every pick and place gets its path, a motion not
+   found refuses its step from that pose and the task is planned again). Both plans are
+   replayed on the scenario's true world with the arm stub's own check (`oos.sim.motion`,
+   the one the stub runs on every command): "straight collides" counts the pick/place steps
+   of the plan without motion whose straight joint motion collides (the arm moving from the
+   previous pick or place's joints, riding along as it is while the servicer moves), and
+   "body" its servicer moves that cross a module; "refused" counts every step of the plan
+   with motion that the check refuses (collision, body move, a place that does not land
+   square), which must be 0. "turned" counts places whose joints the motion planner turned
+   about the gripper so that the module lands square (the task plan leaves that roll free).
 
-The stow configuration is no field of the arm file yet: STOW is the LWR folded over its body
-(the most compact of 40,000 random collision-free configurations with a module held, found
-once; all joints 0, the arm straight up, hits modules above the base at many poses).
-
-A dispatch's wait for its motion is the time to build its scene and plan its path (all its
-motions: the stow at a position_servicer, the pick or place). The target is 20 ms at most.
+All motion is planned with the task plan, before the first dispatch: a dispatch waits 0 ms
+for its motion; the price is paid at plan (and replan) time, the "motion ms" column.
 The machine's speed is printed before and after (bench/paper_tables.py's speed_probe_ms):
 figures of two runs compare only beside their probes.
 
-Run: .venv/bin/python bench/motion.py [--json] [--repeats R] [--quick] [--stow q1,...,q7]
+Run: .venv/bin/python bench/motion.py [--json] [--repeats R] [--quick]
 """
 
 from __future__ import annotations
@@ -36,31 +35,30 @@ import json
 import statistics
 import sys
 import time
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import yaml
-from numpy.typing import NDArray
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
 from paper_tables import BLOCKS, MOVES, speed_probe_ms  # noqa: E402
 
-from oos import kin_core  # noqa: E402
+from oos import kin_core, msgs  # noqa: E402
 from oos.data import ARMS, SCENARIOS  # noqa: E402
 from oos.executive.domain.arm_kinematics import ArmKinematics  # noqa: E402
-from oos.executive.domain.planner import plan_goals  # noqa: E402
+from oos.executive.domain.motion import MotionPlanner  # noqa: E402
+from oos.executive.domain.planner import PlanOutcome, plan_goals  # noqa: E402
+from oos.executive.domain.steps import step_message  # noqa: E402
 from oos.executive.scenario.loader import parse_scenario  # noqa: E402
 from oos.executive.scenario.writer import stack_scenario  # noqa: E402
 from oos.kin_core import workspace  # noqa: E402
-from oos.msgs import FACES  # noqa: E402
+from oos.sim import oracle  # noqa: E402
+from oos.sim.motion import ArmMotion  # noqa: E402
 
 ARM = kin_core.load_arm(ARMS / "lwr4.yaml")
-STOW = np.array([0.0, 1.258, -2.517, -1.453, -0.162, 1.919, 0.0])
-Vector = NDArray[np.float64]
 
 
 def ms_since(t0: float) -> float:
@@ -113,180 +111,74 @@ def fixed_client(repeats: int) -> dict[str, Any]:
     }
 
 
-# -- part 2: the motions of real plans -------------------------------------------------------
-@dataclass
-class Motion:
-    """One arm motion of a replayed plan, in the frame of its base cell."""
-
-    step: int  # index of the plan step it belongs to
-    kind: str  # "pick", "place" or "stow"
-    base_cell: list[int]
-    base: Vector
-    start: Vector
-    goal: Vector
-    occupancy: list[tuple[list[int], int, int]]  # (cell, module id, payload bits)
-    exclude: int
-    grasped: kin_core.GraspedModule | None
-    touched: list[int]
-    start_normal: Vector | None
-    goal_normal: Vector | None
-
-    def turned_deg(self) -> float:
-        """For a place: how far (deg) the held module, as the gripper holds it since the
-        pick, is turned off the grid at the goal (the place joints' free roll; 0 when the
-        module arrives square in its cell)."""
-        if self.kind != "place" or self.grasped is None:
-            return 0.0
-        frame = self.base @ ARM.model.forward(self.goal) @ self.grasped.pose_in_tool
-        cosine = float(np.abs(frame[:3, :3]).max(axis=0).min())
-        return float(np.degrees(np.arccos(min(1.0, cosine))))
+# -- part 2: whole plans --------------------------------------------------------------------
+def plan_once(
+    doc: dict[str, Any], model: kin_core.WorkspaceModel, motion: MotionPlanner | None
+) -> tuple[float, PlanOutcome]:
+    """One timed plan (fresh state and kinematics; parsing not timed): (ms, outcome)."""
+    sc = parse_scenario(doc, f"<{doc['name']}>")
+    kin = ArmKinematics(ARM, model)
+    t0 = time.perf_counter()
+    out = plan_goals(sc.state, sc.goals, kin, motion=motion)
+    return ms_since(t0), out
 
 
-@dataclass
-class Arm:
-    """Where the replayed arm is: its joints, pose, held module, the face it touches."""
-
-    q: Vector
-    pose: tuple[list[int], int, int]  # base cell, offset index, orientation
-    held: tuple[int, kin_core.GraspedModule] | None = None
-    touching: int | None = None  # the module (in the scene) whose face the tool touches
-    normal: Vector | None = None  # outward normal of the face at the gripper, client frame
-    modules: dict[int, tuple[list[int], int]] = field(default_factory=dict)
-
-
-def pose_of(raw: dict[str, Any]) -> tuple[list[int], int, int]:
-    o = raw["offset"]
-    return list(raw["cell"]), o[0] + 2 * o[1] + 4 * o[2], int(raw["orientation"])
-
-
-def payload_bits(module: dict[str, Any]) -> int:
-    """Payload directions of an unturned module (a turned one's are not modelled here)."""
-    if any(module.get("orientation", [0, 0, 0])):
-        return 0
-    return sum(1 << FACES.index(f) for f in module.get("payload", {}))
+def stub_replay(doc: dict[str, Any], steps: list[dict[str, Any]]) -> dict[str, int]:
+    """The plan replayed on the scenario's true world with the arm stub's motion check:
+    refusals by kind of step; the arm goes on as commanded after a refusal."""
+    world = oracle.World(doc)
+    arm = ArmMotion(ARM, float(doc.get("edge", 0.4)))
+    counts = {"pick_place": 0, "pick_place_refused": 0, "body_refused": 0, "refused": 0}
+    for s in steps:
+        step = step_message(s)
+        got = arm.follow(world, step)
+        arm_step = isinstance(step, msgs.Pick | msgs.Place)
+        counts["pick_place"] += arm_step
+        if got is not None:
+            counts["refused"] += 1
+            counts["pick_place_refused"] += arm_step
+            counts["body_refused"] += not arm_step
+            arm.follow(world, step, check=False)
+        verdict = oracle.apply_step(world, s)
+        assert verdict.reason is None, verdict.reason
+    return counts
 
 
-def normal_at(base: Vector, q: Vector) -> Vector:
-    """The outward normal of the face grasped at q: the gripper's z axis points into it."""
-    frame: Vector = base @ ARM.model.forward(q)
-    return -frame[:3, 2]
+def turned(plain: list[dict[str, Any]], moved: list[dict[str, Any]]) -> int:
+    """Places the motion planner turned about the gripper (same module and cell)."""
+    places = {(s["module"], tuple(s["cell"])): s["joints"] for s in plain if s["op"] == "place"}
+    return sum(
+        s["op"] == "place"
+        and places.get((s["module"], tuple(s["cell"]))) not in (None, s["joints"])
+        for s in moved
+    )
 
 
-def replay(doc: dict[str, Any], steps: list[dict[str, Any]], edge: float) -> list[Motion]:
-    """The arm motions of a plan's steps, in order; `stow`: stow at each position_servicer."""
-    ids = {m["id"]: i for i, m in enumerate(doc["modules"])}
-    arm = Arm(q=STOW, pose=pose_of(doc["servicer"]))
-    arm.modules = {ids[m["id"]]: (list(m["cell"]), payload_bits(m)) for m in doc["modules"]}
-    out: list[Motion] = []
-
-    def motion(i: int, kind: str, goal: Vector, goal_touch: int | None) -> None:
-        cell, offset, orientation = arm.pose
-        base = kin_core.base_transform([0, 0, 0], offset, orientation, edge)
-        touched = [m for m in (arm.touching, goal_touch) if m is not None]
-        occupancy = [(c, m, p) for m, (c, p) in arm.modules.items()]
-        out.append(
-            Motion(
-                i,
-                kind,
-                cell,
-                base,
-                arm.q,
-                goal,
-                occupancy,
-                arm.held[0] if arm.held else -1,
-                arm.held[1] if arm.held else None,
-                touched,
-                arm.normal,
-                normal_at(base, goal) if kind != "stow" else None,
-            )
-        )
-
-    for i, s in enumerate(steps):
-        if s["op"] == "position_servicer":
-            if not np.array_equal(arm.q, STOW):
-                motion(i, "stow", STOW, None)
-                arm.q, arm.touching, arm.normal = STOW, None, None
-            arm.pose = pose_of(s["pose"])
-        elif s["op"] in ("pick", "place"):
-            q = np.array(s["joints"])
-            module = ids[s["module"]]
-            cell, offset, orientation = arm.pose
-            base = kin_core.base_transform([0, 0, 0], offset, orientation, edge)
-            if s["op"] == "pick":
-                motion(i, "pick", q, module)
-                where = arm.modules.pop(module)[0]
-                centre = edge * (np.array(where) - cell)
-                size = [edge] * 3
-                held = kin_core.GraspedModule.held_at(ARM.model, base, q, centre, size, module)
-                arm.held = (module, held)
-                arm.touching = None  # the held module is not in the scene; it leaves along:
-                arm.normal = normal_at(base, q)
-            else:
-                motion(i, "place", q, None)
-                bits = payload_bits(doc["modules"][module]) if not any(s["orientation"]) else 0
-                arm.modules[module] = (list(s["cell"]), bits)
-                arm.held, arm.touching, arm.normal = None, module, normal_at(base, q)
-            arm.q = q
-    return out
-
-
-def scene_of(m: Motion) -> kin_core.CollisionScene:
-    occupancy = kin_core.CellOccupancy()
-    for cell, module, bits in m.occupancy:
-        occupancy.occupy(cell, module, bits)
-    scene = kin_core.CollisionScene(ARM.model)
-    kin_core.add_module_boxes(scene, occupancy, m.base_cell, 0.4, m.exclude)
-    return scene
-
-
-def measure(motions: list[Motion], today: list[Motion]) -> dict[str, Any]:
-    """Per motion: the straight check today, the planned path (scene build included)."""
-    checker, planner = kin_core.JointPathChecker(ARM.model), kin_core.JointPathPlanner(ARM.model)
-    straight_collides, check_ms = 0, []
-    for m in today:
-        scene = scene_of(m)
-        t0 = time.perf_counter()
-        r = checker.check(scene, m.base, np.array([m.start, m.goal]), m.grasped, m.touched)
-        check_ms.append(ms_since(t0))
-        straight_collides += not r.ok
-    strategies: dict[str, int] = {}
-    failures: list[str] = []
-    turned = sum(m.turned_deg() > 1.0 for m in motions)
-    plan_ms: list[float] = []
-    per_step: dict[int, float] = {}
-    for m in motions:
-        t0 = time.perf_counter()
-        scene = scene_of(m)
-        plan = planner.plan(
-            scene,
-            m.base,
-            m.start,
-            m.goal,
-            m.grasped,
-            m.touched,
-            m.start_normal,
-            m.goal_normal,
-            STOW,
-        )
-        ms = ms_since(t0)
-        plan_ms.append(ms)
-        per_step[m.step] = per_step.get(m.step, 0.0) + ms
-        strategies[plan.strategy] = strategies.get(plan.strategy, 0) + 1
-        if not plan.success:
-            why = f" (held module turned {m.turned_deg():.0f} deg)" if m.turned_deg() > 1 else ""
-            failures.append(f"step {m.step} {m.kind}{why}: {plan.failure}")
-    return {
-        "pick_place_steps": len(today),
-        "straight_colliding_today": straight_collides,
-        "straight_check_ms": spread(check_ms),
-        "motions_planned": len(motions),
-        "places_turned": turned,
-        "strategies": strategies,
-        "failures": failures,
-        "motion_ms": spread(plan_ms),
-        "dispatch_wait_ms": spread(list(per_step.values())),
-        "total_ms": round(sum(plan_ms), 1),
+def measure(
+    name: str, doc: dict[str, Any], model: kin_core.WorkspaceModel, repeats: int
+) -> dict[str, Any]:
+    """One row: the plan without motion (median of `repeats`) and with it (one run)."""
+    plain_ms = []
+    for _ in range(repeats):
+        ms, plain = plan_once(doc, model, None)
+        plain_ms.append(ms)
+    if not plain.ok:
+        return {"task_plan": f"failed: {plain.failure}"}
+    ms, moved = plan_once(doc, model, MotionPlanner(ARM, float(doc.get("edge", 0.4))))
+    row: dict[str, Any] = {
+        "task_ms": round(statistics.median(plain_ms), 3),
+        "with_motion_ms": round(ms, 1),
+        "motion_ms": round(moved.motion_ms, 1),
+        "blocks": len(moved.motion_blocks),
+        "steps": [len(plain.steps or []), len(moved.steps or [])],
     }
+    row["today"] = stub_replay(doc, plain.steps or [])
+    if moved.steps is None:
+        row["failure"] = moved.failure
+        return row
+    row["after"] = stub_replay(doc, moved.steps)
+    row["turned"] = turned(plain.steps or [], moved.steps)
+    return row
 
 
 def plans(quick: bool) -> list[tuple[str, dict[str, Any]]]:
@@ -306,58 +198,18 @@ def plans(quick: bool) -> list[tuple[str, dict[str, Any]]]:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--repeats", type=int, default=30)
+    parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--quick", action="store_true", help="N = 10 stacks only")
     parser.add_argument("--json", action="store_true", help="print a JSON line last")
-    parser.add_argument("--stow", type=str, default=None, help="stow joints, radians: q1,...,q7")
     args = parser.parse_args()
-    if args.stow:
-        STOW[:] = [float(v) for v in args.stow.split(",")]
     probes = [speed_probe_ms()]
     fixed = fixed_client(args.repeats)
     model, _ = workspace.load_or_build(ARM)
-    rows: dict[str, Any] = {}
-    for name, doc in plans(args.quick):
-        sc = parse_scenario(doc, f"<{doc['name']}>")
-        outcome = plan_goals(sc.state, sc.goals, ArmKinematics(ARM, model))
-        if not outcome.ok:
-            rows[name] = {"task_plan": f"failed: {outcome.failure}"}
-            continue
-        steps = [dict(s) for s in outcome.steps]
-        motions = replay(doc, steps, float(doc["edge"]))
-        today = [
-            Motion(
-                m.step,
-                m.kind,
-                m.base_cell,
-                m.base,
-                q0,
-                m.goal,
-                m.occupancy,
-                m.exclude,
-                m.grasped,
-                m.touched,
-                None,
-                None,
-            )
-            for m, q0 in straight_today(motions)
-        ]
-        rows[name] = measure(motions, today)
+    rows = {name: measure(name, doc, model, args.repeats) for name, doc in plans(args.quick)}
     probes.append(speed_probe_ms())
     print_report(probes, fixed, rows)
     if args.json:
         print(json.dumps({"speed_probe_ms": probes, "fixed_client": fixed, "plans": rows}))
-
-
-def straight_today(motions: list[Motion]) -> list[tuple[Motion, Vector]]:
-    """Each pick and place with the joints the arm has today before it: those of the previous
-    pick or place (it keeps them while the servicer moves; no stow)."""
-    out, q = [], STOW
-    for m in motions:
-        if m.kind != "stow":
-            out.append((m, q))
-            q = m.goal
-    return out
 
 
 def print_report(probes: list[float], fixed: dict[str, Any], rows: dict[str, Any]) -> None:
@@ -367,26 +219,36 @@ def print_report(probes: list[float], fixed: dict[str, Any], rows: dict[str, Any
         print(f"  {key}: {value}")
     print()
     print(
-        "| plan | pick/place | straight collides today | check ms median/p95 | motions | "
-        "strategies | failed | turned | motion ms median/p95/max | dispatch wait ms p95/max | "
-        "total ms |"
+        "| plan | steps without / with motion | plan ms without motion (median) | "
+        "plan ms with motion | of which motion ms | refused motions | pick/place | "
+        "straight collides | body crosses | refused by the stub with motion | turned |"
     )
     print("| --- " * 11 + "|")
+    totals = {"pick_place": 0, "straight": 0, "after": 0}
     for name, r in rows.items():
         if "task_plan" in r:
             print(f"| {name} | {r['task_plan']} |")
             continue
-        c, m, w = r["straight_check_ms"], r["motion_ms"], r["dispatch_wait_ms"]
-        strategies = ", ".join(f"{k} {v}" for k, v in sorted(r["strategies"].items()))
+        t = r["today"]
+        after = r.get("after", {}).get("refused", "no plan")
+        totals["pick_place"] += t["pick_place"]
+        totals["straight"] += t["pick_place_refused"]
+        totals["after"] += after if isinstance(after, int) else 0
         print(
-            f"| {name} | {r['pick_place_steps']} | {r['straight_colliding_today']} | "
-            f"{c['median']}/{c['p95']} | {r['motions_planned']} | {strategies} | "
-            f"{len(r['failures'])} | {r['places_turned']} | {m['median']}/{m['p95']}/{m['max']} | "
-            f"{w['p95']}/{w['max']} | {r['total_ms']} |"
+            f"| {name} | {r['steps'][0]} / {r['steps'][1]} | {r['task_ms']} | "
+            f"{r['with_motion_ms']} | {r['motion_ms']} | {r['blocks']} | {t['pick_place']} | "
+            f"{t['pick_place_refused']} | {t['body_refused']} | {after} | {r.get('turned', '')} |"
         )
+    share = 100.0 * totals["straight"] / max(1, totals["pick_place"])
+    print(
+        f"\nwithout motion: {totals['straight']} of {totals['pick_place']} pick/place steps "
+        f"({share:.1f} %) collide on their straight joint motion; with motion the stub "
+        f"refuses {totals['after']} steps. A dispatch waits 0 ms for its motion (planned "
+        "with the task plan)."
+    )
     for name, r in rows.items():
-        for f in r.get("failures", [])[:3]:
-            print(f"  {name}: {f}")
+        if "failure" in r:
+            print(f"  {name}: {r['failure']}")
 
 
 if __name__ == "__main__":

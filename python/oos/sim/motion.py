@@ -8,10 +8,11 @@ runs it (its current joints first, then the commanded `path`, then the step's jo
 position_servicer the path ends where the arm rides, empty: it rides as it is), sampled by
 `JointPathChecker` (no point of a link or of the carried module moves more than 1 cm between
 samples) against the true scene: every module a box, payload faces keep-out boxes, the
-carried module in the gripper as it was grasped. At a position_servicer the servicer body then moves straight (or
-by way of `via`) to the new pose and may cross no module. A place must put the module square
-in its cell with its orientation. A failed check fails the step with EXECUTION_ERROR and a
-`msgs.MotionCollision` naming what hits what; the world and the arm stay as they were.
+carried module in the gripper as it was grasped. At a position_servicer the servicer body
+then moves straight (or by way of `via`) to the new pose and may cross no module. A place
+must put the module square in its cell with its orientation. A failed check fails the step
+with EXECUTION_ERROR and a `msgs.MotionCollision` naming what hits what; the world and the
+arm stay as they were.
 """
 
 from __future__ import annotations
@@ -71,6 +72,7 @@ class ArmMotion:
         self.joints: Vector = self.stow.copy()
         self.grasp: kin_core.GraspedModule | None = None
         self.touching: str | None = None  # the module whose face the gripper is at
+        self.checking = True
 
     @classmethod
     def of(cls, kin: object) -> ArmMotion | None:
@@ -97,9 +99,11 @@ class ArmMotion:
         """The arm's joints to report: where its last motion left it."""
         return tuple(float(q) for q in self.joints)
 
-    def follow(self, world: TrueWorld, step: msgs.Step) -> Refusal | None:
+    def follow(self, world: TrueWorld, step: msgs.Step, check: bool = True) -> Refusal | None:
         """Checks `step`'s motion in `world` (before the step) and, if it is free, moves
-        the arm along it; the refusal otherwise (nothing changes)."""
+        the arm along it; the refusal otherwise (nothing changes). `check=False` moves the
+        arm without looking (for a bench that counts what a replay would hit)."""
+        self.checking = check
         if world.grasp is not None and self.grasp is None:  # held since before a restart
             self._grasp(world, world.grasp[0])
         if isinstance(step, msgs.PositionServicer):
@@ -118,7 +122,9 @@ class ArmMotion:
         got = self._check(world, ids, step.path, goal, held, [])
         if got is not None:
             return got
-        hit = _body_hit(self.arm, world, held, self.edge, world.pose, step)
+        hit = (
+            _body_hit(self.arm, world, held, self.edge, world.pose, step) if self.checking else None
+        )
         if hit is not None:
             return Refusal(
                 f"the servicer body's move to {list(step.pose.cell)} hits {hit}",
@@ -166,7 +172,7 @@ class ArmMotion:
     ) -> Refusal | None:
         """The arm's run from its joints through `path` to `goal`, in the true scene."""
         run = _dedupe([self.joints, *(np.array(q, dtype=float) for q in path), goal])
-        if len(run) < 2:
+        if len(run) < 2 or not self.checking:
             return None
         if any(len(q) != self.arm.dof for q in run):
             return Refusal(f"the path's configurations need {self.arm.dof} joints")
@@ -191,7 +197,7 @@ class ArmMotion:
         self, world: TrueWorld, step: msgs.Place, base: Vector, goal: Vector
     ) -> str | None:
         """Why the module, held as grasped, would not sit square in its cell at `goal`."""
-        if self.grasp is None:
+        if self.grasp is None or not self.checking:
             return None
         frame = base @ self.arm.forward(goal) @ self.grasp.pose_in_tool
         centre = self.edge * (np.array(step.cell, dtype=float) - np.array(_cell(world.pose)))

@@ -48,6 +48,8 @@ module carried (None at a pick)."""
 
 DECIMALS = 6
 """Joint angles in paths are rounded as the steps' own joints are (radians)."""
+MOTIONS_KEPT = 4096
+"""Motions (paths and failures) a MotionPlanner remembers by their whole problem."""
 
 
 @dataclass(frozen=True)
@@ -110,6 +112,8 @@ class MotionPlanner:
         self.stow: Vector = np.round(self.arm_file.stow, DECIMALS)
         self.planner = kin_core.JointPathPlanner(self.arm, self.options)
         self.ik = kin_core.IkSolver(self.arm)
+        self.known: dict[Hashable, list[list[float]] | str] = {}
+        """Motions planned so far by their problem (`_Replay._key`), path or failure."""
 
     def paths(
         self, start: MotionStart, steps: Sequence[dict[str, Any]]
@@ -234,17 +238,37 @@ class _Replay:
         grasp = a.held[1] if a.held is not None else None
         stow = s["op"] == "position_servicer"
         goal_normal = None if stow else face_normal(base, self.mp.arm, goal)
-        plan = self.mp.planner.plan(
-            self._scene(), base, a.q, goal, grasp, touched, a.normal, goal_normal,
-            self.mp.stow,
-        )  # fmt: skip
-        if not plan.success:
-            return plan.failure
-        path = np.round(plan.path, DECIMALS)
-        path[0], path[-1] = a.q, goal
-        s["path"] = path.tolist()
+        key = self._key(a, goal, goal_normal, touched)
+        got = self.mp.known.get(key)
+        if got is None:
+            plan = self.mp.planner.plan(
+                self._scene(), base, a.q, goal, grasp, touched, a.normal, goal_normal,
+                self.mp.stow,
+            )  # fmt: skip
+            if plan.success:
+                path = np.round(plan.path, DECIMALS)
+                path[0], path[-1] = a.q, goal
+                got = path.tolist()
+            else:
+                got = plan.failure
+            if len(self.mp.known) >= MOTIONS_KEPT:
+                self.mp.known.clear()
+            self.mp.known[key] = got
+        if isinstance(got, str):
+            return got
+        s["path"] = got
         a.q, a.normal = goal, None
         return None
+
+    def _key(
+        self, a: _Arm, goal: Vector, goal_normal: Vector | None, touched: list[int]
+    ) -> Hashable:
+        """Everything a motion depends on: joints, pose, the modules where they are, the
+        grasp, the faces touched and the normals (a task planned again repeats most)."""
+        grasp = None if a.held is None else (a.held[0], a.held[1].pose_in_tool.tobytes())
+        normals = tuple(None if n is None else n.tobytes() for n in (a.normal, goal_normal))
+        world = tuple(sorted((m, c, self.rot[m]) for m, c in self.cell.items()))
+        return (a.q.tobytes(), goal.tobytes(), a.pose, world, grasp, tuple(touched), normals)
 
     def _scene(self) -> kin_core.CollisionScene:
         return scene_of(self.mp.arm, self.occupancy, self.arm.pose.cell, self.mp.edge)
