@@ -8,8 +8,8 @@ Notes on reading the preconditions:
 - "empty" means no module in the cell; for `place` the held module's old cell is empty.
 - `position_servicer` checks the servicer body (`servicer_fits`). With the arm empty the arm
   is stowed; while it holds a module, arm and module ride along in their last confirmed
-  configuration, and the next `place` re-confirms IK + collision at the target. Checking the
-  transfer motion itself belongs to motion planning (paper section 4).
+  configuration, and the next `place` re-confirms IK + collision at the target. The motions
+  themselves are planned after the task plan (`domain.motion`).
 - Invariant 1 is kept by `place` too: the target may not be in front of a payload, the held
   module's own payloads must face empty cells, and the target may not be one of the cells
   the servicer body occupies (the body fits before the place, as `position_servicer` and the
