@@ -15,6 +15,7 @@ import argparse
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import zenoh
 from rich.console import Console
@@ -25,7 +26,9 @@ from oos import msgs
 from oos.ground.watcher import GroundWatcher
 from oos.msgs import keys
 from oos.msgs.plan import describe_step
-from oos.security import Signer
+
+if TYPE_CHECKING:
+    from oos.security import Signer
 
 ROOT = "oos"
 """The first chunk of every servicer's namespace (`keys.namespace(id)` is `oos/<id>`)."""

@@ -18,11 +18,14 @@ import json
 import tempfile
 from collections.abc import Callable, Iterable
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import zenoh
 
 from oos.executive.recording.mcap_log import McapLog, Record, metadata, read_all
-from oos.security import Signer
+
+if TYPE_CHECKING:
+    from oos.security import Signer
 
 PREFIX = "onboard"
 

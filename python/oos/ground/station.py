@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import uuid
 from pathlib import Path
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
 import msgspec
 import zenoh
@@ -25,7 +25,9 @@ from oos.executive.scenario.loader import read_yaml
 from oos.msgs import keys
 from oos.msgs.plan import describe_step
 from oos.msgs.tc import TC_SCHEMA_UNSIGNED
-from oos.security import Signer
+
+if TYPE_CHECKING:
+    from oos.security import Signer
 
 REPLY_TIMEOUT_S = 10.0
 

@@ -20,13 +20,16 @@ import threading
 import time
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import zenoh
 
 from oos import msgs
 from oos.executive.recording.mcap_log import McapLog
 from oos.msgs import keys
-from oos.security import Signer
+
+if TYPE_CHECKING:
+    from oos.security import Signer
 
 ALL_SERVICERS = "oos/*"
 """Every servicer's namespace (`keys.namespace(id)` is `oos/<id>`)."""
