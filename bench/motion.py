@@ -14,8 +14,9 @@ JointPathPlanner (straight; retreat and approach through the stow configuration;
    replayed on the scenario's true world with the arm stub's own check (`oos.sim.motion`,
    the one the stub runs on every command): "straight collides" counts the pick/place steps
    of the plan without motion whose straight joint motion collides (the arm moving from the
-   previous pick or place's joints, riding along as it is while the servicer moves), and
-   "body" its servicer moves that cross a module; "refused" counts every step of the plan
+   previous pick or place's joints, riding along as it is while the servicer moves), "body"
+   its servicer moves that cross a module, "off the grid" its places whose joints would not
+   leave the module square in its cell with its orientation; "refused" counts every step of the plan
    with motion that the check refuses (collision, body move, a place that does not land
    square), which must be 0. "turned" counts places whose joints the motion planner turned
    about the gripper so that the module lands square (the task plan leaves that roll free).
@@ -128,7 +129,8 @@ def stub_replay(doc: dict[str, Any], steps: list[dict[str, Any]]) -> dict[str, i
     refusals by kind of step; the arm goes on as commanded after a refusal."""
     world = oracle.World(doc)
     arm = ArmMotion(ARM, float(doc.get("edge", 0.4)))
-    counts = {"pick_place": 0, "pick_place_refused": 0, "body_refused": 0, "refused": 0}
+    counts = {"pick_place": 0, "pick_place_refused": 0, "body_refused": 0, "off_grid": 0}
+    counts["refused"] = 0
     for s in steps:
         step = step_message(s)
         got = arm.follow(world, step)
@@ -136,7 +138,9 @@ def stub_replay(doc: dict[str, Any], steps: list[dict[str, Any]]) -> dict[str, i
         counts["pick_place"] += arm_step
         if got is not None:
             counts["refused"] += 1
-            counts["pick_place_refused"] += arm_step
+            collides = got.fault is not None
+            counts["pick_place_refused"] += arm_step and collides
+            counts["off_grid"] += not collides
             counts["body_refused"] += not arm_step
             arm.follow(world, step, check=False)
         verdict = oracle.apply_step(world, s)
@@ -221,9 +225,10 @@ def print_report(probes: list[float], fixed: dict[str, Any], rows: dict[str, Any
     print(
         "| plan | steps without / with motion | plan ms without motion (median) | "
         "plan ms with motion | of which motion ms | refused motions | pick/place | "
-        "straight collides | body crosses | refused by the stub with motion | turned |"
+        "straight collides | body crosses | places off the grid | refused by the stub with "
+        "motion | turned |"
     )
-    print("| --- " * 11 + "|")
+    print("| --- " * 12 + "|")
     totals = {"pick_place": 0, "straight": 0, "after": 0}
     for name, r in rows.items():
         if "task_plan" in r:
@@ -237,7 +242,8 @@ def print_report(probes: list[float], fixed: dict[str, Any], rows: dict[str, Any
         print(
             f"| {name} | {r['steps'][0]} / {r['steps'][1]} | {r['task_ms']} | "
             f"{r['with_motion_ms']} | {r['motion_ms']} | {r['blocks']} | {t['pick_place']} | "
-            f"{t['pick_place_refused']} | {t['body_refused']} | {after} | {r.get('turned', '')} |"
+            f"{t['pick_place_refused']} | {t['body_refused']} | {t['off_grid']} | {after} | "
+            f"{r.get('turned', '')} |"
         )
     share = 100.0 * totals["straight"] / max(1, totals["pick_place"])
     print(
