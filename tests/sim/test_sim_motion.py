@@ -68,7 +68,7 @@ def test_every_planned_path_passes_the_stub(model: kin_core.WorkspaceModel) -> N
     joints = tuple(float(q) for q in np.round(ARM.stow, 6))
     for s in steps:  # each path runs from where the last step left the arm to the next
         if isinstance(s, msgs.Pick | msgs.Place):
-            assert s.path == () and s.joints == joints or s.path[-1] == s.joints, s
+            assert (s.path == () and s.joints == joints) or s.path[-1] == s.joints, s
             assert s.path == () or s.path[0] == joints, s
             joints = s.joints
 
