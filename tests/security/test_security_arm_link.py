@@ -82,6 +82,11 @@ def start_sim(nodes: Nodes, tmp_path: Path, *flags: str, listen: int | None = No
     return report
 
 
+def logs(nodes: Nodes) -> str:
+    """The tail of every node's log, for a failure message."""
+    return "\n".join(f"== {n}\n{nodes.log(n)[-2000:]}" for n in ("exec", "sim", "link"))
+
+
 def arm_alive(session: zenoh.Session) -> bool:
     got = session.liveliness().get(keys.alive(msgs.ARM_NODE, NS), timeout=1)
     return any(r.ok is not None for r in got)
@@ -205,7 +210,7 @@ def test_a_goal_reaches_done_over_a_signed_arm_link(
 
         assert wait_for(done, 120, interval=0.5), nodes.log("exec")
         final = status()
-        assert final is not None and final.state == msgs.ExecState.DONE, final
+        assert final is not None and final.state == msgs.ExecState.DONE, (final, logs(nodes))
     nodes.stop("sim")
     assert len(ran(report)) == final.step_total
     assert "refused" not in nodes.log("sim")

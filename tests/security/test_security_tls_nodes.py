@@ -81,6 +81,11 @@ def tls_session(
     return session
 
 
+def logs(nodes: Nodes) -> str:
+    """The tail of every node's log, for a failure message."""
+    return "\n".join(f"== {n}\n{nodes.log(n)[-2000:]}" for n in ("exec", "sim", "link"))
+
+
 def arm_alive(session: zenoh.Session) -> bool:
     got = session.liveliness().get(keys.alive(msgs.ARM_NODE, NS), timeout=1)
     return any(r.ok is not None for r in got)
@@ -190,7 +195,7 @@ def test_a_goal_reaches_done_with_tls_on_every_link(
         final = status()
     finally:
         observer.close()
-    assert final is not None and final.state == msgs.ExecState.DONE, final
+    assert final is not None and final.state == msgs.ExecState.DONE, (final, logs(nodes))
     nodes.stop("sim")
     commands = json.loads(report.read_text())["commands"]
     assert len(commands) == final.step_total
