@@ -73,7 +73,8 @@ def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) 
     auth.add_argument(
         "--insecure",
         action="store_true",
-        help="LAB ONLY: also accept unsigned (oos.tc/1) telecommands; every status says so",
+        help="LAB ONLY: also accept unsigned (oos.tc/1) telecommands, every status saying "
+        "so; without --arm-key, send the arm unsigned requests",
     )
     add_session_arguments(p, "executive")
     p.set_defaults(run=run)
