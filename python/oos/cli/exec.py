@@ -2,7 +2,8 @@
 
 Telecommands and queries must be signed with a key of `--keys` (docs/security.md); the
 executive refuses to start without `--keys` unless told `--insecure` (lab only: unsigned
-telecommands accepted, and every status says so).
+telecommands accepted, and every status says so). Everything it sends the arm is signed
+with the onboard key of `--arm-key`, needed unless `--insecure` as well.
 """
 
 from __future__ import annotations
