@@ -1,7 +1,7 @@
 """`--tls DIR` on the real nodes: a goal reaches done with mutual TLS on every link (the
 arm's through `oos link`, which relays the TLS bytes), a certificate of another CA gets no
-session, and a good certificate with a name no rule grants connects but its arm command
-is dropped. Every process is stopped at the end of its test.
+session, and a good certificate with a name no rule grants connects but its arm command,
+or its goal to the executive, is dropped. Every process is stopped at the end of its test.
 
 A negative ("gets nothing") is asserted only after the positive case on the same node
 worked, and for access control only once the refused querier sees the arm's queryable, so
@@ -24,7 +24,7 @@ import zenoh
 from oos import msgs
 from oos.data import ARMS, SCENARIOS
 from oos.deploy.processes import Nodes, endpoint, free_port, running_nodes, wait_for
-from oos.ground.station import query_status
+from oos.ground.station import query_status, send
 from oos.msgs import keys
 from oos.msgs.session import NodeKind, TlsOptions, session_config
 from oos.security import Signer, make_certs
@@ -177,6 +177,14 @@ def test_a_goal_reaches_done_with_tls_on_every_link(
             return st is not None and st.links.get(msgs.ARM_NODE) == msgs.LinkState.UP
 
         assert wait_for(arm_up, 60), nodes.log("exec") + nodes.log("sim") + nodes.log("link")
+        # A certificate of the CA with a name no rule grants, holding the operator's key:
+        # it sees the executive's telecommand queryable, and its goal is dropped unanswered.
+        mallory = tls_session(sessions, creds.tls, "mallory", "ground", exec_port)
+        querier = mallory.declare_querier(keys.tc(NS))
+        assert wait_for(lambda: matching(querier), 30), "mallory sees the executive's tc"
+        with Signer.from_key_file(creds.operator_key, tmp_path / "stolen.seq") as stolen:
+            dropped = send(mallory, NS, goal_message("mallory-goal"), timeout=3, signer=stolen)
+        assert dropped.code == C.TIMEOUT, dropped
         submit = ["submit", str(SCENARIO), "--id", "g1", "--connect", endpoint(exec_port)]
         code = (
             "import sys; from oos.cli.main import main; "
@@ -199,3 +207,11 @@ def test_a_goal_reaches_done_with_tls_on_every_link(
     nodes.stop("sim")
     commands = json.loads(report.read_text())["commands"]
     assert len(commands) == final.step_total
+
+
+def goal_message(goal_id: str) -> msgs.Goal:
+    from oos.executive.scenario.goals import placement_message
+    from oos.executive.scenario.loader import load_scenario
+
+    sc = load_scenario(SCENARIO)
+    return msgs.Goal(id=goal_id, placements=tuple(placement_message(g) for g in sc.goals))
