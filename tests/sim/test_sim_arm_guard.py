@@ -40,8 +40,9 @@ def test_only_verified_requests_pass(onboard: Path, tmp_path: Path) -> None:
         refused = g.refusal(unsigned)
         assert refused is not None and refused.code == C.UNAUTHENTICATED
         assert "missing auth" in refused.message
-    garbage = g.refusal(b"\xff not json")
-    assert garbage is not None and garbage.code == C.FORMAT_ERROR
+    for garbage in (b"\xff not json", b"[" * 100_000, b" " * (2 << 20)):
+        refused = g.refusal(garbage)
+        assert refused is not None and refused.code == C.FORMAT_ERROR
     g.close()
 
 

@@ -30,6 +30,7 @@ from typing import Any
 from oos import msgs
 from oos.msgs.validate import MAX_ID_LENGTH
 from oos.security.sadb import SecurityAssociationDB
+from oos.security.verdict import MAX_PAYLOAD
 
 __all__ = ["RequestGuard", "add_guard_arguments", "guard_from_args"]
 
@@ -85,6 +86,8 @@ def _unsigned(data: bytes) -> dict[str, Any] | None:
     """The object of a request that carries no signature (empty, or a JSON object without
     `auth` or with `auth: null`), else None: signed, or too broken to tell (the SA database
     answers that with FORMAT_ERROR)."""
+    if len(data) > MAX_PAYLOAD:
+        return None  # not read at all: the SA database refuses it by its size
     if not data.strip():
         return {}
     try:
