@@ -25,6 +25,7 @@ from oos import kin_core
 from oos.executive.domain.kinematics import Target
 from oos.executive.domain.model_tables import (
     ANSWERS_KEPT,
+    body_offsets,
     face_boxes,
     model_answers,
     pose_kind,
@@ -70,7 +71,7 @@ class ArmKinematics:
         self._reachable = reachable_targets(model)
         self._relative = model_answers(model)
         self._mirror: OccupancyMirror | None = None
-        self._body: dict[int, frozenset[Cell]] = {}  # _body_offsets' answers
+        self._body = body_offsets(self.arm, model)  # _body_offsets' answers, shared
 
     # -- the workspace model -------------------------------------------------------------
     def poses_reaching(self, targets: Sequence[Target]) -> Sequence[ServicerPose]:

@@ -1,8 +1,9 @@
 """Facts of one workspace model alone, read from it once and shared by every ArmKinematics.
 
 They do not depend on the scene, so any number of adapters over the same model (one per
-plan, per thread) share them: the reachable set, the pose queries answered so far, and the
-bounding box of the base cells reaching each face. Each is kept per model (`lru_cache`).
+plan, per thread) share them: the reachable set, the pose queries answered so far, the
+bounding box of the base cells reaching each face, and (with the arm's servicer body) the
+cells the body occupies per pose kind. Each is kept per model (`lru_cache`).
 """
 
 from __future__ import annotations
@@ -69,3 +70,13 @@ def face_boxes(model: kin_core.WorkspaceModel) -> tuple[tuple[Cell, Cell], ...]:
         lo, hi = rows[:, :3].min(axis=0).tolist(), rows[:, :3].max(axis=0).tolist()
         out.append(((lo[0], lo[1], lo[2]), (hi[0], hi[1], hi[2])))
     return tuple(out)
+
+
+@lru_cache(maxsize=8)
+def body_offsets(
+    arm: kin_core.ArmModel, model: kin_core.WorkspaceModel
+) -> dict[int, frozenset[Cell]]:
+    """Per pose kind asked so far, the cells (relative to the base cell) the servicer body
+    occupies (`GraspConfirmer.body_cells`): facts of the arm and the model alone, so every
+    ArmKinematics over them shares them (a fresh adapter per plan would read them again)."""
+    return {}
