@@ -135,8 +135,12 @@ def worker(root: Path, cells: Sequence[Cell], repeats: int, db: Path | None) -> 
         if first.steps is None:
             raise SystemExit(f"{cell_name(c)}: no plan ({first.failure})")
         prepared.append((c, states, kins, first))
-    gc.freeze()  # what is loaded stays out of the collector's way, as in paper_tables.py
     for c, states, kins, first in prepared:
+        # Each cell from the same start: what is loaded is frozen (out of the collector's
+        # way, as in paper_tables.py) and the collector's counts are at zero, so its passes
+        # inside the count depend only on what the cell allocates.
+        gc.collect()
+        gc.freeze()
         if counted(plan_goals, limits, states[1:], kins[1:], first.steps) != repeats:
             raise SystemExit(f"{cell_name(c)}: a repeat gave another plan")
         digest = hashlib.sha256(json.dumps(first.steps, sort_keys=True).encode()).hexdigest()
