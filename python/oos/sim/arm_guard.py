@@ -79,7 +79,7 @@ class RequestGuard:
     def _warn_once(self) -> None:
         if not self._warned.is_set():
             self._warned.set()
-            log.warning("INSECURE: accepted an unsigned request (oos sim --insecure, lab only)")
+            log.warning("INSECURE: acted on a request it did not verify (--insecure, lab only)")
 
 
 def _unsigned(data: bytes) -> dict[str, Any] | None:
