@@ -83,7 +83,7 @@ $(STAMPS)/bench-deps: $(STAMPS)/venv pyproject.toml
 	@touch $@
 
 bench: $(STAMPS)/install $(STAMPS)/bench-deps
-	@for b in paper_tables other_planners dispatch record ik workspace random_tasks verify motion link_edges; do \
+	@for b in paper_tables other_planners dispatch record ik workspace random_tasks verify motion link_edges plan_instructions; do \
 	  echo "== bench/$$b.py"; $(PY) bench/$$b.py || exit 1; done
 
 soak: $(STAMPS)/install

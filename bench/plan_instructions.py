@@ -16,6 +16,13 @@ runs with `--collect-atstart=no --toggle-collect=functools_reduce
 per cell (the planner itself never calls `reduce`, which would toggle counting off). The
 profiles are kept with `--keep DIR`, for `callgrind_annotate DIR/<tree>/cg.out.<n>`.
 
+The same tree and cells give the same counts, to the instruction: the worker runs with
+PYTHONHASHSEED=0, and before each cell the heap is collected and frozen (`gc.freeze`), so
+the collector's passes inside a cell depend on what that cell allocates, not on when the
+cells before it left the collector (otherwise one pass more or less moves a cell by up to
+5 %). What the cells before it left in the shared tables still counts (a cell moves by up
+to 0.4 % with the set of cells run), so compare two trees in one run, over the same cells.
+
 The search's time limit is lifted for the count (`Limits(max_seconds=...)`, the expansion
 limit stays the planner's): under callgrind a plan runs some 50 times slower, and a search
 pass stopped by its share of the time (`planner.PASS_SHARES`) would hand on to the next pass
