@@ -46,6 +46,7 @@ from oos.executive.htn import Domain, Failure, Options, Task
 from oos.executive.world.geometry import (
     FACE_NAMES,
     Cell,
+    neighbour,
     ring,
     world_face,
     world_faces,
@@ -88,10 +89,13 @@ class Methods:
         self._scene_of = search_scene_of(ctx.kin)
 
     # ---------------------------------------------------------------- Move / Move Somewhere
-    def m_move(self, state: WorldState, m: str, cell: Cell, rot: int) -> Decomposition:
+    def m_move(
+        self, state: WorldState, m: str, cell: Cell, rot: int, budget: int = 1
+    ) -> Decomposition:
         """Move m to (cell, rot): clear, one at a time, the occupant of the target, modules
         whose payload faces it or that m's payloads would face, what hangs from m, then
-        neighbours that make m or the target inaccessible; then Pick and Place."""
+        neighbours that make m or the target inaccessible; then Pick and Place. `budget`:
+        how many more approach clearances (`_clearances`) this Move may make."""
         if state.cell_of[m] == cell and state.rot_of[m] == rot:
             return []
         if m == state.anchor:
@@ -107,8 +111,8 @@ class Methods:
             return [*unlock_all(state, m), ("place_m", m, cell, rot)]
         clear = self._obstacles(state, m, busy_m, busy_c, target=(cell, rot), depth=1)
         if clear is not None:
-            return _then(clear, ("move", m, cell, rot))
-        return [("pick_m", m, cell, rot, True), ("place_m", m, cell, rot)]
+            return _then(clear, ("move", m, cell, rot, budget))
+        return [("pick_m", m, cell, rot, True, budget), ("place_m", m, cell, rot)]
 
     def m_move_somewhere(
         self,
@@ -278,6 +282,7 @@ class Methods:
         next_cell: Cell | None,
         next_rot: int | None,
         regrasp: bool = False,
+        budget: int = 0,
     ) -> Decomposition:
         """Pick m by one of its free interface faces (those that also fit the coming place
         first): Position Servicer for both actions, pick, then Unlock each module lock.
@@ -287,7 +292,8 @@ class Methods:
         With `regrasp` (a Move to `next_cell`), once those faces are used up, backtracking
         gets the regrasps: pick by any free face, put m down at a temporary cell
         (`heuristics.regrasp_cells`) and pick it again, for the place, by a face that fits
-        there (docs/planner.md, "Regrasp")."""
+        there (docs/planner.md, "Regrasp"); then, with `budget` left, the approach
+        clearances (`_clearances`)."""
         target = (next_cell, next_rot) if next_cell is not None and next_rot is not None else None
         faces = self._grasp_faces(state, m, target)
         here = state.cell_of[m]
@@ -311,7 +317,7 @@ class Methods:
         pose = state.pose
         choices.sort(key=lambda c: not self.kin.reaches(pose, *c[0][1][0]))
         if regrasp and target is not None:
-            more = partial(self._regrasps, state, m, target, unlocks)
+            more = partial(self._regrasps, state, m, target, unlocks, budget)
             if choices:
                 return Options(tuple(choices), more)
             regrasps = more()
@@ -333,7 +339,12 @@ class Methods:
         return scene_of(state, target[0], target[1], held) in failed
 
     def _regrasps(
-        self, state: WorldState, m: str, target: tuple[Cell, int], unlocks: list[Task]
+        self,
+        state: WorldState,
+        m: str,
+        target: tuple[Cell, int],
+        unlocks: list[Task],
+        budget: int,
     ) -> Iterator[list[Task]]:
         """The regrasps of a Move of m to `target`, worked out only when backtracking
         reaches them: for each free face (`f1`) and temporary cell that `regrasp_cells`
@@ -354,6 +365,62 @@ class Methods:
                     ("place_at", m, cell),
                     ("pick_m", m, *target),
                 ]
+        if budget > 0:
+            yield from self._clearances(state, m, target, budget)
+
+    def _clearances(
+        self, state: WorldState, m: str, target: tuple[Cell, int], budget: int
+    ) -> Iterator[list[Task]]:
+        """Approach clearances of a Move of m to `target`, once its picks and regrasps are
+        used up: where Get Servicer Position has found no pose for a face of m (picked where
+        it stands, or placed at the target), a module next to the way in to that face
+        (`approach`) whose removal lets a pose serve it (asked with the module taken out of
+        the scene for the question, and put back) and that can be picked as it stands
+        (`_free_to_pick`) is moved somewhere first, then the Move again, with one clearance
+        less."""
+        here = state.cell_of[m]
+        goal, rot = target
+        faces = state.specs[m].faces
+        busy_c = (goal, *ring(goal), *ring(here))
+        tried: set[str] = set()
+        for local in range(6):
+            if faces[local] != INTERFACE:
+                continue
+            ends: tuple[tuple[Target, str | None], ...] = (
+                ((here, state.world_dir(m, local)), None),
+                ((goal, world_face(rot, local)), m),
+            )
+            for (cell, face), held in ends:
+                front = state.occupant.get(neighbour(cell, face))
+                if front not in (None, m) or not self._known_blocked(state, (cell, face), held):
+                    continue
+                way = approach(cell, face)
+                for x in self._rank(state, _occupants(state, way, (m, *tried)), goal):
+                    tried.add(x)
+                    if self._free_to_pick(state, x) and self._clears(state, x, (cell, face), held):
+                        yield [
+                            ("move_somewhere", x, (m,), (*busy_c, *way), 1),
+                            ("move", m, goal, rot, budget - 1),
+                        ]
+
+    def _free_to_pick(self, state: WorldState, x: str) -> bool:
+        """x can be picked without clearing anything first (three empty neighbours, a free
+        interface face, nothing hanging from it): a clearance moves no chain of modules."""
+        return (
+            state.empty_neighbours(state.cell_of[x]) >= 3
+            and not state.has_dependents(x)
+            and bool(self._grasp_faces(state, x, None))
+        )
+
+    def _clears(self, state: WorldState, x: str, target: Target, held: str | None) -> bool:
+        """Whether Get Servicer Position finds a pose for `target` with x out of the scene:
+        x is put in a far cell for the question and back at once (the state's undo log)."""
+        mark = state.mark()
+        state.move_module(x, _FAR, state.rot_of[x])
+        try:
+            return next(servicer_positions(state, self.kin, [target], held), None) is not None
+        finally:
+            state.undo_to(mark)
 
     def m_place_at(self, state: WorldState, m: str, cell: Cell) -> Decomposition:
         """A temporary place of the held m at `cell` (its turn kept), locked to one module
@@ -371,6 +438,8 @@ class Methods:
         only, one that is not busy, preferring one with no unmet goal."""
         grasped = state.grasped_face()
         if state.taken() != m or grasped is None:
+            if temp_busy is None and state.cell_of[m] == cell and state.rot_of[m] == rot:
+                return []  # an approach clearance's Move has placed it already
             return Failure(f"place {m}: the arm does not hold it")
         target: Target = (cell, world_face(rot, grasped))
         pairs = state.touching_interfaces(m, cell, rot)
@@ -475,6 +544,30 @@ class Methods:
         return Options(
             ([("position_servicer", first)],), lambda: ([("position_servicer", p)] for p in rest)
         )
+
+
+_FAR: Cell = (1 << 20, 1 << 20, 1 << 20)
+"""Where `_clears` puts a module for a question: far from every client."""
+
+
+def approach(cell: Cell, face: int) -> tuple[Cell, ...]:
+    """The cells around the way in to the face of the module at `cell` pointing in world
+    direction `face`: around its front cell, the cell beyond and around it (where the
+    gripper and wrist pass), the module's own cell left out."""
+    front = neighbour(cell, face)
+    beyond = neighbour(front, face)
+    out = [c for c in ring(front) if c != cell]
+    return (*out, beyond, *ring(beyond))
+
+
+def _occupants(state: WorldState, cells: tuple[Cell, ...], skip: tuple[str, ...]) -> list[str]:
+    """The modules in `cells` other than the anchor and `skip`, each once, in cell order."""
+    out: list[str] = []
+    for c in cells:
+        o = state.occupant.get(c)
+        if o is not None and o != state.anchor and o not in skip and o not in out:
+            out.append(o)
+    return out
 
 
 def _then(first: Options | Failure, task: Task) -> Decomposition:
