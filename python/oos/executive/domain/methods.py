@@ -51,6 +51,7 @@ from oos.executive.world.geometry import (
     world_face,
     world_faces,
 )
+from oos.executive.world.pose import ServicerPose
 from oos.executive.world.state import INTERFACE, WORKER_TOOL, Neighbours, WorldState
 from oos.msgs.names import WORKER_ARM
 
@@ -203,7 +204,16 @@ class Methods:
         ):
             around = [n for n in near if n is not None]
             ranked = self._rank(state, around, target[0] if target else None)
-            return self._clear(ranked, busy_m, busy_c, state, f"{m} blocked", depth)
+            movable = [o for o in ranked if o not in busy_m]
+            if (
+                movable
+                or target is None
+                or state.empty_neighbours(cell, around=near) < 3
+                or not self._grasp_faces(state, m, None, near)
+            ):
+                return self._clear(ranked, busy_m, busy_c, state, f"{m} blocked", depth)
+            # Free faces now, none of them free at the target, nothing movable around:
+            # only a regrasp (pick_m) can do it.
         if target is not None and state.empty_neighbours(target[0], ignore=m) < 3:
             walls = [n for c in ring(target[0]) if (n := state.occupant.get(c)) and n != m]
             ranked = self._rank(state, walls, target[0])
@@ -299,11 +309,12 @@ class Methods:
         here = state.cell_of[m]
         unlocks: list[Task] = [("unlock_m", a, b) for a, b in state.module_locks(m)]
         choices = []
+        memo = bool(self.ctx.no_pose)  # (nothing is known blocked before a search fails)
         for local in faces:
             targets: list[Target] = [(here, state.world_dir(m, local))]
             if target is not None:
                 place = (target[0], world_face(target[1], local))
-                if self._known_blocked(state, place, m):
+                if memo and self._known_blocked(state, place, m):
                     continue
                 targets.append(place)
             choices.append(
@@ -532,18 +543,21 @@ class Methods:
             # A pick's further poses matter only if its place can still be served: once the
             # place's search has failed in the scene it will see (which the pick's pose does
             # not change), no other pick pose is tried.
-            m, place = state.occupant[cell], targets[1]
-
-            def unless_blocked() -> Iterator[list[Task]]:
-                for p in rest:
-                    if self._known_blocked(state, place, m):
-                        return
-                    yield [("position_servicer", p)]
-
-            return Options(([("position_servicer", first)],), unless_blocked)
+            more = partial(self._pick_poses, state, rest, targets[1], state.occupant[cell])
+            return Options(([("position_servicer", first)],), more)
         return Options(
             ([("position_servicer", first)],), lambda: ([("position_servicer", p)] for p in rest)
         )
+
+    def _pick_poses(
+        self, state: WorldState, rest: Iterator[ServicerPose], place: Target, m: str
+    ) -> Iterator[list[Task]]:
+        """A pick's further poses from `rest`, until the coming `place` of m is known to
+        have no pose (then none of them can matter)."""
+        for p in rest:
+            if self._known_blocked(state, place, m):
+                return
+            yield [("position_servicer", p)]
 
 
 _FAR: Cell = (1 << 20, 1 << 20, 1 << 20)
