@@ -12,7 +12,7 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from typing import Any, Protocol
 
-from oos.sim.oracle.geometry import Vec
+from oos.sim.oracle.geometry import Vec, direction_name
 from oos.sim.oracle.world import World
 
 Joints = tuple[float, ...]
@@ -45,7 +45,7 @@ class Callables:
     def reach(self, world: World, cell: Vec, direction: Vec, held: str | None) -> Joints | str:
         if self._reaches is None or self._reaches(world.pose, cell, direction):
             return ()
-        return f"the face at {list(cell)} facing {list(direction)} is not reachable"
+        return f"not reachable (facing world {direction_name(direction)})"
 
     def body_cells(self, pose: dict[str, Any]) -> Sequence[Vec]:
         return () if self._body is None else self._body(pose)

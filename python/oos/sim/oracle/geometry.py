@@ -41,6 +41,11 @@ def add(a: Vec, b: Vec) -> Vec:
     return (a[0] + b[0], a[1] + b[1], a[2] + b[2])
 
 
+def direction_name(d: Vec) -> str:
+    """The name (`+x` ...) of a world direction."""
+    return FACE_NAMES[DIRECTIONS.index(d)]
+
+
 def neg(d: Vec) -> Vec:
     """The opposite direction."""
     return (-d[0], -d[1], -d[2])

@@ -17,7 +17,6 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
-from oos.msgs.names import FACES as FACE_NAMES
 from oos.msgs.names import WORKER_ARM
 from oos.sim.oracle.checks import Joints, Kinematics
 from oos.sim.oracle.geometry import (
@@ -64,11 +63,6 @@ def apply_step(world: World, step: dict[str, Any], kin: Kinematics | None = None
     except (KeyError, TypeError, ValueError, IndexError) as e:
         what = f"missing field {e.args[0]!r}" if isinstance(e, KeyError) else str(e)
         return Verdict(f"{op}: malformed step: {what}")
-
-
-def direction_name(d: Vec) -> str:
-    """The name (`+x` ...) of a world direction."""
-    return FACE_NAMES[DIRECTIONS.index(d)]
 
 
 def position_servicer(w: World, s: dict[str, Any], kin: Kinematics | None) -> Verdict:
