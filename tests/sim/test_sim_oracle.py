@@ -175,6 +175,9 @@ def test_a_scenario_the_oracle_cannot_read_is_named_with_its_entry(tmp_path: Any
     doc["modules"][2] = {"id": "M2"}
     with pytest.raises(oracle.ScenarioDocError, match=r"^x.yaml: modules\[2\]: cell: missing$"):
         oracle.World(doc, "x.yaml")
+    doc["modules"][2] = {"id": "M1", "cell": [2, 0, 0]}
+    with pytest.raises(oracle.ScenarioDocError, match=r"^x.yaml: modules\[2\]: id: 'M1' is taken$"):
+        oracle.World(doc, "x.yaml")
     bad = tmp_path / "bad.yaml"
     bad.write_text("modules: [")
     with pytest.raises(oracle.ScenarioDocError, match=r"bad\.yaml: not valid YAML"):

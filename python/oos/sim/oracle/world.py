@@ -15,6 +15,8 @@ import numpy as np
 from oos.sim.oracle.geometry import FACES, TOOL, Port, Vec, add, cell_of, neg, rotation, turn
 
 Lock = frozenset[Port]
+RESERVED = frozenset({TOOL[0], "servicer"})
+"""Names no module may have: the arm, and the servicer node of the support graph."""
 
 
 class ScenarioDocError(ValueError):
@@ -33,6 +35,8 @@ class World:
             entry = f"modules[{i}]"
             try:
                 mid = str(m["id"])
+                if mid in self.at or mid in RESERVED:
+                    raise ValueError(f"id: {mid!r} is {'reserved' if mid in RESERVED else 'taken'}")
                 self.at[mid] = cell_of(m["cell"])
                 self.rot[mid] = rotation(m.get("orientation", [0, 0, 0]))
                 self.payload[mid] = {str(f): str(k) for f, k in (m.get("payload") or {}).items()}
