@@ -2,8 +2,8 @@
 
 The one independent judge of plans and steps: the arm stub applies every command to its
 ground truth through it (`apply_step`, then `invariant_errors`), and the tests and the
-benchmarks check every plan with it (`validate_plan`). It shares no code with
-`oos.executive` on purpose, so a wrong rule in the executive shows up as a refused step
+benchmarks check every plan with it (`validate_plan`). It shares no code with the
+executive on purpose, so a wrong rule in the executive shows up as a refused step
 instead of being agreed on by both sides (README.md, "The oracle").
 
 Modules: `geometry` (faces, rotations), `world` (the world kept), `operators` (the five

@@ -5,7 +5,7 @@ makes of a `msgs.Step`), checks every precondition in the order docs/domain.md l
 them, and applies the effect only when all hold; a refusal leaves the world as it was and
 says which rule failed, naming the module, the cell and the face.
 
-Written apart from `oos.executive.domain.operators` on purpose: where the executive
+Written apart from the executive's operators on purpose: where the executive
 keeps a rule implicit (a place that would put a module in front of a payload, an unlock
 that would leave a module floating), this module states it as a precondition of its own,
 so that the same mistake in both is unlikely.
