@@ -22,6 +22,7 @@ from oos.msgs import (
     ReplyCode,
     ServicerPose,
     decode,
+    decode_tc,
     encode,
 )
 from oos.msgs.examples import examples
@@ -205,3 +206,18 @@ def test_error_keeps_the_request_id_for_the_ack() -> None:
     with pytest.raises(DecodeError) as info:
         decode(b"{oops", MESSAGE_TYPES["tc"])
     assert info.value.id is None
+
+
+@pytest.mark.parametrize(
+    "command",
+    [
+        {"schema": "x" * 50_000, "kind": "abort", "id": "a"},
+        {"schema": "oos.tc/2", "kind": "abort", "id": "a", "y" * 50_000: 1},
+    ],
+    ids=["huge-schema", "huge-unknown-field"],
+)
+def test_a_refusal_quoting_a_huge_value_stays_small(command: dict[str, Any]) -> None:
+    """The reason goes back in an Ack (16 KiB at most), so a quoted value is cut."""
+    with pytest.raises(DecodeError) as caught:
+        decode_tc(json.dumps(command).encode())
+    assert len(str(caught.value)) < 1000 and "characters)" in str(caught.value)

@@ -75,11 +75,22 @@ class DecodeError(ValueError):
     `id` the top-level `id` of the payload if it was readable (for the `Ack`), else None."""
 
     def __init__(self, code: ReplyCode, field: str, detail: str, id: str | None = None) -> None:
+        detail, field = _cut(detail), _cut(field, 100)  # they echo the sender's values
         super().__init__(f"{code}: {detail} (at {field})")
         self.code = code
         self.field = field
         self.detail = detail
         self.id = id
+
+
+MAX_DETAIL = 400
+"""Longest reason a DecodeError gives: it goes back in an `Ack` (16 KiB at most), and it
+may quote a value or a field name of the sender's, of any length."""
+
+
+def _cut(text: str, limit: int = MAX_DETAIL) -> str:
+    """`text`, or its first `limit` characters and how long it was."""
+    return text if len(text) <= limit else f"{text[:limit]}... ({len(text)} characters)"
 
 
 class _Header(msgspec.Struct):
