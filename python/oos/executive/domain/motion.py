@@ -97,15 +97,26 @@ class _Arm:
     pending: str | None = None  # why the next pick or place is blocked (the body's move)
 
 
+RRT_ITERATIONS = 500
+"""RRTConnect iterations per motion: the paths of the paper's plans need at most a few
+dozen, and a motion with none is refused after these rather than after the time limit,
+so that the answer does not depend on the machine's speed."""
+
+
+def planner_options() -> kin_core.JointPathPlannerOptions:
+    """kin_core's defaults, with `RRT_ITERATIONS`."""
+    options = kin_core.JointPathPlannerOptions()
+    options.max_iterations = RRT_ITERATIONS
+    return options
+
+
 @dataclass
 class MotionPlanner:
     """Joint paths for the steps of task plans, for one arm (deterministic)."""
 
     arm_file: kin_core.ArmFile
     edge: float
-    options: kin_core.JointPathPlannerOptions = field(
-        default_factory=kin_core.JointPathPlannerOptions
-    )
+    options: kin_core.JointPathPlannerOptions = field(default_factory=lambda: planner_options())
 
     def __post_init__(self) -> None:
         self.arm = self.arm_file.model
@@ -114,6 +125,8 @@ class MotionPlanner:
         self.ik = kin_core.IkSolver(self.arm)
         self.known: dict[Hashable, list[list[float]] | str] = {}
         """Motions planned so far by their problem (`_Replay._key`), path or failure."""
+        self.routes: dict[Hashable, list[list[float]] | None] = {}
+        """The servicer body's ways found so far, by start, goal and module cells."""
 
     def paths(
         self, start: MotionStart, steps: Sequence[dict[str, Any]]
@@ -174,7 +187,10 @@ class _Replay:
         if why is not None:
             return f"no stow from the last configuration: {why}"
         cells = [c for m, c in self.cell.items() if self.arm.held is None or m != self.arm.held[0]]
-        via = body_route(self.mp.arm, cells, self.mp.edge, self.arm.pose, pose)
+        key = ("route", self.arm.pose, pose, tuple(sorted(cells)))
+        if key not in self.mp.routes:
+            self.mp.routes[key] = body_route(self.mp.arm, cells, self.mp.edge, self.arm.pose, pose)
+        via = self.mp.routes[key]
         if via is None:
             self.arm.pending = f"no way for the servicer body to {pose.to_json()}"
         s["via"] = via or []
@@ -253,6 +269,7 @@ class _Replay:
                 got = plan.failure
             if len(self.mp.known) >= MOTIONS_KEPT:
                 self.mp.known.clear()
+                self.mp.routes.clear()
             self.mp.known[key] = got
         if isinstance(got, str):
             return got

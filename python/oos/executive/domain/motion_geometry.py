@@ -129,14 +129,20 @@ def body_route(
     origin = edge * np.array(start.cell, dtype=float)
     near = float(np.linalg.norm(b - a)) + 2 * reach + 2 * edge
     size = [edge - 2 * FLUSH] * 3
+    kept = []
     for c in boxes:
         centre = edge * np.array(c, dtype=float)
         if min(np.linalg.norm(centre - a), np.linalg.norm(centre - b)) <= near:
             scene.add_box(centre - origin, size)
+            kept.append(centre - origin)
+    centres = np.array(kept, dtype=float).reshape(-1, 3)
+    close = reach + edge * math.sqrt(3.0) / 2 + BODY_STEP
     o0, o1 = start.orientation, goal.orientation
 
     def free(p: Vector, q: Vector, turn_from: int, turn_to: int) -> bool:
-        return not _leg_hits(scene, p - origin, q - origin, turn_from, turn_to, reach)
+        return not _leg_hits(
+            scene, p - origin, q - origin, turn_from, turn_to, reach, centres, close
+        )
 
     if free(a, b, o0, o1):
         return []
@@ -163,19 +169,28 @@ def _leg_hits(
     turn_from: int,
     turn_to: int,
     reach: float,
+    centres: NDArray[np.float64],
+    near: float,
 ) -> bool:
     """Whether the body moved straight from base position `p` to `q` (turning from
-    orientation `turn_from` to `turn_to` the short way) overlaps a box of `scene`."""
+    orientation `turn_from` to `turn_to` the short way) overlaps a box of `scene`. Only the
+    samples with a box centre (`centres`) within `near` of the base are asked (no point of
+    the body is farther than `reach` from the base, none of a box farther than half its
+    diagonal from its centre)."""
     turn = math.radians(45.0) * ((turn_to - turn_from + 4) % 8 - 4)
     travel = float(np.linalg.norm(q - p)) + abs(turn) * reach
     n = max(1, math.ceil(travel / BODY_STEP))
-    for i in range(n + 1):
-        t = i / n
-        angle = math.radians(45.0) * turn_from + t * turn
+    t = np.arange(n + 1) / n
+    bases = p[None, :] + t[:, None] * (q - p)[None, :]
+    if len(centres) == 0:
+        return False
+    gaps = np.linalg.norm(bases[:, None, :] - centres[None, :, :], axis=2).min(axis=1)
+    for i in np.flatnonzero(gaps <= near):
+        angle = math.radians(45.0) * turn_from + t[i] * turn
         c, s = math.cos(angle), math.sin(angle)
         frame = np.eye(4)
         frame[:3, :3] = np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
-        frame[:3, 3] = (1 - t) * p + t * q
+        frame[:3, 3] = bases[i]
         if scene.body_collides(frame):
             return True
     return False
