@@ -73,7 +73,7 @@ def test_json_document_has_the_design_form() -> None:
     j = json.loads(json.dumps(plan_document(doc["name"], out)))
     assert j["schema"] == PLAN_SCHEMA
     assert j["scenario"] == "stack-10-move-1"
-    assert set(j["planner"]) == {"time_ms", "expansions"}
+    assert set(j["planner"]) == {"time_ms", "expansions", "motion_ms"}
     kinds = [s["op"] for s in j["steps"]]
     assert kinds == ["position_servicer", "pick", "unlock", "position_servicer", "place",
                      "lock", "unlock"]  # fmt: skip
