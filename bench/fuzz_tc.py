@@ -11,7 +11,9 @@ of `Credentials.node_flags`, `--tls` with `--tls`), sends N cases of bench/tc_ca
 - afterwards a valid signed goal is accepted and reaches `done` with the arm stub.
 
 A case that happened to be a valid goal (a goal without its optional `sender`) is accepted
-and started; the run aborts it at once with a signed abort, outside the counts.
+and runs; the content mutations start from a goal that leaves every module where it is, so
+such a goal moves nothing or little. The run waits for it to end (and aborts it with a
+signed abort after GOAL_TIMEOUT) before the next case.
 
 Prints the counts per reply code and per mutation kind. Not a CI test (10,000 cases take
 a few minutes); tests/executive/node/test_exec_tc_fuzz.py runs the same with 100.
@@ -24,7 +26,9 @@ from __future__ import annotations
 
 import argparse
 import copy
+import functools
 import json
+import signal
 import sys
 import tempfile
 import time
@@ -32,6 +36,7 @@ from collections import Counter
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
+from types import FrameType
 
 import zenoh
 from tc_cases import NS, Case, CaseMaker, FuzzKeys
@@ -39,19 +44,24 @@ from tc_cases import NS, Case, CaseMaker, FuzzKeys
 from oos import msgs
 from oos.data import SCENARIOS
 from oos.deploy.processes import Nodes, endpoint, free_port, running_nodes, wait_for
-from oos.executive.scenario.goals import placement_message
+from oos.executive.scenario.goals import Goal, placement_message
 from oos.executive.scenario.loader import load_scenario
 from oos.msgs import keys
 from oos.msgs.names import GROUND_NODE
-from oos.msgs.session import session_config
+from oos.msgs.session import TlsOptions, session_config
 from oos.security import as_object, load_key_file
 from oos.security.provision import Credentials, make_credentials
-from oos.security.transport import Peers, apply_fragment, tls_endpoint, zenoh_security_config
 
 SCENARIO = SCENARIOS / "stack-10-move-3.yaml"
-QUERY_TIMEOUT = 10.0
+QUERY_TIMEOUT = 30.0
+"""Seconds to wait for an answer: a goal is planned before it is answered, and the planner
+may take its 10 s limit on a goal that has no plan."""
 NO_REPLY = "NO_REPLY"
 DONE_TIMEOUT = 120.0
+GOAL_TIMEOUT = 60.0
+"""How long a case that was a valid goal after all may run before it is aborted."""
+SLOW = 1.0
+"""An answer slower than this (seconds) is listed in the report (not a failure)."""
 
 
 @dataclass
@@ -62,11 +72,15 @@ class Report:
     codes: Counter[str] = field(default_factory=Counter)
     kinds: dict[str, Counter[str]] = field(default_factory=dict)
     surprises: list[str] = field(default_factory=list)
-    cleanups: int = 0
+    goals_run: int = 0  # cases that were valid goals after all, run to their end
+    cleanups: int = 0  # of those, aborted because they did not end in GOAL_TIMEOUT
     alive: dict[str, bool] = field(default_factory=dict)
     tracebacks: dict[str, int] = field(default_factory=dict)
     final: str = ""
     seconds: float = 0.0
+    stopped: str = ""  # why the run ended early (a node had ended)
+    slow: list[str] = field(default_factory=list)
+    exits: dict[str, int | None] = field(default_factory=dict)
 
     @property
     def unanswered(self) -> int:
@@ -80,6 +94,7 @@ class Report:
             and all(self.alive.values())
             and not any(self.tracebacks.values())
             and self.final == "done"
+            and not self.stopped
         )
 
     def take(self, case: Case, code: str, message: str) -> None:
@@ -106,10 +121,14 @@ class Report:
             cells = "".join(f"{row[c] or '':>13}" for c in codes)
             lines.append(f"  {kind:<{width}} {sum(row.values()):>6}{cells}")
         lines.append(
-            f"unanswered {self.unanswered}, surprises {len(self.surprises)}, accepted goals "
-            f"aborted again {self.cleanups}, alive {self.alive}, tracebacks {self.tracebacks}, "
-            f"valid goal afterwards: {self.final}"
+            f"unanswered {self.unanswered}, surprises {len(self.surprises)}, valid goals after "
+            f"all {self.goals_run} (aborted {self.cleanups}), alive {self.alive}, "
+            f"tracebacks {self.tracebacks}, valid goal afterwards: {self.final}"
         )
+        if self.slow:
+            lines.append(f"answers slower than {SLOW} s: {len(self.slow)}: {self.slow[:10]}")
+        if self.stopped:
+            lines.append(f"STOPPED EARLY: {self.stopped} (exit statuses {self.exits})")
         lines += [f"  surprise {s}" for s in self.surprises[:20]]
         return "\n".join(lines)
 
@@ -119,11 +138,15 @@ class Report:
             "codes": dict(self.codes),
             "kinds": {k: dict(v) for k, v in self.kinds.items()},
             "surprises": self.surprises,
+            "goals_run": self.goals_run,
             "cleanups": self.cleanups,
             "alive": self.alive,
             "tracebacks": self.tracebacks,
             "final": self.final,
             "seconds": round(self.seconds, 1),
+            "stopped": self.stopped,
+            "slow": self.slow,
+            "exits": self.exits,
             "clean": self.clean,
         }
 
@@ -135,21 +158,21 @@ def ask(session: zenoh.Session, payload: bytes) -> tuple[str, str]:
         sample = reply.ok if reply.ok is not None else reply.err
         if sample is None:
             continue
+        data = sample.payload.to_bytes()
         try:
-            ack = msgs.decode(sample.payload.to_bytes(), msgs.Ack)
+            ack = msgs.decode(data, msgs.Ack)
         except msgs.DecodeError as e:
+            if reply.err is not None and data.lower().startswith(b"timeout"):
+                break  # zenoh's own error reply when the query timed out
             return "UNREADABLE_REPLY", str(e)
         return str(ack.code), ack.message
     return NO_REPLY, f"no reply within {QUERY_TIMEOUT} s"
 
 
 def _session_config(creds: Credentials, port: int, tls: bool) -> zenoh.Config:
-    if not tls:
-        return session_config(connect=[endpoint(port)])
-    conf = session_config(connect=[tls_endpoint(f"tcp/localhost:{port}")])
-    peers = Peers(executive=["executive"], arms=["worker"], ground=[GROUND_NODE])
-    apply_fragment(conf, zenoh_security_config(creds.tls, GROUND_NODE, "ground", peers))
-    return conf
+    """A ground station's session to the executive on `port` (its certificate with TLS)."""
+    options = TlsOptions(creds.tls, GROUND_NODE, "ground") if tls else None
+    return session_config(connect=[endpoint(port)], tls=options)
 
 
 def _start(nodes: Nodes, creds: Credentials, work: Path, tls: bool) -> int:
@@ -177,16 +200,21 @@ def _start(nodes: Nodes, creds: Credentials, work: Path, tls: bool) -> int:
 
 
 class StatusWatch:
-    """The latest `Status` of the executive, from `tm/status` (a ground token held)."""
+    """The latest `Status` of the executive, from `tm/status` (a ground token held).
+
+    A callback keeps the latest status only: a subscriber queue nobody drains while the
+    cases run would fill, stall this session's receiving and with it the executive's
+    replies to it."""
 
     def __init__(self, session: zenoh.Session) -> None:
-        self.sub = session.declare_subscriber(keys.tm_status(NS))
-        self.token = session.liveliness().declare_token(keys.alive(GROUND_NODE, NS))
         self.status: msgs.Status | None = None
+        self.sub = session.declare_subscriber(keys.tm_status(NS), self._take)
+        self.token = session.liveliness().declare_token(keys.alive(GROUND_NODE, NS))
+
+    def _take(self, sample: zenoh.Sample) -> None:
+        self.status = msgs.decode(sample.payload.to_bytes(), msgs.Status)
 
     def latest(self) -> msgs.Status | None:
-        while (sample := self.sub.try_recv()) is not None:
-            self.status = msgs.decode(sample.payload.to_bytes(), msgs.Status)
         return self.status
 
     def until(self, predicate: Callable[[msgs.Status], bool], timeout: float) -> bool:
@@ -207,8 +235,14 @@ def run(
         load_key_file(creds.observer_key),
         load_key_file(creds.onboard_key),
     )
-    placements = [as_object(placement_message(g)) for g in load_scenario(SCENARIO).goals]
-    maker = CaseMaker(seed, fuzz_keys, placements)
+    scenario = load_scenario(SCENARIO)
+    placements = [as_object(placement_message(g)) for g in scenario.goals]
+    at = scenario.state
+    in_place = [
+        as_object(placement_message(Goal(g.module, at.cell_of[g.module], at.rot_of[g.module])))
+        for g in scenario.goals
+    ]
+    maker = CaseMaker(seed, fuzz_keys, placements, in_place)
     report = Report()
     with running_nodes(work / "logs") as nodes:
         port = _start(nodes, creds, work, tls)
@@ -219,18 +253,39 @@ def run(
                 raise RuntimeError(f"the executive never saw the arm: {nodes.log('exec')[-2000:]}")
             t0 = time.monotonic()
             for case in maker.cases(count):
+                dead = [name for name, child in nodes.children.items() if child.poll() is not None]
+                if dead:  # every further case would only time out
+                    report.stopped = f"{', '.join(dead)} ended before case #{case.n}"
+                    break
+                asked = time.monotonic()
                 code, message = ask(session, case.payload)
                 report.take(case, code, message)
-                if code == "OK" and case.goal:  # a valid goal after all: drop it again
-                    ask(session, maker.abort(case.n))
-                    report.cleanups += 1
+                if (took := time.monotonic() - asked) > SLOW:
+                    head = case.payload[:400].decode("ascii", "replace")
+                    report.slow.append(f"#{case.n} {case.kind} {code}: {took:.1f} s: {head}")
+                    if progress is not None:
+                        progress(f"slow answer: {report.slow[-1]}")
+                if code == "OK" and case.goal:  # a valid goal after all: let it end
+                    report.goals_run += 1
+                    if not watch.until(functools.partial(_ended, f"fz-{case.n}"), GOAL_TIMEOUT):
+                        ask(session, maker.abort(case.n))
+                        report.cleanups += 1
                 if progress is not None and report.cases % 1000 == 0:
-                    progress(f"{report.cases} cases, {time.monotonic() - t0:.0f} s")
+                    slow = f", {len(report.slow)} slow" if report.slow else ""
+                    progress(f"{report.cases} cases, {time.monotonic() - t0:.0f} s{slow}")
             report.seconds = time.monotonic() - t0
-            report.final = final_goal(session, watch, maker, count)
+            if not report.stopped:
+                report.final = final_goal(session, watch, maker, count)
         report.alive = {name: child.poll() is None for name, child in nodes.children.items()}
+        report.exits = {name: child.returncode for name, child in nodes.children.items()}
         report.tracebacks = {name: nodes.log(name).count("Traceback") for name in nodes.children}
     return report
+
+
+def _ended(goal_id: str, status: msgs.Status) -> bool:
+    """True once the goal `goal_id` is no longer running (done, aborted, held safe)."""
+    ended = {msgs.ExecState.DONE, msgs.ExecState.ABORTED, msgs.ExecState.HOLDING_SAFE}
+    return status.goal_id == goal_id and status.state in ended
 
 
 def final_goal(session: zenoh.Session, watch: StatusWatch, maker: CaseMaker, n: int) -> str:
@@ -256,6 +311,10 @@ def final_goal(session: zenoh.Session, watch: StatusWatch, maker: CaseMaker, n: 
     return "done" if done else f"not done: {status.state if status else 'no status'}"
 
 
+def _interrupted(signum: int, frame: FrameType | None) -> None:
+    raise KeyboardInterrupt
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--cases", type=int, default=10_000)
@@ -264,6 +323,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--keep", type=Path, default=None, help="keep keys, state and logs here")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args(argv)
+    signal.signal(signal.SIGTERM, _interrupted)  # so that the nodes are stopped too
     with tempfile.TemporaryDirectory() as tmp:
         work = args.keep or Path(tmp)
         report = run(args.cases, args.seed, work, args.tls, lambda s: print(s, flush=True))

@@ -85,6 +85,10 @@ class CaseMaker:
     seed: int
     keys: FuzzKeys
     placements: list[dict[str, Any]]
+    """The goal the byte and signature mutations start from (never accepted)."""
+    in_place: list[dict[str, Any]] = field(default_factory=list)
+    """The same modules where they stand: the goal the content mutations start from, so
+    that one still valid after its mutation (no `sender`, say) moves nothing, or little."""
     ns: str = NS
     _seqs: dict[int, int] = field(default_factory=dict)
     _accepted: list[bytes] = field(default_factory=list)
@@ -106,22 +110,23 @@ class CaseMaker:
         sa = sa or self.keys.operator
         return canonical_bytes(sign(command, sa, ns or self.ns, self.next_seq(sa)))
 
-    def goal(self, n: int) -> dict[str, Any]:
-        k = self.rng.randint(1, len(self.placements))
+    def goal(self, n: int, in_place: bool = False) -> dict[str, Any]:
+        placements = (self.in_place or self.placements) if in_place else self.placements
+        k = self.rng.randint(1, len(placements))
         return {
             "schema": "oos.tc/2",
             "kind": "goal",
             "id": f"fz-{n}",
             "sender": "fuzz",
-            "placements": copy.deepcopy(self.placements[:k]),
+            "placements": copy.deepcopy(placements[:k]),
         }
 
     def control(self, n: int, kind: str | None = None) -> dict[str, Any]:
         kind = kind or self.rng.choice(["pause", "resume", "abort"])
         return {"schema": "oos.tc/2", "kind": kind, "id": f"fz-{n}", "sender": "fuzz"}
 
-    def command(self, n: int) -> dict[str, Any]:
-        return self.goal(n) if self.rng.random() < 0.6 else self.control(n)
+    def command(self, n: int, in_place: bool = False) -> dict[str, Any]:
+        return self.goal(n, in_place) if self.rng.random() < 0.6 else self.control(n)
 
     def abort(self, n: int) -> bytes:
         """A signed, valid abort (the run's cleanup after a goal was accepted)."""
@@ -191,18 +196,18 @@ class CaseMaker:
     # content mutations, signed afresh: what the decoder behind the signature says
 
     def delete_field(self, n: int) -> list[Case]:
-        obj = self.command(n)
+        obj = self.command(n, True)
         _delete(obj, self.rng.choice(list(_paths(obj))))
         return self._one(n, "field_delete", self.signed(obj), ANY)
 
     def wrong_type(self, n: int) -> list[Case]:
-        obj = self.command(n)
+        obj = self.command(n, True)
         path = self.rng.choice(list(_paths(obj)))
         _set(obj, path, self.rng.choice(OTHER_TYPES)(_get(obj, path)))
         return self._one(n, "wrong_type", self.signed(obj), ANY)
 
     def huge_value(self, n: int) -> list[Case]:
-        obj = self.command(n)
+        obj = self.command(n, True)
         path = self.rng.choice(list(_paths(obj)))
         _set(obj, path, self.rng.choice(HUGE)(self.rng))
         return self._one(n, "huge_value", self.signed(obj), ANY)
@@ -212,7 +217,7 @@ class CaseMaker:
         value: Any = "x"
         for _ in range(depth):
             value = [value] if self.rng.random() < 0.5 else {"a": value}
-        obj = self.command(n) | {"sender": value}
+        obj = self.command(n, True) | {"sender": value}
         return self._one(n, "deep_nesting", self.signed(obj), frozenset({"FORMAT_ERROR"}))
 
     def deep_nesting_raw(self, n: int) -> list[Case]:
@@ -222,7 +227,7 @@ class CaseMaker:
 
     def oversized(self, n: int) -> list[Case]:
         if self.rng.random() < 0.5:  # signed, over the 64 KiB of a telecommand
-            obj = self.goal(n) | {"sender": "s" * self.rng.choice([70_000, 200_000])}
+            obj = self.goal(n, True) | {"sender": "s" * self.rng.choice([70_000, 200_000])}
             data = self.signed(obj)
             return self._one(n, "oversized_signed", data, frozenset({"VALIDATION_ERROR"}))
         pad = "p" * (1024 * 1024 + self.rng.randint(1, 4096))  # over verify's 1 MiB
