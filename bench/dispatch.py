@@ -4,12 +4,12 @@
    `position_servicer` to where the servicer already is: legal, instant at `--speed 0`) to an
    arm stub process; the time from `get` to the stub's accepting `Ack`. Median and p99.
 2. The same round trip secured, in the same run, against an insecure arm stub: this process
-   signs each command as the executive does (its onboard key, sequence numbers reserved 64
-   at a time) and talks to an arm stub that verifies it (`--keys`), over mutual TLS with
-   access control (`--tls`); the arm's anti-replay windows on the state disk (each accepted
-   command fsyncs its window before it acts) and, to show what that costs, on /dev/shm. The
-   three stubs run side by side and take blocks of commands in turn, so drift of the
-   machine touches all alike.
+   signs each command as the executive does (its onboard key, sequence numbers reserved
+   `arm_link.RESERVE` at a time) and talks to an arm stub that verifies it (`--keys`), over
+   mutual TLS with access control (`--tls`); the arm's anti-replay windows on the state disk
+   (each accepted command fsyncs its window before it acts) and, to show what that costs, on
+   /dev/shm. The three stubs run side by side and take blocks of commands in turn, so drift
+   of the machine touches all alike.
 3. Replanning latency: an executive and an arm stub (which fails one command), the time from
    the failed feedback to the next command the executive dispatches, as seen by a third
    session listening to both (feedback on the arm's key, `step_started` on the executive's).
@@ -41,6 +41,7 @@ from verify import verification
 from oos import msgs
 from oos.data import SCENARIOS
 from oos.deploy.processes import endpoint, free_port, running_nodes, wait_for
+from oos.executive.node.arm_link import RESERVE
 from oos.executive.scenario.goals import placement_message
 from oos.executive.scenario.loader import load_scenario
 from oos.executive.world.snapshot import pose_message
@@ -136,7 +137,7 @@ def secure_round_trips(n: int, logs: Path, block: int = 50) -> dict[str, list[fl
         sessions = [stack.enter_context(zenoh.open(session_config(connect=[endpoint(ports[0])])))]
         sessions += [stack.enter_context(zenoh.open(_tls_config(creds, p))) for p in ports[1:]]
         signer = stack.enter_context(
-            Signer(load_key_file(creds.onboard_key), logs / "arm-signer.sqlite", reserve=64)
+            Signer(load_key_file(creds.onboard_key), logs / "arm-signer.sqlite", reserve=RESERVE)
         )
         encoders: list[Encode] = [msgs.encode] + [lambda c: signer.sign_bytes(c, NS)] * 2
         out: dict[str, list[float]] = {name: [] for name in SECURE_LINKS}
