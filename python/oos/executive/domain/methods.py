@@ -394,6 +394,7 @@ class Methods:
         faces = state.specs[m].faces
         busy_c = (goal, *ring(goal), *ring(here))
         tried: set[str] = set()
+        asked = 0  # questions with a module out of the scene (each a pose search)
         for local in range(6):
             if faces[local] != INTERFACE:
                 continue
@@ -408,7 +409,12 @@ class Methods:
                 way = approach(cell, face)
                 for x in self._rank(state, _occupants(state, way, (m, *tried)), goal):
                     tried.add(x)
-                    if self._free_to_pick(state, x) and self._clears(state, x, (cell, face), held):
+                    if not self._free_to_pick(state, x):
+                        continue
+                    if asked == _CLEARANCE_QUESTIONS:
+                        return
+                    asked += 1
+                    if self._clears(state, x, (cell, face), held):
                         yield [
                             ("move_somewhere", x, (m,), (*busy_c, *way), 1),
                             ("move", m, goal, rot, budget - 1),
@@ -425,11 +431,22 @@ class Methods:
 
     def _clears(self, state: WorldState, x: str, target: Target, held: str | None) -> bool:
         """Whether Get Servicer Position finds a pose for `target` with x out of the scene:
-        x is put in a far cell for the question and back at once (the state's undo log)."""
+        x is put in a far cell for the question and back at once (the state's undo log). A
+        search that finds nothing goes into the no-pose memo under the scene it saw (x
+        away), so the same question is not asked twice."""
         mark = state.mark()
         state.move_module(x, _FAR, state.rot_of[x])
         try:
-            return next(servicer_positions(state, self.kin, [target], held), None) is not None
+            cell, face = target
+            scene_of = self._scene_of
+            key = None if scene_of is None else scene_of(state, cell, face, held)
+            failed = self.ctx.no_pose.setdefault(face, set())
+            if key is not None and key in failed:
+                return False  # asked before, in the same scene
+            found = next(servicer_positions(state, self.kin, [target], held), None) is not None
+            if not found and key is not None:
+                failed.add(key)
+            return found
         finally:
             state.undo_to(mark)
 
@@ -560,6 +577,9 @@ class Methods:
             yield [("position_servicer", p)]
 
 
+_CLEARANCE_QUESTIONS = 8
+"""Most modules a Move's approach clearances ask about (best ranked first): each question is
+a Get Servicer Position search, most of which find nothing."""
 _FAR: Cell = (1 << 20, 1 << 20, 1 << 20)
 """Where `_clears` puts a module for a question: far from every client."""
 
