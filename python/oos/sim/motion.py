@@ -105,7 +105,9 @@ class ArmMotion:
         arm without looking (for a bench that counts what a replay would hit)."""
         self.checking = check
         if world.grasp is not None and self.grasp is None:  # held since before a restart
-            self._grasp(world, world.grasp[0])
+            self._grasp(world, world.grasp[0], held_already=True)
+        if world.grasp is None and self.touching is None:  # at a face since a restart?
+            self.touching = self._touching_at(world)
         if isinstance(step, msgs.PositionServicer):
             return self._position(world, step)
         if isinstance(step, msgs.Pick | msgs.Place):
@@ -153,12 +155,28 @@ class ArmMotion:
         self.joints, self.touching, self.grasp = goal, step.module, None
         return None
 
-    def _grasp(self, world: TrueWorld, module: str) -> None:
-        """The gripper holds `module` where it stands, at the arm's joints."""
-        base = _base(world.pose, self.edge)
+    def _grasp(self, world: TrueWorld, module: str, held_already: bool = False) -> None:
+        """The gripper holds `module` where it stands, at the arm's joints (`held_already`:
+        it has been in the gripper, perhaps since before the servicer moved: in front of the
+        gripper, turned as the world says)."""
+        gripper = _base(world.pose, self.edge) @ self.arm.forward(self.joints)
         frame = _module_frame(world, module, self.edge)
-        in_tool = np.linalg.inv(base @ self.arm.forward(self.joints)) @ frame
+        if held_already:
+            frame[:3, 3] = gripper[:3, 3] + 0.5 * self.edge * gripper[:3, 2]
+        in_tool = np.linalg.inv(gripper) @ frame
         self.grasp = kin_core.GraspedModule(in_tool, [self.edge] * 3, _ids(world)[module])
+
+    def _touching_at(self, world: TrueWorld) -> str | None:
+        """The module whose face the gripper is at now (the tool touches its box), if any."""
+        ids = _ids(world)
+        scene = kin_core.CollisionScene(self.arm)
+        occupancy = _occupancy(world, ids, None)
+        kin_core.add_module_boxes(scene, occupancy, list(_cell(world.pose)), self.edge)
+        hit = self.checker.check(scene, _base(world.pose, self.edge), np.array([self.joints] * 2))
+        number = hit.obstacle.removeprefix("module ")
+        if hit.ok or hit.part != f"link {self.arm.description.tool.name}" or not number.isdigit():
+            return None
+        return {i: m for m, i in ids.items()}.get(int(number))
 
     # -- the checks ----------------------------------------------------------------------
     def _check(

@@ -14,8 +14,10 @@ from oos import kin_core
 from oos.data import ARMS, SCENARIOS
 from oos.executive.domain.arm_kinematics import ArmKinematics
 from oos.executive.domain.motion import Blocked, MotionPlanner, MotionStart
+from oos.executive.domain.operators import Operators
 from oos.executive.domain.planner import plan_goals
-from oos.executive.domain.steps import step_message
+from oos.executive.domain.steps import apply_step, step_message
+from oos.executive.scenario.goals import Goal
 from oos.executive.scenario.loader import parse_scenario
 from oos.executive.world.geometry import face_index, world_face
 from oos.executive.world.pose import ServicerPose
@@ -140,3 +142,37 @@ def test_a_place_is_turned_about_the_gripper_only(kin: ArmKinematics) -> None:
     ]
     turned = [(a, b) for a, b in pairs if a["joints"] != b["joints"]]
     assert turned and all(a["joints"][:6] == b["joints"][:6] for a, b in turned)
+
+
+def test_a_plan_that_starts_carrying_after_the_servicer_moved(kin: ArmKinematics) -> None:
+    """Replanned after the servicer carried M9 along the stack (a link loss, a restart):
+    the module is in front of the gripper, not in its old cell, and the place lands it."""
+    doc = scenario("stack-10-move-1")
+    steps = planned(doc, kin, MotionPlanner(ARM, kin.edge))
+    assert [s["op"] for s in steps[:4]] == ["position_servicer", "pick", "unlock",
+                                             "position_servicer"]  # fmt: skip
+    sc = parse_scenario(doc)
+    ops = Operators(kin)
+    for s in steps[:4]:
+        assert apply_step(ops, sc.state, step_message(s))
+    out = plan_goals(sc.state, sc.goals, kin, motion=MotionPlanner(ARM, kin.edge),
+                     joints=steps[1]["joints"])  # fmt: skip
+    assert out.steps is not None, out.failure
+    assert out.steps[0]["op"] == "place" and out.motion_blocks == []
+
+
+def test_a_plan_that_starts_at_the_face_just_let_go(kin: ArmKinematics) -> None:
+    """Replanned right after a place and the gripper's unlock: the arm starts at the placed
+    module's face, which it may touch and leaves along its normal."""
+    doc = scenario("stack-10-move-1")
+    steps = planned(doc, kin, MotionPlanner(ARM, kin.edge))
+    assert steps[-1]["op"] == "unlock" and steps[-3]["op"] == "place"
+    sc = parse_scenario(doc)
+    ops = Operators(kin)
+    for s in steps:
+        assert apply_step(ops, sc.state, step_message(s))
+    back = (Goal("M8", (-2, 0, 0), 0),)  # first the servicer moves: the arm stows
+    out = plan_goals(sc.state, back, kin, motion=MotionPlanner(ARM, kin.edge),
+                     joints=steps[-3]["joints"])  # fmt: skip
+    assert out.steps is not None, out.failure
+    assert out.motion_blocks == []

@@ -123,6 +123,7 @@ class MotionPlanner:
         self.stow: Vector = np.round(self.arm_file.stow, DECIMALS)
         self.planner = kin_core.JointPathPlanner(self.arm, self.options)
         self.ik = kin_core.IkSolver(self.arm)
+        self.checker = kin_core.JointPathChecker(self.arm)
         self.known: dict[Hashable, list[list[float]] | str] = {}
         """Motions planned so far by their problem (`_Replay._key`), path or failure."""
         self.routes: dict[Hashable, list[list[float]] | None] = {}
@@ -170,9 +171,10 @@ class _Replay:
         if start.held is not None:
             module, local = start.held
             self.grasped = local
-            self._take(module)
+            self._take(module, held_already=True)
         else:
             self.grasped = -1
+            self._touching_at_start()
 
     # -- the steps -----------------------------------------------------------------------
     def position_servicer(self, s: dict[str, Any]) -> str | None:
@@ -290,12 +292,32 @@ class _Replay:
     def _scene(self) -> kin_core.CollisionScene:
         return scene_of(self.mp.arm, self.occupancy, self.arm.pose.cell, self.mp.edge)
 
-    def _take(self, module: str) -> None:
-        """The gripper takes `module` at its cell: it leaves the scene and rides along."""
+    def _touching_at_start(self) -> None:
+        """A plan may start with the gripper at a module's face (it has just let go): that
+        module is the one it touches, and it leaves along that face's normal."""
         a = self.arm
         base = base_of(a.pose, self.mp.edge)
+        hit = self.mp.checker.check(self._scene(), base, np.array([a.q, a.q]))
+        tool = f"link {self.mp.arm.description.tool.name}"
+        number = hit.obstacle.removeprefix("module ")
+        if hit.ok or hit.part != tool or not number.isdigit():
+            return
+        names = {i: m for m, i in self.ids.items()}
+        a.touching = names.get(int(number))
+        a.normal = face_normal(base, self.mp.arm, a.q) if a.touching is not None else None
+
+    def _take(self, module: str, held_already: bool = False) -> None:
+        """The gripper takes `module` at its cell: it leaves the scene and rides along.
+        `held_already`: the plan starts with it in the gripper, perhaps far from its cell
+        (the servicer moved since the pick): it is in front of the gripper, turned as the
+        world state says."""
+        a = self.arm
+        base = base_of(a.pose, self.mp.edge)
+        gripper = base @ self.mp.arm.forward(a.q)
         frame = module_frame(self.cell[module], self.rot[module], a.pose.cell, self.mp.edge)
-        in_tool = np.linalg.inv(base @ self.mp.arm.forward(a.q)) @ frame
+        if held_already:
+            frame[:3, 3] = gripper[:3, 3] + 0.5 * self.mp.edge * gripper[:3, 2]
+        in_tool = np.linalg.inv(gripper) @ frame
         size = [self.mp.edge] * 3
         grasp = kin_core.GraspedModule(in_tool, size, self.ids[module])
         self.occupancy.vacate(list(self.cell[module]))

@@ -80,11 +80,12 @@ class ArmActions(CoreState):
             self._wait(Wait.NONE)
 
     def _arm_moved(self, step: msgs.Step) -> None:
-        """Where a finished step left the arm: its joints, or stowed after position_servicer."""
+        """Where a finished step left the arm: at its joints, or where its path ends (a
+        position_servicer with an empty path: the arm rode along as it was)."""
         if isinstance(step, msgs.Pick | msgs.Place) and step.joints:
             self.arm_joints = step.joints
-        elif isinstance(step, msgs.PositionServicer) and self.motion is not None:
-            self.arm_joints = tuple(float(q) for q in self.motion.stow)
+        elif isinstance(step, msgs.PositionServicer) and step.path:
+            self.arm_joints = step.path[-1]
 
     def _on_step_failed(self, out: list[Output], now: float, fb: msgs.ArmFeedback) -> None:
         pending = self._forget(known=True)
