@@ -15,8 +15,11 @@ and runs; the content mutations start from a goal that leaves every module where
 such a goal moves nothing or little. The run waits for it to end (and aborts it with a
 signed abort after GOAL_TIMEOUT) before the next case.
 
-Prints the counts per reply code and per mutation kind. Not a CI test (10,000 cases take
-a few minutes); tests/executive/node/test_exec_tc_fuzz.py runs the same with 100.
+Prints the counts per reply code and per mutation kind. The cases follow the seed, but the
+keys are new each run: a byte flip that lands in a MAC may then make another character, so
+a few cases can move between UNAUTHENTICATED and FORMAT_ERROR from run to run. Not a CI
+test (10,000 cases take a minute or two); tests/executive/node/test_exec_tc_fuzz.py runs
+the same with 100.
 
 Run: .venv/bin/python bench/fuzz_tc.py [--cases 10000] [--seed 1] [--tls] [--json]
      (or `make fuzz`)
