@@ -116,7 +116,7 @@ class MotionPlanner:
 
     arm_file: kin_core.ArmFile
     edge: float
-    options: kin_core.JointPathPlannerOptions = field(default_factory=lambda: planner_options())
+    options: kin_core.JointPathPlannerOptions = field(default_factory=planner_options)
 
     def __post_init__(self) -> None:
         self.arm = self.arm_file.model
