@@ -202,7 +202,8 @@ class ArmActions(CoreState):
         for f in reply.world.faults:
             self.faults.record(f, model)
         self.model = model
-        self.arm_joints = reply.arm.joints
+        if reply.arm.joints:  # an arm that reports no joints leaves the ones known
+            self.arm_joints = reply.arm.joints
         if changes:
             self._event(out, now, EK.WORLD_RECONCILED, "; ".join(changes))
             self._world(out, now)
