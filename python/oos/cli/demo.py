@@ -9,6 +9,8 @@ execution. Shows live progress, prints a summary and writes before/after picture
 Every run makes its own keys in OUT/keys (`security.provision.make_credentials`): the
 ground station signs the goal with the operator key, the executive accepts only that
 (and the observer key), and `oos replay --verify` re-checks the recorded MACs with them.
+The nodes talk mutual TLS with the run's certificates (through the link simulator, which
+relays the encrypted bytes) unless `--no-tls`.
 """
 
 from __future__ import annotations
@@ -32,7 +34,7 @@ from oos.deploy.processes import endpoint, free_port, running_nodes, wait_for
 from oos.ground.station import send
 from oos.ground.watcher import QUIET_EVENTS, GroundWatcher, follow
 from oos.msgs import keys
-from oos.msgs.session import session_config
+from oos.msgs.session import TLS_NAMES, TlsOptions, session_config
 from oos.security import Signer
 from oos.security.provision import Credentials, make_credentials
 from oos.sim.link_cli import link_args
@@ -50,6 +52,11 @@ def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) 
     p.add_argument("--blackout", type=float, default=5.0, help="blackout length, seconds")
     p.add_argument("--no-fault", action="store_true", help="skip the injected failure")
     p.add_argument("--timeout", type=float, default=180.0)
+    p.add_argument(
+        "--no-tls",
+        action="store_true",
+        help="plain TCP between the nodes (commands are still signed); default: mutual TLS",
+    )
     p.add_argument(
         "--record",
         type=Path,
@@ -103,6 +110,11 @@ def run(args: argparse.Namespace) -> int:
     schedule = out / "contact.yaml"
     creds = make_credentials(out / "keys")  # fresh keys and certificates for every run
     signer = Signer.from_key_file(creds.operator_key)
+    tls = not args.no_tls
+    console.print(
+        f"  security: signed commands (keys in {out / 'keys'}), "
+        + ("mutual TLS between the nodes" if tls else "plain TCP (--no-tls)")
+    )
     with running_nodes(out / "logs") as nodes:
         common = ["--lease-ms", str(LEASE_MS)]
         nodes.start(
@@ -118,7 +130,7 @@ def run(args: argparse.Namespace) -> int:
                 "--record",
                 str(args.record),
                 *common,
-                *creds.node_flags("exec"),
+                *creds.node_flags("exec", tls=tls),
             ],
         )
         sim = [
@@ -132,12 +144,16 @@ def run(args: argparse.Namespace) -> int:
             "--report",
             str(out / "arm-report.json"),
             *common,
-            *creds.node_flags("sim"),
+            *creds.node_flags("sim", tls=tls),
         ]
         if fault:
             sim += ["--ungraspable", f"{fault['module']}:{fault['face']}"]
         nodes.start("sim", sim)
-        conf = session_config(connect=[endpoint(link_port)], lease_ms=LEASE_MS)
+        conf = session_config(
+            connect=[endpoint(link_port)],
+            lease_ms=LEASE_MS,
+            tls=TlsOptions(creds.tls, TLS_NAMES["ground"], "ground") if tls else None,
+        )
         watcher = GroundWatcher()
         with zenoh.open(conf) as session:
             ns = keys.DEFAULT_NS
