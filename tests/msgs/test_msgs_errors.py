@@ -105,6 +105,8 @@ CASES: list[tuple[str, int, Callable[[dict[str, Any]], object], ReplyCode, str]]
     ("arm_cmd", 2, _set("step.b", ["M1", "+x"]), VALIDATION, "$.step.a"),
     ("arm_cmd", 2, _set("step.b", ["M1"]), VALIDATION, "$.step.a"),
     ("arm_cmd", 3, _set("step.cell", [0, 0]), VALIDATION, "$.step.cell"),
+    ("arm_cmd", 3, _set("step.cell", [10**30, 0, 0]), VALIDATION, "$.step.cell"),
+    ("arm_cmd", 3, _set("step.cell", [0, -4097, 0]), VALIDATION, "$.step.cell"),
     ("arm_cmd", 0, _set("deadline", -1.0), VALIDATION, "$.deadline"),
     ("arm_feedback", 0, _set("progress", 1.5), VALIDATION, "$.progress"),
     ("arm_feedback", 0, _set("progress", -0.1), VALIDATION, "$.progress"),

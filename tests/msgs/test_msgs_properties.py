@@ -6,8 +6,9 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from oos.msgs import DecodeError, Goal, Placement, ReplyCode, decode_tc, encode
+from oos.msgs.validate import MAX_CELL_INDEX
 
-cells = st.tuples(*[st.integers(-10_000, 10_000)] * 3)
+cells = st.tuples(*[st.integers(-MAX_CELL_INDEX, MAX_CELL_INDEX)] * 3)
 right_angles = st.sampled_from(range(-360, 361, 90))
 orientations = st.tuples(right_angles, right_angles, right_angles)
 ids = st.text(st.characters(codec="utf-8", exclude_categories=["Z", "C"]), min_size=1, max_size=40)

@@ -35,8 +35,12 @@ __all__ = [
 
 _FACE_NAMES = [*v.FACES, v.GRIPPER_FACE]
 
+_CellIndex = Annotated[
+    int,
+    msgspec.Meta(extra_json_schema={"minimum": -v.MAX_CELL_INDEX, "maximum": v.MAX_CELL_INDEX}),
+]
 Cell = Annotated[
-    tuple[int, ...],
+    tuple[_CellIndex, ...],
     msgspec.Meta(
         description="Grid cell [i, j, k]; its centre is edge * [i, j, k].",
         extra_json_schema={"minItems": 3, "maxItems": 3},

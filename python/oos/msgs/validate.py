@@ -40,6 +40,10 @@ MAX_ID_LENGTH = 128
 """Longest id (command, goal, module, arm, sender) accepted, to bound memory per message."""
 
 _MAX_DEGREES = 360
+MAX_CELL_INDEX = 4096
+"""Largest grid index magnitude of a cell on the wire: a client of 4096 cubes in a row is
+far beyond any servicer's reach, and a bound keeps a signed goal at [10^30, 0, 0] from
+reaching the planner (it is refused VALIDATION_ERROR, naming the field)."""
 
 
 class FieldError(ValueError):
@@ -80,8 +84,13 @@ def _check_ints(field: str, value: Sequence[int], n: int) -> None:
 
 
 def check_cell(field: str, value: Sequence[int]) -> None:
-    """A grid cell is exactly `[i, j, k]`."""
+    """A grid cell is exactly `[i, j, k]`, each within +-MAX_CELL_INDEX."""
     _check_ints(field, value, 3)
+    if any(abs(i) > MAX_CELL_INDEX for i in value):
+        raise FieldError(
+            field,
+            f"cell indices must be within -{MAX_CELL_INDEX}..{MAX_CELL_INDEX}, got {list(value)}",
+        )
 
 
 def check_orientation(field: str, value: Sequence[int]) -> None:
