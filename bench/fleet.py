@@ -46,15 +46,27 @@ from oos.deploy.processes import endpoint, free_port  # noqa: E402
 from oos.deploy.supervisor import Running  # noqa: E402
 from oos.msgs import keys  # noqa: E402
 from oos.msgs.session import session_config  # noqa: E402
+from oos.security import Signer, load_key_file  # noqa: E402
 
 PAYLOAD = 600
 """Bytes of one telemetry message (about a `Status`)."""
 
 
 def _role_rt(args: argparse.Namespace) -> None:
+    """Round trips to one servicer's arm, each command signed with the deployment's onboard
+    key as the executive signs them (the arm verifies; the executive sends nothing then)."""
     conf = session_config(args.connect, lease_ms=3000, mode=args.mode)
-    with zenoh.open(conf) as s:
-        out = measure_round_trips(s, args.commands, keys.namespace(args.servicer))
+    ns = keys.namespace(args.servicer)
+    key = Path(args.onboard_key)
+    state = key.with_name(f"bench-{args.servicer}.seq.sqlite")
+    with Signer(load_key_file(key), state, reserve=100) as signer, zenoh.open(conf) as s:
+        out = measure_round_trips(
+            s,
+            args.commands,
+            ns,
+            lambda c: signer.sign_bytes(c, ns),
+            prefix=f"fleet-{time.time_ns()}",
+        )
     print(json.dumps(out))
 
 
@@ -167,10 +179,12 @@ def across_namespaces(tmp: Path, servicers: int, commands: int, messages: int) -
         wait_ground_sees(running, 30)
         ground = netns.exec_prefix(running.layout.netns("ground"))
         gflags = ["--mode", "client", "--connect", "tcp/127.0.0.1:7447"]
-        rts = [_child(ground, "rt", *gflags, "--servicer", s, "--commands", str(commands))
+        key = str(running.layout.credentials.onboard_key)
+        rts = [_child(ground, "rt", *gflags, "--servicer", s, "--commands", str(commands),
+                      "--onboard-key", key)
                for s in dep.servicers]  # fmt: skip
         rt = sorted(x for p in rts for x in _result(p, 300))
-        pubs = [
+        pubs: list[tuple[Sequence[str], list[str], str]] = [
             (netns.exec_prefix(running.layout.netns(f"{s}-obc")),
              ["--mode", "client", "--connect", f"tcp/127.0.0.1:{7450 + i}"], s)
             for i, s in enumerate(dep.servicers, 1)
@@ -213,6 +227,7 @@ def main() -> None:
     parser.add_argument("--expect", type=int, default=0)
     parser.add_argument("--wait", type=float, default=60)
     parser.add_argument("--start-in", type=float, default=2.0)
+    parser.add_argument("--onboard-key", default=None, help="(role rt) the arm link's key file")
     args = parser.parse_args()
     if args.role is not None:
         {"rt": _role_rt, "pub": _role_pub, "sub": _role_sub}[args.role](args)
