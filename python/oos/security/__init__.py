@@ -8,6 +8,7 @@ SPI, with a key, an algorithm, a role and an anti-replay sequence number with a 
 - `roles`: which actions each role (`operator`, `observer`, `onboard`) grants.
 - `window`: the anti-replay window (64-bit numbers, bitmap, rollover refused).
 - `verdict`: the verdict type and the stateless checks (canonical form, `auth` shape).
+- `checks`: `verify_signed`, the order of the checks (SPI, MAC, window, role), once.
 - `sadb`: the receiver, `SecurityAssociationDB.verify` (SPI, MAC, window, role).
 - `signer`: the sender, `Signer` (persists each number before use) and pure `sign`.
 - `certs`: a CA and node certificates for Zenoh mutual TLS.

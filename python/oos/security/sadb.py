@@ -5,12 +5,14 @@
     if not verdict.ok:
         reply Ack(code=verdict.code, message=verdict.message)
 
-`verify` checks in the order of `verdict.py`: known SPI, then the MAC, then the sequence
-number against the window, then the role. The window moves only for a command whose MAC
-verified, so unauthenticated traffic can never move it (and so never make a genuine
-command look replayed). The new window is committed (SQLite, `synchronous=FULL`) before
-`verify` returns OK, so the command acts only after its sequence number is on disk: a
-restart, a `kill -9` or a power cut right after never lets the same command in again.
+`verify` is `checks.verify_signed`, the one implementation of the order of `verdict.py`:
+known SPI, then the MAC (computed with the SA's key), then the sequence number against
+the window, then the role. This module is its window seam: the window moves only for a
+command whose MAC verified, so unauthenticated traffic can never move it (and so never
+make a genuine command look replayed). The new window is committed (SQLite,
+`synchronous=FULL`) before `verify` returns OK, so the command acts only after its
+sequence number is on disk: a restart, a `kill -9` or a power cut right after never lets
+the same command in again.
 
 An authentic, fresh command beyond its role (FORBIDDEN) still uses up its sequence
 number: every authentic number is accepted once, whatever the verdict.
@@ -22,19 +24,16 @@ accept one number.
 
 from __future__ import annotations
 
-import hmac
 import threading
 import time
 from collections.abc import Callable, Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
-from oos.msgs.codes import ReplyCode
-from oos.security.canonical import canonical_bytes, compute_mac
+from oos.security.checks import Refusal, WindowStep, verify_signed
 from oos.security.keys import SecurityAssociation, load_key_files
-from oos.security.roles import action_of, permits
 from oos.security.store import StateDB, transaction
-from oos.security.verdict import AuthFields, Verdict, parse_signed, read_auth
+from oos.security.verdict import Verdict
 from oos.security.window import DEFAULT_WINDOW, ReplayWindow
 
 __all__ = ["SecurityAssociationDB"]
@@ -98,80 +97,21 @@ class SecurityAssociationDB(StateDB):
 
         `payload` is the wire bytes (checked to be canonical) or an already parsed object.
         """
-        if isinstance(payload, Mapping):
-            command: dict[str, Any] = dict(payload)
-            try:
-                canonical_bytes(command)  # the MAC input must exist
-            except (ValueError, TypeError) as e:
-                return Verdict(ReplyCode.FORMAT_ERROR, f"not plain JSON: {e}", command)
-        else:
-            parsed = parse_signed(payload)
-            if isinstance(parsed, Verdict):
-                return parsed
-            command = parsed
-        auth = read_auth(command)
-        if isinstance(auth, Verdict):
-            return auth
-        sa = self._sas.get(auth.spi)
-        if sa is None:
-            return self._refuse(ReplyCode.UNAUTHENTICATED, f"unknown SPI {auth.spi}", command, auth)
-        unusable = sa.usable_at(self._clock())
-        if unusable is not None:
-            return self._refuse(ReplyCode.UNAUTHENTICATED, unusable, command, auth, sa)
-        if not hmac.compare_digest(compute_mac(sa.key, command, ns), auth.mac):
-            return self._refuse(
-                ReplyCode.UNAUTHENTICATED,
-                f"bad MAC for SPI {sa.spi}: the command was changed, signed with another "
-                f"key, or signed for another namespace than {ns}",
-                command,
-                auth,
-                sa,
-            )
-        refused = self._accept_seq(sa, auth.seq)
-        if refused is not None:
-            code, why = refused
-            return self._refuse(code, why, command, auth, sa)
-        action = action_of(command)
-        if not permits(sa.role, action):
-            what = _named(action)
-            return self._refuse(
-                ReplyCode.FORBIDDEN,
-                f"role {sa.role} (SPI {sa.spi}) does not grant {what}",
-                command,
-                auth,
-                sa,
-                action,
-            )
-        return Verdict(
-            ReplyCode.OK,
-            f"authenticated: SPI {sa.spi} seq {auth.seq}, role {sa.role}",
-            command,
-            sa.spi,
-            auth.seq,
-            sa.role,
-            sa.label,
-            action,
-        )
+        return verify_signed(payload, ns, self._sas, self._clock(), self._advance)
 
     def window(self, spi: int) -> ReplayWindow:
         """The stored window of `spi` (empty if nothing was accepted yet)."""
         with self._lock:
             return self._read(spi)
 
-    def _accept_seq(self, sa: SecurityAssociation, seq: int) -> tuple[ReplyCode, str] | None:
-        """Check `seq` against the window and commit the new window; None when accepted."""
+    def _advance(self, spi: int, step: WindowStep) -> Refusal | None:
+        """Apply `step` to the stored window of `spi`; the new window is committed (one
+        transaction under the lock) before this returns None."""
         with self._lock, transaction(self._conn):
-            win = self._read(sa.spi)
-            if win.exhausted:
-                return (
-                    ReplyCode.UNAUTHENTICATED,
-                    f"SPI {sa.spi} has accepted its last sequence number (2^64-1): "
-                    f"a new key is needed",
-                )
-            check = win.check(seq)
-            if not check.fresh:
-                return ReplyCode.REPLAYED, f"{check.reason} (SPI {sa.spi})"
-            self._write(sa.spi, win.accepted(seq))
+            after = step(self._read(spi))
+            if not isinstance(after, ReplayWindow):
+                return after
+            self._write(spi, after)
         return None
 
     def _read(self, spi: int) -> ReplayWindow:
@@ -191,33 +131,3 @@ class SecurityAssociationDB(StateDB):
             "accepted = accepted + 1, updated_at = excluded.updated_at",
             (spi, win.size, str(win.highest), format(win.bitmap, "x"), self._clock()),
         )
-
-    @staticmethod
-    def _refuse(
-        code: ReplyCode,
-        message: str,
-        command: dict[str, Any],
-        auth: AuthFields,
-        sa: SecurityAssociation | None = None,
-        action: str | None = None,
-    ) -> Verdict:
-        return Verdict(
-            code,
-            message,
-            command,
-            auth.spi,
-            auth.seq,
-            None if sa is None else sa.role,
-            "" if sa is None else sa.label,
-            action,
-        )
-
-
-def _named(action: str | None, limit: int = 64) -> str:
-    """`action` for a refusal's message, cut to `limit` characters: the message goes back
-    in an Ack, which has a size limit of its own, and the action is the sender's text."""
-    if action is None:
-        return "this command (no action named)"
-    if len(action) <= limit:
-        return action
-    return f"{action[:limit]}... ({len(action)} characters)"

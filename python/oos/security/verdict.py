@@ -1,6 +1,7 @@
 """The verdict on a signed command, and the checks that need no state.
 
-`SecurityAssociationDB.verify` runs, in this order, and stops at the first failure:
+`checks.verify_signed` (run by `SecurityAssociationDB.verify` and by the replay of a
+recording) runs, in this order, and stops at the first failure:
 
 1. parse: a JSON object (else FORMAT_ERROR), sent in its canonical form (else
    UNAUTHENTICATED);
@@ -12,7 +13,7 @@
    REPLAYED; an exhausted SA is UNAUTHENTICATED, a new key is needed);
 6. role grants the action (else FORBIDDEN).
 
-Steps 1, 2 and 4 are here, as pure functions; 3, 5 and 6 need the SA database.
+Steps 1 and 2 are here, as pure functions; `checks` runs them and 3 to 6.
 """
 
 from __future__ import annotations

@@ -4,28 +4,31 @@ An executive with authentication records, in its start input, the snapshot of it
 (`tc_auth.TcGate.snapshot`: mode, its SAs without their keys, and each SA's window at
 start), and after each telecommand and query its verdict (`exec/auth`). The replay runs
 `tc_auth.judge`, the gate's own decision, with `RecordedVerifier` in place of the SA
-database: the checks of `SecurityAssociationDB.verify` in its order (canonical form and
-`auth`, SPI known and valid at the input's time, MAC, exhausted SA, window, role), the
-windows kept in memory from the snapshot on. So every REPLAYED, FORBIDDEN and
-UNAUTHENTICATED is re-derived from the recorded payloads and sequence numbers.
+database. Its `verify` is `oos.security.checks.verify_signed`, the one implementation of
+the order `SecurityAssociationDB.verify` also runs (canonical form and `auth`, SPI known
+and valid at the input's time, MAC, exhausted SA, window, role); this module gives only
+its two seams: the windows, kept in memory from the snapshot on, and the MAC judge. So
+every REPLAYED, FORBIDDEN and UNAUTHENTICATED is re-derived from the recorded payloads and
+sequence numbers by the code that decided them onboard.
 
 The MAC needs the key. With `oos replay --keys DIR`, each SA's key is checked against the
-recorded check value and every MAC is computed again. Without, the replay takes the
-recorded MAC outcome as given (a recorded "bad MAC" stays one) and says so.
+recorded check value and every MAC is computed again (`checks.mac_with_key`). Without,
+the replay takes the recorded MAC outcome as given (a recorded "bad MAC" stays one) and
+says so.
 """
 
 from __future__ import annotations
 
-import hmac
 from collections.abc import Iterable, Mapping
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
 from oos.msgs.codes import ReplyCode
-from oos.security.canonical import compute_mac
+from oos.security.checks import Refusal, WindowStep, mac_with_key, verify_signed
 from oos.security.keys import SecurityAssociation, load_key_files
-from oos.security.roles import Role, action_of, permits
-from oos.security.verdict import Verdict, parse_signed, read_auth
+from oos.security.roles import Role
+from oos.security.verdict import Verdict
 from oos.security.window import DEFAULT_WINDOW, ReplayWindow
 
 __all__ = ["RecordedVerifier", "replay_verifier"]
@@ -54,53 +57,23 @@ class RecordedVerifier:
         self.macs_taken = 0
 
     def verify(self, payload: bytes, ns: str) -> Verdict:
-        parsed = parse_signed(payload)
-        if isinstance(parsed, Verdict):
-            return parsed
-        command = parsed
-        auth = read_auth(command)
-        if isinstance(auth, Verdict):
-            return auth
-        spi, seq = auth.spi, auth.seq
-        sa = self.sas.get(spi)
-        if sa is None:
-            return Verdict(ReplyCode.UNAUTHENTICATED, f"unknown SPI {spi}", command, spi, seq)
+        """The verdict of `SecurityAssociationDB.verify`: the same `verify_signed`."""
+        return verify_signed(payload, ns, self.sas, self.now, self._advance, self._mac_ok)
 
-        def refuse(code: ReplyCode, why: str, action: str | None = None) -> Verdict:
-            assert sa is not None
-            return Verdict(code, why, command, spi, seq, sa.role, sa.label, action)
+    def _advance(self, spi: int, step: WindowStep) -> Refusal | None:
+        after = step(self.windows.get(spi, ReplayWindow(DEFAULT_WINDOW)))
+        if not isinstance(after, ReplayWindow):
+            return after
+        self.windows[spi] = after
+        return None
 
-        unusable = sa.usable_at(self.now)
-        if unusable is not None:
-            return refuse(ReplyCode.UNAUTHENTICATED, unusable)
-        if not self._mac_ok(spi, command, ns, auth.mac):
-            return refuse(ReplyCode.UNAUTHENTICATED, f"bad MAC for SPI {spi}")
-        win = self.windows.get(spi, ReplayWindow(DEFAULT_WINDOW))
-        if win.exhausted:
-            return refuse(
-                ReplyCode.UNAUTHENTICATED,
-                f"SPI {spi} has accepted its last sequence number (2^64-1): a new key is needed",
-            )
-        check = win.check(seq)
-        if not check.fresh:
-            return refuse(ReplyCode.REPLAYED, f"{check.reason} (SPI {spi})")
-        self.windows[spi] = win.accepted(seq)
-        action = action_of(command)
-        if not permits(sa.role, action):
-            return refuse(
-                ReplyCode.FORBIDDEN, f"role {sa.role} (SPI {spi}) does not grant {action}", action
-            )
-        return Verdict(
-            ReplyCode.OK,
-            f"authenticated: SPI {spi} seq {seq}, role {sa.role}",
-            command, spi, seq, sa.role, sa.label, action,
-        )  # fmt: skip
-
-    def _mac_ok(self, spi: int, command: dict[str, Any], ns: str, mac: bytes) -> bool:
-        key = self.keys.get(spi)
+    def _mac_ok(
+        self, sa: SecurityAssociation, command: dict[str, Any], ns: str, mac: bytes
+    ) -> bool:
+        key = self.keys.get(sa.spi)
         if key is not None:
             self.macs_checked += 1
-            return hmac.compare_digest(compute_mac(key, command, ns), mac)
+            return mac_with_key(replace(sa, key=key), command, ns, mac)
         self.macs_taken += 1
         rec = self.recorded or {}
         failed = rec.get("code") == ReplyCode.UNAUTHENTICATED and str(
