@@ -275,8 +275,10 @@ def test_a_place_refused_for_the_servicer_body_changes_nothing() -> None:
 def test_a_shallow_pass_that_runs_out_leaves_budget_to_the_deeper_ones(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
-    """A pass stopped by its share of the budget hands on to the next, deeper pass (with
-    what is left), rather than ending the search: only the last pass may spend it all."""
+    """A pass stopped by its share of the expansions hands on to the next, deeper pass (with
+    what is left), rather than ending the search: only the last pass may spend it all. Time
+    is not shared out (a plan must not depend on the machine's speed): each pass may use
+    all the time left."""
     from oos.executive.domain import planner
     from oos.executive.htn import Limits, PlanResult
 
@@ -295,8 +297,9 @@ def test_a_shallow_pass_that_runs_out_leaves_budget_to_the_deeper_ones(
     out = plan_goals(sc.state, sc.goals, FakeKinematics(), Limits(1000, 10.0))
     assert out.ok
     assert [d for d, _, _ in budgets] == [1, 3]
-    assert 0 < budgets[0][1] < 1000 and budgets[0][2] < 10.0
+    assert 0 < budgets[0][1] < 1000 and budgets[0][2] == 10.0
     assert budgets[1][1] <= 1000 - budgets[0][1]
+    assert 9.0 < budgets[1][2] < 10.0  # all the time left, not a quarter of it
 
 
 def test_a_stopped_search_names_the_whole_budget() -> None:

@@ -34,9 +34,11 @@ CHAIN_DEPTHS = (1, 3, 12)
 """Iterative deepening on how far Move Somewhere may recurse: shallow passes fail fast
 and make DFS try other goal orders before it digs deep obstacle chains."""
 PASS_SHARES = (0.05, 0.25, 1.0)
-"""The share of the budget left that each pass of `CHAIN_DEPTHS` may spend (expansions and
-time): a shallow pass that cannot finish must not use up the budget of the deeper passes
-that may (the last pass gets all that is left)."""
+"""The share of the expansions left that each pass of `CHAIN_DEPTHS` may spend: a shallow
+pass that cannot finish must not use up the budget of the deeper passes that may (the last
+pass gets all that is left). Expansions only, not time: a pass cut by a share of the time
+would end at another point on a slower machine, and the plan (and so a replay) would depend
+on the machine's speed. The time limit binds only the whole search."""
 INFEASIBLE = "infeasible: "
 """How a failure proved by `infeasibility.proof` begins (no plan exists at all)."""
 MOTION_BLOCKS = 40
@@ -140,7 +142,7 @@ def plan_goals(
     in one cell) give a failure at once, with the same reason the scenario loader gives;
     so does a servicer start pose that overlaps a module. The search runs in passes of
     growing obstacle-chain depth (`CHAIN_DEPTHS`) sharing one expansion and time budget,
-    each pass allowed its share (`PASS_SHARES`) of what is left.
+    each pass allowed its share (`PASS_SHARES`) of the expansions left.
     """
     if motion is not None:
         return _plan_with_motion(state, goals, kin, limits, max_options, explain, motion, joints)
@@ -213,7 +215,7 @@ def _plan_task(
         for depth, share in zip(CHAIN_DEPTHS, PASS_SHARES, strict=True):
             ctx = PlanContext(cached, goals, max_options, depth, no_pose)
             left = limits.max_expansions - spent, limits.max_seconds - elapsed / 1e3
-            budget = Limits(max(1, int(left[0] * share)), max(0.001, left[1] * share))
+            budget = Limits(max(1, int(left[0] * share)), max(0.001, left[1]))
             tasks = [("process_goal",), ("restore", ())]
             result = find_plan(build_domain(ctx), state, tasks, budget, keep_tree=explain)
             spent += result.expansions
