@@ -12,18 +12,17 @@ import json
 import subprocess
 import sys
 import time
-from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
 import pytest
 import zenoh
 
 from oos import msgs
-from oos.data import ARMS, SCENARIOS
-from oos.deploy.processes import Nodes, endpoint, free_port, running_nodes, wait_for
-from oos.ground.station import query_status, send
+from oos.data import SCENARIOS
+from oos.deploy.processes import Nodes, endpoint, free_port, wait_for
+from oos.ground.station import send
 from oos.msgs import keys
-from oos.msgs.session import session_config
 from oos.security import Signer, new_key_file
 from oos.security.provision import Credentials, make_credentials
 
@@ -34,62 +33,9 @@ UNLOCK = msgs.Unlock(a=("M1", "-x"), b=("M0", "+x"))
 C = msgs.ReplyCode
 
 
-@pytest.fixture(scope="module")
-def cache_env(tmp_path_factory: pytest.TempPathFactory) -> dict[str, str]:
-    """A workspace cache built once, shared by every executive of this module."""
-    from oos import kin_core
-    from oos.kin_core import workspace
-
-    cache = tmp_path_factory.mktemp("cache")
-    workspace.load_or_build(kin_core.load_arm(ARMS / "lwr4.yaml"), cache / "workspace.sqlite")
-    return {"OOS_CACHE_DIR": str(cache)}
-
-
 @pytest.fixture
 def creds(tmp_path: Path) -> Credentials:
     return make_credentials(tmp_path / "keys")
-
-
-@pytest.fixture
-def nodes(tmp_path: Path) -> Iterator[Nodes]:
-    with running_nodes(tmp_path / "logs") as n:
-        yield n
-
-
-@pytest.fixture
-def client() -> Iterator[list[zenoh.Session]]:
-    """Sessions opened by a test, closed at its end."""
-    opened: list[zenoh.Session] = []
-    yield opened
-    for s in opened:
-        s.close()
-
-
-def open_session(opened: list[zenoh.Session], port: int) -> zenoh.Session:
-    session = zenoh.open(session_config(connect=[endpoint(port)], lease_ms=LEASE))
-    opened.append(session)
-    return session
-
-
-def start_sim(nodes: Nodes, tmp_path: Path, *flags: str, listen: int | None = None) -> Path:
-    """An arm node listening on `listen` (and connecting as flags say); its report file."""
-    report = tmp_path / "arm-report.json"
-    args = ["sim", "--scenario", str(SCENARIO), "--speed", "0", "--lease-ms", str(LEASE)]
-    args += ["--report", str(report), *flags]
-    if listen is not None:
-        args += ["--listen", endpoint(listen)]
-    nodes.start("sim", args)
-    return report
-
-
-def logs(nodes: Nodes) -> str:
-    """The tail of every node's log, for a failure message."""
-    return "\n".join(f"== {n}\n{nodes.log(n)[-2000:]}" for n in ("exec", "sim", "link"))
-
-
-def arm_alive(session: zenoh.Session) -> bool:
-    got = session.liveliness().get(keys.alive(msgs.ARM_NODE, NS), timeout=1)
-    return any(r.ok is not None for r in got)
 
 
 def ask(session: zenoh.Session, key: str, payload: bytes) -> msgs.Ack:
@@ -129,14 +75,14 @@ def test_an_executive_without_an_onboard_arm_key_refuses_to_start(creds: Credent
 
 
 def test_the_arm_refuses_what_it_cannot_verify_and_runs_none_of_it(
-    tmp_path: Path, creds: Credentials, nodes: Nodes, client: list[zenoh.Session]
+    tmp_path: Path, creds: Credentials, nodes: Nodes, client_sessions: Any, launch: Any
 ) -> None:
     port = free_port()
     # The arm knows the onboard key and, to show FORBIDDEN, the ground keys too.
-    flags = [*creds.node_flags("sim"), "--keys", str(creds.ground_keys)]
-    report = start_sim(nodes, tmp_path, *flags, listen=port)
-    intruder = open_session(client, port)
-    assert wait_for(lambda: arm_alive(intruder), 30), nodes.log("sim")
+    flags = [*creds.node_flags("sim"), "--keys", str(creds.ground_keys), "--listen", endpoint(port)]
+    report = launch.sim(nodes, SCENARIO, tmp_path / "arm-report.json", *flags, lease_ms=LEASE)
+    intruder = client_sessions.open(port, LEASE)
+    assert wait_for(lambda: launch.alive(intruder, msgs.ARM_NODE, NS), 30), nodes.log("sim")
     cmd_key, stop_key = keys.arm_cmd("worker", NS), keys.arm_stop("worker", NS)
     state_key = keys.arm_state("worker", NS)
 
@@ -176,41 +122,30 @@ def test_the_arm_refuses_what_it_cannot_verify_and_runs_none_of_it(
 
 
 def test_a_goal_reaches_done_over_a_signed_arm_link(
-    tmp_path: Path,
-    creds: Credentials,
-    nodes: Nodes,
-    client: list[zenoh.Session],
-    cache_env: dict[str, str],
+    tmp_path: Path, creds: Credentials, nodes: Nodes, client_sessions: Any, launch: Any
 ) -> None:
     port = free_port()
-    exec_args = ["exec", "--scenario", str(SCENARIO), "--listen", endpoint(port)]
-    exec_args += ["--state-db", str(tmp_path / "exec.sqlite"), "--lease-ms", str(LEASE)]
-    nodes.start("exec", [*exec_args, *creds.node_flags("exec")], cache_env)
-    report = start_sim(nodes, tmp_path, *creds.node_flags("sim"), "--connect", endpoint(port))
-    ground = open_session(client, port)
+    flags = ["--state-db", str(tmp_path / "exec.sqlite"), *creds.node_flags("exec")]
+    launch.exec(nodes, SCENARIO, port, *flags, lease_ms=LEASE)
+    sim_flags = [*creds.node_flags("sim"), "--connect", endpoint(port)]
+    report = launch.sim(nodes, SCENARIO, tmp_path / "arm-report.json", *sim_flags, lease_ms=LEASE)
+    ground = client_sessions.open(port, LEASE)
     with Signer.from_key_file(creds.operator_key, tmp_path / "operator.seq") as operator:
-
-        def status() -> msgs.Status | None:
-            try:
-                return query_status(ground, NS, timeout=2, signer=operator)
-            except Exception:
-                return None
-
-        def arm_up() -> bool:
-            st = status()
-            return st is not None and st.links.get(msgs.ARM_NODE) == msgs.LinkState.UP
-
-        assert wait_for(arm_up, 60), nodes.log("exec") + nodes.log("sim")
+        up = wait_for(lambda: launch.arm_up(ground, NS, operator), 60)
+        assert up, nodes.log("exec") + nodes.log("sim")
         goal = goal_message("g1")
         assert send(ground, NS, goal, signer=operator).code == C.OK, nodes.log("exec")
 
         def done() -> bool:
-            st = status()
+            st = launch.status(ground, NS, operator)
             return st is not None and st.state in (msgs.ExecState.DONE, msgs.ExecState.HOLDING_SAFE)
 
         assert wait_for(done, 120, interval=0.5), nodes.log("exec")
-        final = status()
-        assert final is not None and final.state == msgs.ExecState.DONE, (final, logs(nodes))
+        final = launch.status(ground, NS, operator)
+        assert final is not None and final.state == msgs.ExecState.DONE, (
+            final,
+            launch.tails(nodes),
+        )
     nodes.stop("sim")
     assert len(ran(report)) == final.step_total
     assert "refused" not in nodes.log("sim")

@@ -14,7 +14,6 @@ import json
 import subprocess
 import sys
 import time
-from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -22,11 +21,11 @@ import pytest
 import zenoh
 
 from oos import msgs
-from oos.data import ARMS, SCENARIOS
-from oos.deploy.processes import Nodes, endpoint, free_port, running_nodes, wait_for
-from oos.ground.station import query_status, send
+from oos.data import SCENARIOS
+from oos.deploy.processes import Nodes, endpoint, free_port, wait_for
+from oos.ground.station import send
 from oos.msgs import keys
-from oos.msgs.session import NodeKind, TlsOptions, session_config
+from oos.msgs.session import NodeKind, TlsOptions
 from oos.security import Signer, make_certs
 from oos.security.provision import Credentials, make_credentials
 
@@ -34,17 +33,6 @@ NS = "oos/servicer1"
 LEASE = 1000
 SCENARIO = SCENARIOS / "exchange-plate-3x3.yaml"
 C = msgs.ReplyCode
-
-
-@pytest.fixture(scope="module")
-def cache_env(tmp_path_factory: pytest.TempPathFactory) -> dict[str, str]:
-    """A workspace cache built once, shared by every executive of this module."""
-    from oos import kin_core
-    from oos.kin_core import workspace
-
-    cache = tmp_path_factory.mktemp("cache")
-    workspace.load_or_build(kin_core.load_arm(ARMS / "lwr4.yaml"), cache / "workspace.sqlite")
-    return {"OOS_CACHE_DIR": str(cache)}
 
 
 @pytest.fixture
@@ -56,39 +44,15 @@ def creds(tmp_path: Path) -> Credentials:
     return made
 
 
-@pytest.fixture
-def nodes(tmp_path: Path) -> Iterator[Nodes]:
-    with running_nodes(tmp_path / "logs") as n:
-        yield n
-
-
-@pytest.fixture
-def sessions() -> Iterator[list[zenoh.Session]]:
-    """Sessions opened by a test, closed at its end."""
-    opened: list[zenoh.Session] = []
-    yield opened
-    for s in opened:
-        s.close()
-
-
 def tls_session(
-    opened: list[zenoh.Session], tls_dir: Path, name: str, kind: NodeKind, port: int
+    sessions: Any, tls_dir: Path, name: str, kind: NodeKind, port: int
 ) -> zenoh.Session:
     """A session presenting `tls_dir/name.pem`, connecting to `port` over TLS."""
-    tls = TlsOptions(tls_dir, name, kind)
-    session = zenoh.open(session_config(connect=[endpoint(port)], lease_ms=LEASE, tls=tls))
-    opened.append(session)
-    return session
+    return sessions.open(port, LEASE, TlsOptions(tls_dir, name, kind))
 
 
-def logs(nodes: Nodes) -> str:
-    """The tail of every node's log, for a failure message."""
-    return "\n".join(f"== {n}\n{nodes.log(n)[-2000:]}" for n in ("exec", "sim", "link"))
-
-
-def arm_alive(session: zenoh.Session) -> bool:
-    got = session.liveliness().get(keys.alive(msgs.ARM_NODE, NS), timeout=1)
-    return any(r.ok is not None for r in got)
+def arm_alive(launch: Any, session: zenoh.Session) -> bool:
+    return bool(launch.alive(session, msgs.ARM_NODE, NS))
 
 
 def replies(session: zenoh.Session, key: str, payload: bytes) -> list[zenoh.Reply]:
@@ -105,21 +69,20 @@ def command(cid: str) -> msgs.ArmCommand:
     return msgs.ArmCommand(id=cid, deadline=time.time() + 60, step=step)
 
 
-def start_sim(nodes: Nodes, tmp_path: Path, creds: Credentials, *flags: str) -> Path:
-    report = tmp_path / "arm-report.json"
-    args = ["sim", "--scenario", str(SCENARIO), "--speed", "0", "--lease-ms", str(LEASE)]
-    nodes.start("sim", [*args, "--report", str(report), *creds.node_flags("sim", True), *flags])
-    return report
+def start_sim(launch: Any, nodes: Nodes, tmp_path: Path, creds: Credentials, *flags: str) -> Path:
+    flags = (*creds.node_flags("sim", True), *flags)
+    return Path(launch.sim(nodes, SCENARIO, tmp_path / "arm-report.json", *flags, lease_ms=LEASE))
 
 
 def test_intruders_on_the_arms_network_get_nothing_done(
-    tmp_path: Path, creds: Credentials, nodes: Nodes, sessions: list[zenoh.Session]
+    tmp_path: Path, creds: Credentials, nodes: Nodes, client_sessions: Any, launch: Any
 ) -> None:
+    sessions = client_sessions
     port = free_port()
-    report = start_sim(nodes, tmp_path, creds, "--listen", endpoint(port))
+    report = start_sim(launch, nodes, tmp_path, creds, "--listen", endpoint(port))
     cmd_key, state_key = keys.arm_cmd("worker", NS), keys.arm_state("worker", NS)
     executive = tls_session(sessions, creds.tls, "executive", "executive", port)
-    assert wait_for(lambda: arm_alive(executive), 30), nodes.log("sim")
+    assert wait_for(lambda: arm_alive(launch, executive), 30), nodes.log("sim")
     onboard = Signer.from_key_file(creds.onboard_key, tmp_path / "onboard.seq")
     try:
         request = onboard.sign_bytes(msgs.StateRequest(id="q1"), NS)
@@ -131,7 +94,7 @@ def test_intruders_on_the_arms_network_get_nothing_done(
         rogue = tls_session(sessions, other_ca, "executive", "executive", port)
         end = time.monotonic() + 3.0  # several connect retries (period 100..500 ms)
         while time.monotonic() < end:
-            assert not arm_alive(rogue)
+            assert not arm_alive(launch, rogue)
         assert list(rogue.info.peers_zid()) == []
         assert replies(rogue, cmd_key, onboard.sign_bytes(command("rogue-1"), NS)) == []
 
@@ -150,33 +113,24 @@ def test_intruders_on_the_arms_network_get_nothing_done(
 
 
 def test_a_goal_reaches_done_with_tls_on_every_link(
-    tmp_path: Path,
-    creds: Credentials,
-    nodes: Nodes,
-    sessions: list[zenoh.Session],
-    cache_env: dict[str, str],
+    tmp_path: Path, creds: Credentials, nodes: Nodes, client_sessions: Any, launch: Any
 ) -> None:
+    sessions = client_sessions
     exec_port, link_port = free_port(), free_port()
-    exec_args = ["exec", "--scenario", str(SCENARIO), "--listen", endpoint(exec_port)]
-    exec_args += ["--state-db", str(tmp_path / "exec.sqlite"), "--lease-ms", str(LEASE)]
-    nodes.start("exec", [*exec_args, *creds.node_flags("exec", True)], cache_env)
+    flags = ["--state-db", str(tmp_path / "exec.sqlite"), *creds.node_flags("exec", True)]
+    launch.exec(nodes, SCENARIO, exec_port, *flags, lease_ms=LEASE)
     nodes.start("link", ["link", "--listen", str(link_port), "--target", f"127.0.0.1:{exec_port}"])
-    report = start_sim(nodes, tmp_path, creds, "--connect", endpoint(link_port))
+    report = start_sim(launch, nodes, tmp_path, creds, "--connect", endpoint(link_port))
     ground = tls_session(sessions, creds.tls, "ground", "ground", exec_port)
     observer = Signer.from_key_file(creds.observer_key, tmp_path / "observer.seq")
     try:
 
         def status() -> msgs.Status | None:
-            try:
-                return query_status(ground, NS, timeout=2, signer=observer)
-            except Exception:
-                return None
+            st: msgs.Status | None = launch.status(ground, NS, observer)
+            return st
 
-        def arm_up() -> bool:
-            st = status()
-            return st is not None and st.links.get(msgs.ARM_NODE) == msgs.LinkState.UP
-
-        assert wait_for(arm_up, 60), nodes.log("exec") + nodes.log("sim") + nodes.log("link")
+        up = wait_for(lambda: launch.arm_up(ground, NS, observer), 60)
+        assert up, nodes.log("exec") + nodes.log("sim") + nodes.log("link")
         # A certificate of the CA with a name no rule grants, holding the operator's key:
         # it sees the executive's telecommand queryable, and its goal is dropped unanswered.
         mallory = tls_session(sessions, creds.tls, "mallory", "ground", exec_port)
@@ -203,7 +157,7 @@ def test_a_goal_reaches_done_with_tls_on_every_link(
         final = status()
     finally:
         observer.close()
-    assert final is not None and final.state == msgs.ExecState.DONE, (final, logs(nodes))
+    assert final is not None and final.state == msgs.ExecState.DONE, (final, launch.tails(nodes))
     nodes.stop("sim")
     commands = json.loads(report.read_text())["commands"]
     assert len(commands) == final.step_total

@@ -18,12 +18,13 @@ import threading
 import time
 from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
 import pytest
 import zenoh
 
 from oos import msgs
-from oos.data import ARMS, SCENARIOS
+from oos.data import SCENARIOS
 from oos.deploy.processes import endpoint, free_port, running_nodes, wait_for
 from oos.ground.station import send
 from oos.msgs import keys
@@ -35,16 +36,6 @@ NS = keys.DEFAULT_NS
 TELECOMMANDS = 1000
 HOGS = 2 * (os.cpu_count() or 2)
 STALL_S, PERIOD_S = 1.2, 3.0
-
-
-@pytest.fixture(scope="module")
-def cache_env(tmp_path_factory: pytest.TempPathFactory) -> dict[str, str]:
-    from oos import kin_core
-    from oos.kin_core import workspace
-
-    cache = tmp_path_factory.mktemp("cache")
-    workspace.load_or_build(kin_core.load_arm(ARMS / "lwr4.yaml"), cache / "workspace.sqlite")
-    return {"OOS_CACHE_DIR": str(cache)}
 
 
 @pytest.fixture
@@ -69,15 +60,13 @@ def stall(pid: int, done: threading.Event) -> None:
 
 @pytest.mark.soak
 def test_no_telecommand_goes_unanswered_and_no_link_is_lost_under_starvation(
-    tmp_path: Path, cache_env: dict[str, str], hogs: None, credentials: Credentials
+    tmp_path: Path, launch: Any, hogs: None, credentials: Credentials
 ) -> None:
     port = free_port()
-    lease = str(DEFAULT_LEASE_MS)
-    scenario = str(SCENARIOS / "stack-10-move-3.yaml")
+    scenario = SCENARIOS / "stack-10-move-3.yaml"
     with running_nodes(tmp_path / "logs") as nodes:
-        args = ["exec", "--scenario", scenario, "--listen", endpoint(port), "--lease-ms", lease]
-        args += ["--windows", str(tmp_path / "windows.sqlite"), *credentials.node_flags("exec")]
-        child = nodes.start("exec", args, cache_env)
+        flags = ["--windows", str(tmp_path / "windows.sqlite"), *credentials.node_flags("exec")]
+        child = launch.exec(nodes, scenario, port, *flags, lease_ms=DEFAULT_LEASE_MS)
         signer = Signer.from_key_file(credentials.operator_key, tmp_path / "seq.sqlite")
         conf = session_config(connect=[endpoint(port)], lease_ms=DEFAULT_LEASE_MS)
         with zenoh.open(conf) as ground:

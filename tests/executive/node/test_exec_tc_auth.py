@@ -22,7 +22,7 @@ import pytest
 import zenoh
 
 from oos import msgs
-from oos.data import ARMS, SCENARIOS
+from oos.data import SCENARIOS
 from oos.deploy.processes import Nodes, endpoint, free_port, running_nodes, wait_for
 from oos.msgs import keys
 from oos.msgs.session import session_config
@@ -31,19 +31,9 @@ from oos.security.keys import new_key_file
 from oos.security.provision import Credentials
 
 NS = keys.DEFAULT_NS
-LEASE = "500"
+LEASE = 500
 SCENARIO = SCENARIOS / "stack-10-move-1.yaml"
 C = msgs.ReplyCode
-
-
-@pytest.fixture(scope="module")
-def cache_env(tmp_path_factory: pytest.TempPathFactory) -> dict[str, str]:
-    from oos import kin_core
-    from oos.kin_core import workspace
-
-    cache = tmp_path_factory.mktemp("cache")
-    workspace.load_or_build(kin_core.load_arm(ARMS / "lwr4.yaml"), cache / "workspace.sqlite")
-    return {"OOS_CACHE_DIR": str(cache)}
 
 
 @pytest.fixture(scope="module")
@@ -58,7 +48,7 @@ class Ground:
     """A bare Zenoh session to the executive that sends whatever bytes it is given."""
 
     def __init__(self, port: int) -> None:
-        self.session = zenoh.open(session_config(connect=[endpoint(port)], lease_ms=500))
+        self.session = zenoh.open(session_config(connect=[endpoint(port)], lease_ms=LEASE))
 
     def tc(self, payload: bytes) -> msgs.Ack:
         for reply in self.session.get(keys.tc(NS), payload=payload, timeout=10):
@@ -75,10 +65,6 @@ class Ground:
                 return False, reply.err.payload.to_bytes()
         raise AssertionError(f"no reply on {key}")
 
-    def up(self) -> bool:
-        got = self.session.liveliness().get(keys.alive("executive", NS), timeout=1.0)
-        return any(r.ok is not None for r in got)
-
 
 def signed(command: dict[str, Any] | msgs.Message, sa: SecurityAssociation, seq: int,
            ns: str = NS) -> bytes:  # fmt: skip
@@ -87,16 +73,16 @@ def signed(command: dict[str, Any] | msgs.Message, sa: SecurityAssociation, seq:
     return canonical_bytes(sign(obj, sa, ns, seq))
 
 
-def start(nodes: Nodes, name: str, port: int, env: dict[str, str], *flags: str) -> Ground:
-    args = ["exec", "--scenario", str(SCENARIO), "--listen", endpoint(port), "--lease-ms", LEASE]
-    nodes.start(name, [*args, *flags], env)
+def start(launch: Any, nodes: Nodes, name: str, port: int, *flags: str) -> Ground:
+    """An executive `name` on `port` (`launch.exec`), and a ground session once it is up."""
+    launch.exec(nodes, SCENARIO, port, *flags, lease_ms=LEASE, name=name)
     ground = Ground(port)
-    assert wait_for(ground.up, 60), nodes.log(name)
+    assert wait_for(lambda: launch.alive(ground.session, "executive", NS), 60), nodes.log(name)
     return ground
 
 
 def test_signed_telecommands_windows_roles_and_a_restart(
-    tmp_path: Path, cache_env: dict[str, str], credentials: Credentials, retired_keys: Path
+    tmp_path: Path, launch: Any, credentials: Credentials, retired_keys: Path
 ) -> None:
     operator = load_key_file(credentials.operator_key)
     observer = load_key_file(credentials.observer_key)
@@ -106,7 +92,7 @@ def test_signed_telecommands_windows_roles_and_a_restart(
              *credentials.node_flags("exec"), "--keys", str(retired_keys)]  # fmt: skip
     base = 1000
     with running_nodes(tmp_path / "logs") as nodes:
-        g = start(nodes, "exec", port, cache_env, *flags)
+        g = start(launch, nodes, "exec", port, *flags)
 
         unsigned = g.tc(msgs.encode(msgs.Pause(schema="oos.tc/1", id="u1")))
         assert unsigned.code == C.UNAUTHENTICATED and unsigned.id == "u1"
@@ -152,7 +138,7 @@ def test_signed_telecommands_windows_roles_and_a_restart(
         os.killpg(child.pid, signal.SIGKILL)  # no goodbye: only what is on disk counts
         child.wait(10)
         g.session.close()
-        g = start(nodes, "exec2", port, cache_env, *flags)
+        g = start(launch, nodes, "exec2", port, *flags)
         assert g.tc(first).code == C.REPLAYED  # the window survived the kill
         assert g.tc(signed(msgs.Pause(id="p105"), operator, base + 105)).code == C.INFEASIBLE
         assert g.tc(signed(msgs.Pause(id="p107b"), operator, base + 107)).code == C.REPLAYED
@@ -170,13 +156,11 @@ def _records(path: Path, topic: str) -> list[bytes]:
     return [r.data for r in records if r.topic == topic]
 
 
-def test_insecure_accepts_unsigned_and_every_status_says_so(
-    tmp_path: Path, cache_env: dict[str, str]
-) -> None:
+def test_insecure_accepts_unsigned_and_every_status_says_so(tmp_path: Path, launch: Any) -> None:
     port = free_port()
     statuses: list[msgs.Status] = []
     with running_nodes(tmp_path / "logs") as nodes:
-        g = start(nodes, "exec", port, cache_env, "--insecure")
+        g = start(launch, nodes, "exec", port, "--insecure")
         sub = g.session.declare_subscriber(
             keys.tm_status(NS), lambda s: statuses.append(msgs.decode(s.payload.to_bytes(),
                                                                       msgs.Status)))  # fmt: skip
