@@ -35,6 +35,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 import zenoh
+from bench_nodes import start_exec_and_sim
 from paper_tables import speed_probe_ms
 from verify import verification
 
@@ -164,27 +165,10 @@ def replan_latency(logs: Path, repeats: int) -> list[float]:
     creds = make_credentials(logs / "keys")
     out: list[float] = []
     for r in range(repeats):
-        exec_port, sim_port = free_port(), free_port()
         with running_nodes(logs / f"run{r}") as nodes:
-            exec_args = ["--scenario", str(SCENARIO), "--listen", endpoint(exec_port)]
-            exec_args += ["--state-db", str(logs / f"run{r}" / "exec.sqlite")]
-            nodes.start("exec", ["exec", *exec_args, *creds.node_flags("exec")])
-            nodes.start(
-                "sim",
-                [
-                    "sim",
-                    *creds.node_flags("sim"),
-                    "--scenario",
-                    str(SCENARIO),
-                    "--connect",
-                    endpoint(exec_port),
-                    "--listen",
-                    endpoint(sim_port),
-                    "--speed",
-                    "0",
-                    "--fail",
-                    "3",
-                ],
+            state_db = logs / f"run{r}" / "exec.sqlite"
+            exec_port, sim_port = start_exec_and_sim(
+                nodes, creds, SCENARIO, state_db, sim_flags=["--fail", "3"]
             )
             conf = session_config(connect=[endpoint(exec_port), endpoint(sim_port)])
             with zenoh.open(conf) as s:

@@ -42,11 +42,12 @@ from pathlib import Path
 from types import FrameType
 
 import zenoh
+from bench_nodes import start_exec_and_sim
 from tc_cases import NS, Case, CaseMaker, FuzzKeys
 
 from oos import msgs
 from oos.data import SCENARIOS
-from oos.deploy.processes import Nodes, endpoint, free_port, running_nodes, wait_for
+from oos.deploy.processes import endpoint, running_nodes, wait_for
 from oos.executive.scenario.goals import Goal, placement_message
 from oos.executive.scenario.loader import load_scenario
 from oos.msgs import keys
@@ -178,30 +179,6 @@ def _session_config(creds: Credentials, port: int, tls: bool) -> zenoh.Config:
     return session_config(connect=[endpoint(port)], tls=options)
 
 
-def _start(nodes: Nodes, creds: Credentials, work: Path, tls: bool) -> int:
-    """Starts the executive and the arm stub; returns the executive's port."""
-    exec_port, sim_port = free_port(), free_port()
-    exec_flags = creds.node_flags("exec", tls)
-    scenario = ["--scenario", str(SCENARIO)]
-    state = ["--state-db", str(work / "exec.sqlite")]
-    nodes.start("exec", ["exec", *scenario, *state, "--listen", endpoint(exec_port), *exec_flags])
-    nodes.start(
-        "sim",
-        [
-            "sim",
-            *scenario,
-            "--connect",
-            endpoint(exec_port),
-            "--listen",
-            endpoint(sim_port),
-            "--speed",
-            "0",
-            *creds.node_flags("sim", tls),
-        ],
-    )
-    return exec_port
-
-
 class StatusWatch:
     """The latest `Status` of the executive, from `tm/status` (a ground token held).
 
@@ -248,7 +225,7 @@ def run(
     maker = CaseMaker(seed, fuzz_keys, placements, in_place)
     report = Report()
     with running_nodes(work / "logs") as nodes:
-        port = _start(nodes, creds, work, tls)
+        port, _ = start_exec_and_sim(nodes, creds, SCENARIO, work / "exec.sqlite", tls)
         with zenoh.open(_session_config(creds, port, tls)) as session:
             watch = StatusWatch(session)
             arm_up = lambda s: s.links.get("arm-worker") == msgs.LinkState.UP  # noqa: E731

@@ -31,6 +31,7 @@ from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from typing import Any
 
+from oos.msgs.codes import ReplyCode
 from oos.security import SecurityAssociation, canonical_bytes, sign
 from oos.security.roles import Role
 
@@ -40,20 +41,8 @@ WINDOW = 64
 
 REFUSED_AUTH = frozenset({"UNAUTHENTICATED", "FORMAT_ERROR"})
 """What a payload whose bytes the MAC does not cover may get."""
-ANY = frozenset(
-    {
-        "OK",
-        "FORMAT_ERROR",
-        "VALIDATION_ERROR",
-        "UNAUTHENTICATED",
-        "FORBIDDEN",
-        "REPLAYED",
-        "BUSY",
-        "INFEASIBLE",
-        "EXECUTION_ERROR",
-        "TIMEOUT",
-    }
-)
+ANY = frozenset(code.name for code in ReplyCode)
+"""Every reply code (the contract's table, `oos.msgs.codes`)."""
 ACTED = ANY - {"UNAUTHENTICATED", "FORBIDDEN", "REPLAYED", "FORMAT_ERROR"}
 """What an authentic, fresh, well-formed operator command may get."""
 
