@@ -14,6 +14,7 @@ import logging
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from oos.cli.auth_args import auth_arguments
 from oos.cli.exit_codes import CommandError, ExitCode
 from oos.msgs.session import add_session_arguments, config_from_args, namespace_from_args
 
@@ -45,15 +46,8 @@ def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) 
         metavar="FILE.mcap",
         help="record every input and output onboard (for oos replay --verify)",
     )
-    auth = p.add_argument_group("authentication (docs/security.md)")
-    auth.add_argument(
-        "--keys",
-        type=Path,
-        action="append",
-        default=[],
-        metavar="DIR",
-        help="key files (or directories of *.key.json) telecommands must be signed with; "
-        "repeatable",
+    auth = auth_arguments(
+        p, "key files (or directories of *.key.json) telecommands must be signed with; repeatable"
     )
     auth.add_argument(
         "--windows",

@@ -28,6 +28,7 @@ from pathlib import Path
 from typing import Any
 
 from oos import msgs
+from oos.cli.auth_args import auth_arguments
 from oos.msgs.validate import MAX_ID_LENGTH
 from oos.security.sadb import SecurityAssociationDB
 from oos.security.verdict import MAX_PAYLOAD
@@ -107,14 +108,9 @@ def _id(command: dict[str, Any]) -> str | None:
 
 def add_guard_arguments(p: argparse.ArgumentParser) -> None:
     """`--keys`, `--sa-state`, `--insecure`: what the arm verifies requests with."""
-    g = p.add_argument_group("authentication (docs/security.md)")
-    g.add_argument(
-        "--keys",
-        type=Path,
-        action="append",
-        default=[],
-        metavar="DIR",
-        help="onboard key files (a file, or a directory of *.key.json; repeatable): the "
+    g = auth_arguments(
+        p,
+        "onboard key files (a file, or a directory of *.key.json; repeatable): the "
         "arm acts only on requests signed with one of them",
     )
     g.add_argument(
