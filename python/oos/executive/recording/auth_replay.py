@@ -61,6 +61,7 @@ class RecordedVerifier:
         return verify_signed(payload, ns, self.sas, self.now, self._advance, self._mac_ok)
 
     def _advance(self, spi: int, step: WindowStep) -> Refusal | None:
+        """The window seam: the recorded windows, moved in memory."""
         after = step(self.windows.get(spi, ReplayWindow(DEFAULT_WINDOW)))
         if not isinstance(after, ReplayWindow):
             return after
@@ -70,6 +71,7 @@ class RecordedVerifier:
     def _mac_ok(
         self, sa: SecurityAssociation, command: dict[str, Any], ns: str, mac: bytes
     ) -> bool:
+        """The MAC seam: computed with the key given for the SPI, else the recorded outcome."""
         key = self.keys.get(sa.spi)
         if key is not None:
             self.macs_checked += 1
