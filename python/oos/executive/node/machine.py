@@ -155,8 +155,13 @@ class Timing:
     max_replans: int = 50
 
     def backoff(self, attempt: int) -> float:
-        """The wait after the `attempt`-th unsuccessful attempt in a row (1, 2, ...)."""
-        return float(min(self.backoff_max, self.backoff_base * 2 ** max(0, attempt - 1)))
+        """The wait after the `attempt`-th unsuccessful attempt in a row (1, 2, ...): none
+        after the first (a failed step is read and replanned at once: the replanning
+        latency), then `backoff_base` doubling up to `backoff_max` (a refusal that repeats
+        is not hammered)."""
+        if attempt <= 1:
+            return 0.0
+        return float(min(self.backoff_max, self.backoff_base * 2 ** (attempt - 2)))
 
 
 _ANY_OUTCOME = {
