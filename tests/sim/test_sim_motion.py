@@ -154,3 +154,29 @@ def drive(core: ExecutiveCore, t: GroundTruth, outputs: list[Output]) -> list[Pu
             reply = msgs.StateReply(id=o.request.id, time=now, arm=arm, world=world)
             queue += core.on_arm_state(reply, now)
     return published
+
+
+def test_a_carried_module_swept_through_a_module_fails_naming_both(
+    model: kin_core.WorkspaceModel,
+) -> None:
+    """The servicer moves with M9 still in the gripper: straight, M9 would be dragged sideways
+    through its neighbour; the planned detour takes it out first. The arm rides along at its
+    joints, so the stub checks the links and M9 at samples of the body's way."""
+    steps = plan(model, motion=True)
+    assert [type(s).__name__ for s in steps[1:4]] == ["Pick", "Unlock", "PositionServicer"]
+    pick, ride = steps[1], steps[3]
+    assert isinstance(pick, msgs.Pick) and isinstance(ride, msgs.PositionServicer)
+    assert ride.via != ()  # the straight way is refused by the planner as well
+    t = truth(model)
+    for i, s in enumerate(steps[:3]):
+        assert t.execute(f"c{i}", s).ok
+    before = t.snapshot()
+    got = t.execute("straight", msgs.PositionServicer(pose=ride.pose, path=ride.path))
+    assert got.code == msgs.ReplyCode.EXECUTION_ERROR, got.message
+    assert isinstance(got.fault, msgs.MotionCollision)
+    assert got.fault.part == f"grasped module {pick.module}"
+    hit = got.fault.obstacle.removeprefix("module ")
+    assert hit != got.fault.obstacle and hit != pick.module, got.fault
+    assert f"grasped module {pick.module} hits module {hit}" in got.message
+    assert t.snapshot() == before  # nothing moved
+    assert t.execute("planned", ride).ok  # the planned detour passes

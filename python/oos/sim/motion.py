@@ -9,7 +9,9 @@ position_servicer the path ends where the arm rides, empty: it rides as it is), 
 `JointPathChecker` (no point of a link or of the carried module moves more than 1 cm between
 samples) against the true scene: every module a box, payload faces keep-out boxes, the
 carried module in the gripper as it was grasped. At a position_servicer the servicer body
-then moves straight (or by way of `via`) to the new pose and may cross no module. A place
+then moves straight (or by way of `via`) to the new pose and may cross no module; a carrying
+arm rides along at its joints, its links and the carried module checked against the true
+scene at samples of the body's way (no point of them moves more than 1 cm between two). A place
 must put the module square in its cell with its orientation. A failed check fails the step
 with EXECUTION_ERROR and a `msgs.MotionCollision` naming what hits what; the world and the
 arm stay as they were.
@@ -26,14 +28,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from oos import kin_core, msgs
+from oos.sim.motion_way import body_hit, frames, ride_reach, route
 
 Vector = NDArray[np.float64]
 FACE_NAMES = msgs.FACES
-BODY_STEP = 0.01
-"""Largest move (m) of a point of the servicer body between two checked samples."""
-FLUSH = 0.001
-"""A body flush with a module is not in it: module boxes of the body check are this much
-smaller each side."""
 LANDING = (1e-3, 1e-2)
 """How far (m, rad) a placed module may be from its cell's centre and orientation."""
 
@@ -125,14 +123,49 @@ class ArmMotion:
         if got is not None:
             return got
         hit = (
-            _body_hit(self.arm, world, held, self.edge, world.pose, step) if self.checking else None
+            body_hit(self.arm, world.at, held, self.edge, world.pose, step)
+            if self.checking
+            else None
         )
         if hit is not None:
             return Refusal(
                 f"the servicer body's move to {list(step.pose.cell)} hits {hit}",
                 msgs.MotionCollision(part="servicer body", obstacle=hit),
             )
+        if held is not None and self.checking:
+            got = self._ride(world, ids, held, step)
+            if got is not None:
+                return got
         self.joints, self.touching = goal, None
+        return None
+
+    def _ride(
+        self, world: TrueWorld, ids: dict[str, int], held: str, step: msgs.PositionServicer
+    ) -> Refusal | None:
+        """The carrying arm rides along the body's way at its joints: its links and the
+        carried module, checked in the true scene at samples of the way (`motion_way.frames`)."""
+        way = route(world.pose, step, self.edge)
+        origin = self.edge * np.array(_cell(world.pose), dtype=float)
+        far = max(float(np.linalg.norm(p - origin)) for p, _ in way) / self.edge
+        radius = kin_core.motion_radius_cells(self.arm, self.edge) + far + 1.0
+        scene = kin_core.CollisionScene(self.arm)
+        occ = _occupancy(world, ids, held)
+        kin_core.add_module_boxes(scene, occ, list(_cell(world.pose)), self.edge, -1, radius)
+        grasp = self.grasp
+        reach = ride_reach(self.arm, self.joints, grasp)
+        still = np.array([self.joints, self.joints])
+        names = {i: m for m, i in ids.items()}
+        for k in range(len(way) - 1):
+            (p, a0), (q, a1) = way[k], way[k + 1]
+            for frame in frames(p - origin, q - origin, a0, a1, reach):
+                result = self.checker.check(scene, frame, still, grasp)
+                if not result.ok:
+                    part, obstacle = _named(result.part, names), _named(result.obstacle, names)
+                    return Refusal(
+                        f"the carrying arm rides to {list(step.pose.cell)}: {part} hits "
+                        f"{obstacle} (leg {k + 1} of {len(way) - 1})",
+                        msgs.MotionCollision(part=part, obstacle=obstacle),
+                    )
         return None
 
     def _arm_step(self, world: TrueWorld, step: msgs.Pick | msgs.Place) -> Refusal | None:
@@ -300,70 +333,3 @@ def _dedupe(run: list[Vector]) -> list[Vector]:
         if not out or not np.array_equal(out[-1], q):
             out.append(q)
     return out
-
-
-# -- the servicer body's move --------------------------------------------------------------
-def _body_hit(
-    arm: kin_core.ArmModel,
-    world: TrueWorld,
-    held: str | None,
-    edge: float,
-    old: Mapping[str, Any],
-    step: msgs.PositionServicer,
-) -> str | None:
-    """The module the servicer body crosses on its way from `old` to `step.pose` (straight,
-    or leg by leg through `step.via`, the base turning about the client x axis on the middle
-    leg, the short way round), or None."""
-    new = {"cell": step.pose.cell, "offset": step.pose.offset, "orientation": step.pose.orientation}
-    origin = edge * np.array(_cell(old), dtype=float)
-    points = [_position(old, edge), *(np.array(p, dtype=float) for p in step.via)]
-    points.append(_position(new, edge))
-    o0, o1 = int(old["orientation"]), int(step.pose.orientation)
-    middle = (len(points) - 1) // 2
-    boxes = [(m, edge * np.array(c, dtype=float) - origin) for m, c in sorted(world.at.items())]
-    boxes = [(m, c) for m, c in boxes if m != held]
-    scene = _boxes(arm, [c for _, c in boxes], edge)
-    body = arm.description.servicer_body
-    reach = float(np.linalg.norm(np.abs(body.center) + 0.5 * body.size))
-    for k in range(len(points) - 1):
-        turn = (o0 if k <= middle else o1, o1 if k >= middle else o0)
-        frame = _leg(scene, points[k] - origin, points[k + 1] - origin, turn, reach)
-        if frame is not None:
-            for m, c in boxes:
-                if _boxes(arm, [c], edge).body_collides(frame):
-                    return m
-            return "a module"
-    return None
-
-
-def _boxes(arm: kin_core.ArmModel, centres: list[Vector], edge: float) -> kin_core.CollisionScene:
-    scene = kin_core.CollisionScene(arm)
-    for c in centres:
-        scene.add_box(c, [edge - 2 * FLUSH] * 3)
-    return scene
-
-
-def _position(pose: Mapping[str, Any], edge: float) -> Vector:
-    c = np.array(_cell(pose), dtype=float)
-    o = np.array(pose.get("offset", (0, 0, 0)), dtype=float)
-    out: Vector = edge * (c + 0.5 * o)
-    return out
-
-
-def _leg(
-    scene: kin_core.CollisionScene, p: Vector, q: Vector, turn: tuple[int, int], reach: float
-) -> Vector | None:
-    """The first base frame at which the body overlaps a box of `scene` on the straight leg
-    `p` -> `q` (turning from orientation `turn[0]` to `turn[1]`), or None."""
-    angle = math.radians(45.0) * ((turn[1] - turn[0] + 4) % 8 - 4)
-    n = max(1, math.ceil((float(np.linalg.norm(q - p)) + abs(angle) * reach) / BODY_STEP))
-    for i in range(n + 1):
-        t = i / n
-        a = math.radians(45.0) * turn[0] + t * angle
-        c, s = math.cos(a), math.sin(a)
-        frame = np.eye(4)
-        frame[:3, :3] = np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
-        frame[:3, 3] = (1 - t) * p + t * q
-        if scene.body_collides(frame):
-            return frame
-    return None
