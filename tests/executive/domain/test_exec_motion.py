@@ -14,6 +14,7 @@ from oos import kin_core
 from oos.data import ARMS, SCENARIOS
 from oos.executive.domain.arm_kinematics import ArmKinematics
 from oos.executive.domain.motion import Blocked, MotionPlanner, MotionStart
+from oos.executive.domain.motion_geometry import body_route
 from oos.executive.domain.operators import Operators
 from oos.executive.domain.planner import plan_goals
 from oos.executive.domain.steps import apply_step, step_message
@@ -176,3 +177,29 @@ def test_a_plan_that_starts_at_the_face_just_let_go(kin: ArmKinematics) -> None:
                      joints=steps[-3]["joints"])  # fmt: skip
     assert out.steps is not None, out.failure
     assert out.motion_blocks == []
+
+
+@pytest.mark.parametrize("name", ["stack-10-move-1", "stack-10-move-3-reversed"])
+def test_routes_while_carrying_pass_the_stubs_check(kin: ArmKinematics, name: str) -> None:
+    """A carrying arm rides along the body's move at its joints: the planner's route keeps
+    the links and the carried module clear too (the stub checks them along the way), and
+    where the body alone could go straight it takes the module out first."""
+    doc = scenario(name)
+    steps = planned(doc, kin, MotionPlanner(ARM, kin.edge))
+    assert stub_refusals(doc, steps) == []
+    world = oracle.World(doc)
+    pose = ServicerPose.from_json(doc["servicer"])
+    detours = 0
+    for s in steps:
+        if s["op"] == "position_servicer" and world.grasp is not None:
+            held = world.grasp[0]
+            cells = [(c[0], c[1], c[2]) for m, c in world.at.items() if m != held]
+            body_alone = body_route(
+                ARM.model, cells, kin.edge, pose, ServicerPose.from_json(s["pose"])
+            )
+            detours += body_alone == [] and s["via"] != []
+        if s["op"] == "position_servicer":
+            pose = ServicerPose.from_json(s["pose"])
+        assert oracle.apply_step(world, s).reason is None
+    if name == "stack-10-move-1":
+        assert detours >= 1

@@ -29,6 +29,7 @@ import numpy as np
 from oos import kin_core
 from oos.executive.domain.kinematics import Kinematics, Target, search_scene_of
 from oos.executive.domain.motion_geometry import (
+    Rider,
     Vector,
     base_of,
     body_route,
@@ -188,13 +189,24 @@ class _Replay:
             why = self._move(s, self.mp.stow, None)
         if why is not None:
             return f"no stow from the last configuration: {why}"
-        cells = [c for m, c in self.cell.items() if self.arm.held is None or m != self.arm.held[0]]
-        key = ("route", self.arm.pose, pose, tuple(sorted(cells)))
+        held = self.arm.held
+        cells = [c for m, c in self.cell.items() if held is None or m != held[0]]
+        key: Hashable = ("route", self.arm.pose, pose, tuple(sorted(cells)))
+        rider = None
+        if held is not None:  # the links and the module ride along: they count too
+            rots = tuple(sorted(self.rot.items()))
+            key = (key, self.arm.q.tobytes(), held[0], held[1].pose_in_tool.tobytes(), rots)
+            if key not in self.mp.routes:
+                rider = Rider.of(self.mp.arm, self.occupancy, cells, self.arm.pose,
+                                 self.mp.edge, self.arm.q, held[1])  # fmt: skip
         if key not in self.mp.routes:
-            self.mp.routes[key] = body_route(self.mp.arm, cells, self.mp.edge, self.arm.pose, pose)
+            self.mp.routes[key] = body_route(
+                self.mp.arm, cells, self.mp.edge, self.arm.pose, pose, rider
+            )
         via = self.mp.routes[key]
         if via is None:
-            self.arm.pending = f"no way for the servicer body to {pose.to_json()}"
+            what = "servicer body" if held is None else "servicer body and the carried module"
+            self.arm.pending = f"no way for the {what} to {pose.to_json()}"
         s["via"] = via or []
         self.arm.pose, self.arm.touching, self.arm.normal = pose, None, None
         return None

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
@@ -106,21 +107,63 @@ def _meets(frame: Matrix4, target: Matrix4) -> bool:
     return position < 1e-4 and rotation < 1e-3
 
 
+@dataclass(frozen=True)
+class Rider:
+    """A carrying arm that rides along the body's move at its joints `q`: its links and the
+    carried module may not hit `scene` (the modules, payload keep-outs included, in the frame
+    of the start pose's base cell) at any sample of the way."""
+
+    checker: kin_core.JointPathChecker
+    scene: kin_core.CollisionScene
+    q: Vector
+    grasp: kin_core.GraspedModule
+    cells: list[Cell]  # the modules of `scene`, for skipping samples far from all of them
+
+    @classmethod
+    def of(
+        cls,
+        arm: kin_core.ArmModel,
+        occupancy: kin_core.CellOccupancy,
+        cells: list[Cell],
+        start: ServicerPose,
+        edge: float,
+        q: Vector,
+        grasp: kin_core.GraspedModule,
+    ) -> Rider:
+        """Every module of `occupancy` (`cells`, the carried one vacated) in the scene."""
+        far = max((math.dist(c, start.cell) for c in cells), default=0.0)
+        radius = kin_core.motion_radius_cells(arm, edge) + far + 1.0
+        scene = scene_of(arm, occupancy, start.cell, edge, radius)
+        return cls(kin_core.JointPathChecker(arm), scene, q, grasp, cells)
+
+    def reach(self, arm: kin_core.ArmModel) -> float:
+        """How far from the base any point of the links at `q` or of the module can be."""
+        out = max(
+            max(float(np.linalg.norm(a)), float(np.linalg.norm(b))) + r
+            for a, b, r in arm.capsules(self.q)
+        )
+        centre = (arm.forward(self.q) @ self.grasp.pose_in_tool)[:3, 3]
+        return max(out, float(np.linalg.norm(centre) + 0.5 * np.linalg.norm(self.grasp.size)))
+
+
 def body_route(
     arm: kin_core.ArmModel,
     cells: Iterable[Cell],
     edge: float,
     start: ServicerPose,
     goal: ServicerPose,
+    rider: Rider | None = None,
 ) -> list[list[float]] | None:
     """How the servicer body gets from `start` to `goal` without crossing a module: `[]` for
     the straight move, else the two corners (base positions, metres, client frame) of a
     detour that leaves along one of the six axis directions until the body clears every
-    module of `cells`, crosses, and comes back (the first free of +z -z +y -y +x -x); None
-    when none is free. Each leg is straight, the base turning on the middle one (on the
-    straight move, all the way), sampled so that no point of the body moves more than
-    BODY_STEP between checks. Payload keep-outs do not count: the body may not stand in a
-    module (invariant 1), and a module's box is FLUSH smaller each side."""
+    module of `cells` (with a `rider`, the arm and its module too), crosses, and comes back
+    (the first free of +z -z +y -y +x -x); None when none is free. Each leg is straight,
+    the base turning on the middle one (on the straight move, all the way), sampled so that
+    no point of the body moves more than BODY_STEP between checks. Payload keep-outs do not
+    count for the body: it may not stand in a module (invariant 1), and a module's box is
+    FLUSH smaller each side. With a `rider`, the arm's links and the carried module must be
+    free of its scene (keep-outs included) too, sampled likewise."""
     a, b = _position(start, edge), _position(goal, edge)
     body = arm.description.servicer_body
     reach = float(np.linalg.norm(np.abs(body.center) + 0.5 * body.size))
@@ -139,15 +182,23 @@ def body_route(
     close = reach + edge * math.sqrt(3.0) / 2 + BODY_STEP
     o0, o1 = start.orientation, goal.orientation
 
+    ride_reach = 0.0 if rider is None else rider.reach(arm)
+    ride_cells = [] if rider is None else rider.cells
+    ride_centres = edge * (np.array(ride_cells, dtype=float).reshape(-1, 3) - start.cell)
+    ride_near = ride_reach + edge * (math.sqrt(3.0) / 2 + 1.0) + BODY_STEP  # keep-outs too
+
     def free(p: Vector, q: Vector, turn_from: int, turn_to: int) -> bool:
-        return not _leg_hits(
-            scene, p - origin, q - origin, turn_from, turn_to, reach, centres, close
+        if _leg_hits(scene, p - origin, q - origin, turn_from, turn_to, reach, centres, close):
+            return False
+        return rider is None or not _ride_hits(
+            rider, p - origin, q - origin, turn_from, turn_to, ride_reach, ride_centres, ride_near
         )
 
     if free(a, b, o0, o1):
         return []
     for axis, sign in ((2, 1), (2, -1), (1, 1), (1, -1), (0, 1), (0, -1)):
-        far = max((sign * edge * c[axis] for c in boxes), default=0.0) + edge / 2 + reach + 0.05
+        out = edge / 2 + max(reach, ride_reach) + 0.05  # the body, arm and module clear
+        far = max((sign * edge * c[axis] for c in boxes), default=0.0) + out
         lift = max(0.0, far - sign * a[axis]), max(0.0, far - sign * b[axis])
         p, q = a.copy(), b.copy()
         p[axis] += sign * lift[0]
@@ -192,5 +243,37 @@ def _leg_hits(
         frame[:3, :3] = np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
         frame[:3, 3] = bases[i]
         if scene.body_collides(frame):
+            return True
+    return False
+
+
+def _ride_hits(
+    rider: Rider,
+    p: Vector,
+    q: Vector,
+    turn_from: int,
+    turn_to: int,
+    reach: float,
+    centres: NDArray[np.float64],
+    near: float,
+) -> bool:
+    """Whether the riding arm (links and carried module at `rider.q`) hits a box of its scene
+    on the body's straight leg `p` -> `q` (as `_leg_hits`), at samples so that no point
+    within `reach` of the base moves more than BODY_STEP between two."""
+    if len(centres) == 0:
+        return False
+    turn = math.radians(45.0) * ((turn_to - turn_from + 4) % 8 - 4)
+    n = max(1, math.ceil((float(np.linalg.norm(q - p)) + abs(turn) * reach) / BODY_STEP))
+    t = np.arange(n + 1) / n
+    bases = p[None, :] + t[:, None] * (q - p)[None, :]
+    gaps = np.linalg.norm(bases[:, None, :] - centres[None, :, :], axis=2).min(axis=1)
+    still = np.array([rider.q, rider.q])
+    for i in np.flatnonzero(gaps <= near):
+        angle = math.radians(45.0) * turn_from + t[i] * turn
+        c, s = math.cos(angle), math.sin(angle)
+        frame = np.eye(4)
+        frame[:3, :3] = np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+        frame[:3, 3] = bases[i]
+        if not rider.checker.check(rider.scene, frame, still, rider.grasp).ok:
             return True
     return False
