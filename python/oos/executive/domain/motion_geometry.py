@@ -117,7 +117,8 @@ class Rider:
     scene: kin_core.CollisionScene
     q: Vector
     grasp: kin_core.GraspedModule
-    cells: list[Cell]  # the modules of `scene`, for skipping samples far from all of them
+    boxes: NDArray[np.float64]  # centres of the boxes of `scene`, for skipping far samples
+    half_diagonal: float  # of a box
 
     @classmethod
     def of(
@@ -134,16 +135,35 @@ class Rider:
         far = max((math.dist(c, start.cell) for c in cells), default=0.0)
         radius = kin_core.motion_radius_cells(arm, edge) + far + 1.0
         scene = scene_of(arm, occupancy, start.cell, edge, radius)
-        return cls(kin_core.JointPathChecker(arm), scene, q, grasp, cells)
+        boxes = []
+        for c in cells:
+            d = np.array(c, dtype=float) - start.cell
+            boxes.append(d)
+            found = occupancy.at(list(c))
+            for w in range(6):  # the keep-out in front of each payload face
+                if found is not None and found[1] & (1 << w):
+                    front = d.copy()
+                    front[w // 2] += 1.0 if w % 2 == 0 else -1.0
+                    boxes.append(front)
+        centres = edge * np.array(boxes, dtype=float).reshape(-1, 3)
+        half = edge * math.sqrt(3.0) / 2
+        return cls(kin_core.JointPathChecker(arm), scene, q, grasp, centres, half)
+
+    def spheres(self, arm: kin_core.ArmModel) -> tuple[Vector, Vector]:
+        """Spheres (centres in the base frame, radii) that hold the links at `q` and the
+        carried module."""
+        centres, radii = [], []
+        for a, b, r in arm.capsules(self.q):
+            centres.append(0.5 * (np.asarray(a) + np.asarray(b)))
+            radii.append(0.5 * float(np.linalg.norm(np.asarray(b) - np.asarray(a))) + r)
+        centres.append((arm.forward(self.q) @ self.grasp.pose_in_tool)[:3, 3])
+        radii.append(0.5 * float(np.linalg.norm(self.grasp.size)))
+        return np.array(centres, dtype=float), np.array(radii, dtype=float)
 
     def reach(self, arm: kin_core.ArmModel) -> float:
         """How far from the base any point of the links at `q` or of the module can be."""
-        out = max(
-            max(float(np.linalg.norm(a)), float(np.linalg.norm(b))) + r
-            for a, b, r in arm.capsules(self.q)
-        )
-        centre = (arm.forward(self.q) @ self.grasp.pose_in_tool)[:3, 3]
-        return max(out, float(np.linalg.norm(centre) + 0.5 * np.linalg.norm(self.grasp.size)))
+        centres, radii = self.spheres(arm)
+        return float((np.linalg.norm(centres, axis=1) + radii).max())
 
 
 def body_route(
@@ -183,15 +203,13 @@ def body_route(
     o0, o1 = start.orientation, goal.orientation
 
     ride_reach = 0.0 if rider is None else rider.reach(arm)
-    ride_cells = [] if rider is None else rider.cells
-    ride_centres = edge * (np.array(ride_cells, dtype=float).reshape(-1, 3) - start.cell)
-    ride_near = ride_reach + edge * (math.sqrt(3.0) / 2 + 1.0) + BODY_STEP  # keep-outs too
+    spheres = (np.zeros((0, 3)), np.zeros(0)) if rider is None else rider.spheres(arm)
 
     def free(p: Vector, q: Vector, turn_from: int, turn_to: int) -> bool:
         if _leg_hits(scene, p - origin, q - origin, turn_from, turn_to, reach, centres, close):
             return False
         return rider is None or not _ride_hits(
-            rider, p - origin, q - origin, turn_from, turn_to, ride_reach, ride_centres, ride_near
+            rider, spheres, p - origin, q - origin, turn_from, turn_to, ride_reach
         )
 
     if free(a, b, o0, o1):
@@ -249,30 +267,38 @@ def _leg_hits(
 
 def _ride_hits(
     rider: Rider,
+    spheres: tuple[Vector, Vector],
     p: Vector,
     q: Vector,
     turn_from: int,
     turn_to: int,
     reach: float,
-    centres: NDArray[np.float64],
-    near: float,
 ) -> bool:
     """Whether the riding arm (links and carried module at `rider.q`) hits a box of its scene
     on the body's straight leg `p` -> `q` (as `_leg_hits`), at samples so that no point
-    within `reach` of the base moves more than BODY_STEP between two."""
-    if len(centres) == 0:
+    within `reach` of the base moves more than BODY_STEP between two. A sample is asked only
+    when one of the rider's `spheres` comes within a box's half diagonal of a box centre."""
+    if len(rider.boxes) == 0:
         return False
     turn = math.radians(45.0) * ((turn_to - turn_from + 4) % 8 - 4)
     n = max(1, math.ceil((float(np.linalg.norm(q - p)) + abs(turn) * reach) / BODY_STEP))
     t = np.arange(n + 1) / n
+    angles = math.radians(45.0) * turn_from + t * turn
     bases = p[None, :] + t[:, None] * (q - p)[None, :]
-    gaps = np.linalg.norm(bases[:, None, :] - centres[None, :, :], axis=2).min(axis=1)
+    centres, radii = spheres
+    c, s = np.cos(angles)[:, None], np.sin(angles)[:, None]
+    moved = np.empty((n + 1, len(centres), 3))
+    moved[:, :, 0] = centres[None, :, 0]
+    moved[:, :, 1] = c * centres[None, :, 1] - s * centres[None, :, 2]
+    moved[:, :, 2] = s * centres[None, :, 1] + c * centres[None, :, 2]
+    moved += bases[:, None, :]
+    gaps = np.linalg.norm(moved[:, :, None, :] - rider.boxes[None, None, :, :], axis=3)
+    near = (gaps <= radii[None, :, None] + rider.half_diagonal + 1e-6).any(axis=(1, 2))
     still = np.array([rider.q, rider.q])
-    for i in np.flatnonzero(gaps <= near):
-        angle = math.radians(45.0) * turn_from + t[i] * turn
-        c, s = math.cos(angle), math.sin(angle)
+    for i in np.flatnonzero(near):
+        ci, si = math.cos(angles[i]), math.sin(angles[i])
         frame = np.eye(4)
-        frame[:3, :3] = np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+        frame[:3, :3] = np.array([[1.0, 0.0, 0.0], [0.0, ci, -si], [0.0, si, ci]])
         frame[:3, 3] = bases[i]
         if not rider.checker.check(rider.scene, frame, still, rider.grasp).ok:
             return True
