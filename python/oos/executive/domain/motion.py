@@ -4,7 +4,8 @@ stow before every position_servicer (paper section 4: the task plan checks only 
 `MotionPlanner.paths` replays a plan's steps from the world it starts in. The arm goes from
 its joints to the next step's: to the stow configuration of the arm file at a
 position_servicer when it carries nothing (a carrying arm rides along as it is); then the
-servicer body moves to the new pose, straight or round the client, crossing no module; to
+servicer body moves to the new pose, straight or round the client, crossing no module
+(nor may the riding arm's links and carried module hit one on the way); to
 the step's joints at a pick or a place, the carried module in the gripper. Each
 motion is kin_core's `JointPathPlanner`: the straight joint path if it is free, else a retreat
 along the face's normal and an approach through the stow configuration, else RRTConnect; the
