@@ -15,7 +15,8 @@ JointPathPlanner (straight; retreat and approach through the stow configuration;
    the one the stub runs on every command): "straight collides" counts the pick/place steps
    of the plan without motion whose straight joint motion collides (the arm moving from the
    previous pick or place's joints, riding along as it is while the servicer moves), "body"
-   its servicer moves that cross a module, "off the grid" its places whose joints would not
+   its servicer moves in which the body, or the arm and the module it carries, cross a
+   module, "off the grid" its places whose joints would not
    leave the module square in its cell with its orientation; "refused" counts every step of the plan
    with motion that the check refuses (collision, body move, a place that does not land
    square), which must be 0. "turned" counts places whose joints the motion planner turned
