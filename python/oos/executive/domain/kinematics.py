@@ -63,6 +63,46 @@ def search_scene_of(kin: Kinematics) -> SearchScene | None:
     return got
 
 
+class RefusingKinematics:
+    """A `Kinematics` around `inner` that refuses some `confirm` questions (`refuses`), as if
+    IK had found no collision-free configuration there; every other answer, and the
+    optional parts (`search_scene`, `memoises_model_queries`), are `inner`'s. The executive
+    refuses faces the arm reported it cannot grasp; the motion check refuses steps whose arm
+    motion was not found."""
+
+    def __init__(self, inner: Kinematics) -> None:
+        self.inner = inner
+        self.memoises_model_queries = getattr(inner, "memoises_model_queries", False)
+        scene = search_scene_of(inner)
+        if scene is not None:
+            self.search_scene = scene
+
+    def refuses(
+        self, state: WorldState, pose: ServicerPose, cell: Cell, face: Face, held: str | None
+    ) -> bool:
+        """Whether this question is refused whatever `inner` would answer (none here)."""
+        return False
+
+    def poses_reaching(self, targets: Sequence[Target]) -> Sequence[ServicerPose]:
+        return self.inner.poses_reaching(targets)
+
+    def reaches(self, pose: ServicerPose, cell: Cell, face: Face) -> bool:
+        return self.inner.reaches(pose, cell, face)
+
+    def confirm(
+        self, state: WorldState, pose: ServicerPose, cell: Cell, face: Face, held: str | None
+    ) -> tuple[float, ...] | None:
+        if self.refuses(state, pose, cell, face, held):
+            return None
+        return self.inner.confirm(state, pose, cell, face, held)
+
+    def servicer_fits(self, state: WorldState, pose: ServicerPose) -> bool:
+        return self.inner.servicer_fits(state, pose)
+
+    def body_occupies(self, pose: ServicerPose, cell: Cell) -> bool:
+        return self.inner.body_occupies(pose, cell)
+
+
 def memoised(kin: Kinematics) -> Kinematics:
     """`kin` itself if it keeps its own scene-independent answers (it says so with a true
     `memoises_model_queries` attribute, as ArmKinematics does), else a CachedKinematics

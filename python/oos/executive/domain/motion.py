@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 
 from oos import kin_core
-from oos.executive.domain.kinematics import Kinematics, Target, search_scene_of
+from oos.executive.domain.kinematics import Kinematics, RefusingKinematics
 from oos.executive.domain.motion_geometry import (
     Rider,
     Vector,
@@ -338,36 +338,18 @@ class _Replay:
         a.normal = face_normal(base, self.mp.arm, a.q)  # it leaves its slot along this
 
 
-class MotionBlocks:
+class MotionBlocks(RefusingKinematics):
     """A `Kinematics` that refuses the (pose, target) questions whose motion was not found,
     as if IK had found no collision-free configuration there; the rest is `inner`'s."""
 
     def __init__(self, inner: Kinematics) -> None:
-        self.inner = inner
+        super().__init__(inner)
         self.blocked: set[Question] = set()
-        self.memoises_model_queries = getattr(inner, "memoises_model_queries", False)
-        scene = search_scene_of(inner)
-        if scene is not None:
-            self.search_scene = scene
 
-    def poses_reaching(self, targets: Sequence[Target]) -> Sequence[ServicerPose]:
-        return self.inner.poses_reaching(targets)
-
-    def reaches(self, pose: ServicerPose, cell: Cell, face: Face) -> bool:
-        return self.inner.reaches(pose, cell, face)
-
-    def confirm(
+    def refuses(
         self, state: WorldState, pose: ServicerPose, cell: Cell, face: Face, held: str | None
-    ) -> tuple[float, ...] | None:
-        if (pose, cell, face, held) in self.blocked:
-            return None
-        return self.inner.confirm(state, pose, cell, face, held)
-
-    def servicer_fits(self, state: WorldState, pose: ServicerPose) -> bool:
-        return self.inner.servicer_fits(state, pose)
-
-    def body_occupies(self, pose: ServicerPose, cell: Cell) -> bool:
-        return self.inner.body_occupies(pose, cell)
+    ) -> bool:
+        return (pose, cell, face, held) in self.blocked
 
 
 def motion_for(kin: Kinematics) -> MotionPlanner | None:

@@ -4,10 +4,8 @@ jammed lock is never planned to open."""
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-
 from oos import msgs
-from oos.executive.domain.kinematics import Kinematics, Target
+from oos.executive.domain.kinematics import Kinematics, RefusingKinematics
 from oos.executive.world.geometry import FACE_NAMES, Cell, Face
 from oos.executive.world.pose import ServicerPose
 from oos.executive.world.state import Port, WorldState
@@ -36,32 +34,19 @@ class KnownFaults:
         return tuple(self._order)
 
 
-class FaultAwareKinematics:
+class FaultAwareKinematics(RefusingKinematics):
     """A `Kinematics` that refuses to grasp faces known to be ungraspable."""
 
     def __init__(self, inner: Kinematics, faults: KnownFaults) -> None:
-        self.inner = inner
+        super().__init__(inner)
         self.faults = faults
 
-    def poses_reaching(self, targets: Sequence[Target]) -> Sequence[ServicerPose]:
-        return self.inner.poses_reaching(targets)
-
-    def reaches(self, pose: ServicerPose, cell: Cell, face: Face) -> bool:
-        return self.inner.reaches(pose, cell, face)
-
-    def confirm(
+    def refuses(
         self, state: WorldState, pose: ServicerPose, cell: Cell, face: Face, held: str | None
-    ) -> tuple[float, ...] | None:
+    ) -> bool:
+        """A pick of a face the arm reported it cannot hold."""
         module = state.occupant.get(cell)
-        if held is None and module is not None and self._ungraspable(state, module, face):
-            return None  # a pick of a face the arm reported it cannot hold
-        return self.inner.confirm(state, pose, cell, face, held)
-
-    def servicer_fits(self, state: WorldState, pose: ServicerPose) -> bool:
-        return self.inner.servicer_fits(state, pose)
-
-    def body_occupies(self, pose: ServicerPose, cell: Cell) -> bool:
-        return self.inner.body_occupies(pose, cell)
+        return held is None and module is not None and self._ungraspable(state, module, face)
 
     def _ungraspable(self, state: WorldState, module: str, world: Face) -> bool:
         local = FACE_NAMES[state.face_toward(module, world)]
