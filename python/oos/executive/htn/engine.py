@@ -257,9 +257,7 @@ def find_plan(
             mark = state.mark()
             got = op(state, *task[1:])
             if isinstance(got, Success):
-                # Step(task, got.data), made without the named tuple's own __new__: that is
-                # a Python call per operator applied (about 0.2 % of a Table 1 plan)
-                s.plan.append(tuple.__new__(Step, (task, got.data)))
+                s.plan.append(Step(task, got.data))
                 agenda = rest
                 continue
             state.undo_to(mark)

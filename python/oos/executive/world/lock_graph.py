@@ -8,7 +8,7 @@ its answers are kept per node until a lock of that node changes.
 from __future__ import annotations
 
 from oos.executive.world.geometry import FACE_NAMES, Face
-from oos.executive.world.ports import SERVICER, WORKER_TOOL, Port
+from oos.executive.world.ports import SERVICER, WORKER_TOOL, Port, node_of
 from oos.executive.world.undo_log import UndoLog
 
 
@@ -67,7 +67,7 @@ class LockGraph(UndoLog):
         for name in FACE_NAMES:
             p = get((node, name))
             if p is not None:
-                out.append(SERVICER if p == WORKER_TOOL else p[0])  # (node_of, written out)
+                out.append(node_of(p))
         return tuple(out)
 
     def add_lock(self, a: Port, b: Port) -> None:
@@ -94,6 +94,6 @@ class LockGraph(UndoLog):
     def _relinked(self, a: Port, b: Port) -> None:
         """The lock a-b changed: only the neighbours of its two nodes did (the gripper's
         node is SERVICER, whose neighbours are the anchor and the held module)."""
-        links = self._links  # (ports.node_of written out: this runs for every lock change)
-        links.pop(SERVICER if a == WORKER_TOOL else a[0], None)
-        links.pop(SERVICER if b == WORKER_TOOL else b[0], None)
+        links = self._links
+        links.pop(node_of(a), None)
+        links.pop(node_of(b), None)
