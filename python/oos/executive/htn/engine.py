@@ -257,7 +257,11 @@ def find_plan(
             mark = state.mark()
             got = op(state, *task[1:])
             if isinstance(got, Success):
-                s.plan.append(Step(task, got.data))
+                # Step(task, data) without the named tuple's generated __new__, a Python call
+                # per operator applied: 0.7-0.9 % of a Table 1-2 plan's instructions
+                # (bench/plan_instructions.py), which the cells need to stay within the code
+                # before the package move.
+                s.plan.append(tuple.__new__(Step, (task, got.data)))
                 agenda = rest
                 continue
             state.undo_to(mark)
