@@ -1,9 +1,8 @@
 """The arm stub's motion check (oos.sim.motion): planned paths pass it, colliding ones fail
-the step with EXECUTION_ERROR naming the link and the module, and the executive replans
-around such a failure.
+the step with EXECUTION_ERROR naming the link and the module (that the executive replans
+around such a failure is tests/executive/node/test_exec_core.py's).
 
-No Zenoh here: the stub's `GroundTruth` is driven directly, and in the last test it plays the
-arm for an `ExecutiveCore`.
+No Zenoh here: the stub's `GroundTruth` is driven directly.
 """
 
 from __future__ import annotations
@@ -19,8 +18,6 @@ from oos.executive.domain.arm_kinematics import ArmKinematics
 from oos.executive.domain.motion import motion_for
 from oos.executive.domain.planner import plan_goals
 from oos.executive.domain.steps import step_message
-from oos.executive.node.core import Dispatch, ExecutiveCore, Output, Publish, QueryArmState
-from oos.executive.scenario.goals import placement_message
 from oos.executive.scenario.loader import load_scenario
 from oos.sim import oracle
 from oos.sim.faults import FaultPlan
@@ -105,55 +102,6 @@ def test_a_place_must_land_the_module_square() -> None:
     world.grasp = ("M9", "+x")
     got = arm._landing(world, place, np.eye(4), arm.joints)
     assert got is not None and "M9" in got and "[9, 0, 0]" in got
-
-
-def test_the_executive_replans_around_a_motion_failure(model: kin_core.WorkspaceModel) -> None:
-    t = truth(model, OFF_STOW)
-    sc = load_scenario(SCENARIO)
-    core = ExecutiveCore(sc.state, ArmKinematics(ARM, model), "test")
-    core.on_link("arm-worker", True, 999.0)
-    goal = msgs.Goal(id="g1", placements=tuple(placement_message(g) for g in sc.goals))
-    ack, out = core.on_telecommand(goal, 1000.0)
-    assert ack.code == msgs.ReplyCode.OK
-    events = [p.message for p in drive(core, t, out) if isinstance(p.message, msgs.Event)]
-    failed = [e.message for e in events if e.kind == msgs.EventKind.STEP_FAILED]
-    assert core.state == msgs.ExecState.DONE
-    assert failed and "link a4 hits module M1" in failed[0]
-    assert core.progress.replans >= 1 and t.violations == []
-    assert all(t.world.at[g.module] == g.cell for g in sc.goals)
-
-
-def drive(core: ExecutiveCore, t: GroundTruth, outputs: list[Output]) -> list[Publish]:
-    """Carries out the core's outputs with the stub's truth as the arm (as the node would:
-    a tick whenever something is due), until nothing is left."""
-    published: list[Publish] = []
-    queue, now = list(outputs), 1000.0
-    for _ in range(500):
-        if not queue:
-            due = core.wake_at()
-            if due == float("inf"):
-                break
-            now = max(now, due)
-            queue += core.on_tick(now)
-            continue
-        o = queue.pop(0)
-        now += 1.0
-        if isinstance(o, Publish):
-            published.append(o)
-        elif isinstance(o, Dispatch):
-            cid = o.command.id
-            queue += core.on_ack(cid, msgs.Ack(id=cid, code=msgs.ReplyCode.OK), now)
-            got = t.execute(cid, o.command.step)
-            status = msgs.FeedbackStatus.SUCCEEDED if got.ok else msgs.FeedbackStatus.FAILED
-            arm, _ = t.snapshot()
-            fb = msgs.ArmFeedback(id=cid, time=now, status=status, code=got.code,
-                                  message=got.message, arm=arm, fault=got.fault)  # fmt: skip
-            queue += core.on_feedback(fb, now)
-        elif isinstance(o, QueryArmState):
-            arm, world = t.snapshot()
-            reply = msgs.StateReply(id=o.request.id, time=now, arm=arm, world=world)
-            queue += core.on_arm_state(reply, now)
-    return published
 
 
 def test_a_carried_module_swept_through_a_module_fails_naming_both(

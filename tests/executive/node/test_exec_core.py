@@ -1,10 +1,12 @@
-"""ExecutiveCore without Zenoh: a ground-truth world plays the arm, using the same rules."""
+"""ExecutiveCore without Zenoh: a ground-truth world plays the arm, using the same rules, or
+the arm stub's own ground truth (`oos.sim.truth`: the oracle's rules and the motion check)."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
 import msgspec
+import numpy as np
 
 from oos import msgs
 from oos.executive.domain.arm_kinematics import ArmKinematics
@@ -15,6 +17,9 @@ from oos.executive.node.core import Dispatch, ExecutiveCore, Output, Publish, Qu
 from oos.executive.scenario.loader import load_scenario
 from oos.executive.world.snapshot import differences, world_snapshot
 from oos.executive.world.state import WorldState
+from oos.sim import oracle
+from oos.sim.faults import FaultPlan
+from oos.sim.truth import GroundTruth
 
 S = msgs.ExecState
 
@@ -77,7 +82,28 @@ class Arm:
         )
 
 
-def drive(core: ExecutiveCore, arm: Arm, outputs: list[Output], limit: int = 500) -> list[Publish]:
+class StubArm:
+    """The arm stub's ground truth as the arm: every step judged by the oracle's rules and
+    the stub's motion check, as `oos sim` judges it."""
+
+    def __init__(self, truth: GroundTruth) -> None:
+        self.truth = truth
+
+    def run(self, cmd: msgs.ArmCommand, now: float) -> msgs.ArmFeedback:
+        got = self.truth.execute(cmd.id, cmd.step)
+        status = msgs.FeedbackStatus.SUCCEEDED if got.ok else msgs.FeedbackStatus.FAILED
+        arm, _ = self.truth.snapshot()
+        return msgs.ArmFeedback(id=cmd.id, time=now, status=status, code=got.code,
+                                message=got.message, arm=arm, fault=got.fault)  # fmt: skip
+
+    def state(self, now: float, rid: str | None = None) -> msgs.StateReply:
+        arm, world = self.truth.snapshot()
+        return msgs.StateReply(id=rid, time=now, arm=arm, world=world)
+
+
+def drive(
+    core: ExecutiveCore, arm: Arm | StubArm, outputs: list[Output], limit: int = 500
+) -> list[Publish]:
     """Carries out outputs until none are left and nothing is due, as the node would (a tick
     whenever the core has something due); returns all telemetry."""
     published: list[Publish] = []
@@ -245,3 +271,32 @@ def test_decisions_are_deterministic(arm_kinematics: ArmKinematics, scenarios: P
         return decided
 
     assert run() == run()
+
+
+OFF_STOW = (-2.769, 1.442, 0.251, -0.471, 0.285, 0.928, -0.703)
+"""A free configuration at the start pose of stack-10-move-1 whose straight way to the stow
+hits module M1 with link a4 (found once by a seeded search; a planned way exists)."""
+
+
+def test_the_executive_replans_around_a_motion_failure(
+    arm_kinematics: ArmKinematics, scenarios: Path
+) -> None:
+    """The stub's arm starts off the stow; the first motion, planned from the stow, hits M1
+    in the true world: the stub fails the step naming link and module, the executive replans
+    from the arm's joints and reaches the goal."""
+    path = scenarios / "stack-10-move-1.yaml"
+    checks = oracle.ArmChecks(arm_kinematics.arm_file, arm_kinematics.model)
+    t = GroundTruth(oracle.World(oracle.read_scenario(path)), checks, FaultPlan())
+    assert t.motion is not None
+    t.motion.joints, t.joints = np.array(OFF_STOW), OFF_STOW
+    sc = load_scenario(path)
+    core = ExecutiveCore(sc.state, arm_kinematics, "test")
+    core.on_link("arm-worker", True, 999.0)
+    ack, out = core.on_telecommand(goal_of(path), 1000.0)
+    assert ack.code == msgs.ReplyCode.OK
+    events = [p.message for p in drive(core, StubArm(t), out) if isinstance(p.message, msgs.Event)]
+    failed = [e.message for e in events if e.kind == msgs.EventKind.STEP_FAILED]
+    assert core.state == msgs.ExecState.DONE
+    assert failed and "link a4 hits module M1" in failed[0]
+    assert core.progress.replans >= 1 and t.violations == []
+    assert all(t.world.at[g.module] == g.cell for g in sc.goals)
