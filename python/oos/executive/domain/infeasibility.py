@@ -27,7 +27,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 
-from oos.executive.domain.kinematics import Kinematics
+from oos.executive.domain.kinematics import Kinematics, optional_part
 from oos.executive.scenario.goals import Goal
 from oos.executive.world.geometry import FACE_NAMES, Cell, Face, neighbour, ring, world_face
 from oos.executive.world.state import INTERFACE, WorldState
@@ -41,8 +41,7 @@ def complete_inverse(kin: Kinematics) -> bool:
     say so with a true `inverse_complete` attribute, as ArmKinematics does). Only then does an
     empty list of usable poses prove that no pose serves: a stand-in that lists a few poses,
     or SymbolicKinematics (which lists none and needs none), proves nothing by it."""
-    inner = getattr(kin, "inner", kin)
-    return bool(getattr(inner, "inverse_complete", False))
+    return bool(optional_part(kin, "inverse_complete"))
 
 
 def enclosed(cell: Cell, fixed: Fixed, ignore: str | None = None) -> bool:

@@ -11,7 +11,7 @@ index 0..5 in the order `+x -x +y -y +z -z` (`executive.world.geometry.FACE_NAME
 from __future__ import annotations
 
 from collections.abc import Callable, Hashable, Sequence
-from typing import Protocol
+from typing import Any, Protocol
 
 from oos.executive.world.geometry import Cell, Face
 from oos.executive.world.pose import ServicerPose
@@ -55,27 +55,36 @@ SearchScene = Callable[[WorldState, Cell, Face, str | None], Hashable]
 one first target depends on in the state (ArmKinematics.search_scene)."""
 
 
+def optional_part(kin: Kinematics, name: str) -> Any:
+    """`kin`'s optional attribute `name` (`search_scene`, `memoises_model_queries`,
+    `inverse_complete`, `arm_file`), looked up through the wrappers (`inner`, as
+    CachedKinematics and RefusingKinematics have) down to the kinematics that has it; None
+    if none has."""
+    k: Any = kin
+    while k is not None:
+        got = getattr(k, name, None)
+        if got is not None:
+            return got
+        k = getattr(k, "inner", None)
+    return None
+
+
 def search_scene_of(kin: Kinematics) -> SearchScene | None:
     """`kin`'s `search_scene` if it has one (an optional part of `Kinematics`: with it, the
     planner remembers targets no servicer pose reaches in a scene), else None."""
-    inner = kin.inner if isinstance(kin, CachedKinematics) else kin
-    got: SearchScene | None = getattr(inner, "search_scene", None)
+    got: SearchScene | None = optional_part(kin, "search_scene")
     return got
 
 
 class RefusingKinematics:
     """A `Kinematics` around `inner` that refuses some `confirm` questions (`refuses`), as if
     IK had found no collision-free configuration there; every other answer, and the
-    optional parts (`search_scene`, `memoises_model_queries`), are `inner`'s. The executive
+    optional parts (`optional_part`), are `inner`'s. The executive
     refuses faces the arm reported it cannot grasp; the motion check refuses steps whose arm
     motion was not found."""
 
     def __init__(self, inner: Kinematics) -> None:
         self.inner = inner
-        self.memoises_model_queries = getattr(inner, "memoises_model_queries", False)
-        scene = search_scene_of(inner)
-        if scene is not None:
-            self.search_scene = scene
 
     def refuses(
         self, state: WorldState, pose: ServicerPose, cell: Cell, face: Face, held: str | None
@@ -107,7 +116,7 @@ def memoised(kin: Kinematics) -> Kinematics:
     """`kin` itself if it keeps its own scene-independent answers (it says so with a true
     `memoises_model_queries` attribute, as ArmKinematics does), else a CachedKinematics
     around it: one memo layer, not two."""
-    return kin if getattr(kin, "memoises_model_queries", False) else CachedKinematics(kin)
+    return kin if optional_part(kin, "memoises_model_queries") else CachedKinematics(kin)
 
 
 class CachedKinematics:

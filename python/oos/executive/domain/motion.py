@@ -355,11 +355,10 @@ class MotionBlocks(RefusingKinematics):
 def motion_for(kin: Kinematics) -> MotionPlanner | None:
     """A motion planner for the arm of `kin` (an ArmKinematics, possibly wrapped in
     `inner`s), or None for kinematics without an arm (symbolic, test stand-ins)."""
-    seen: Hashable = None
     k: Any = kin
-    while k is not None and k is not seen:
+    while k is not None:
         arm = getattr(k, "arm_file", None)
         if isinstance(arm, kin_core.ArmFile):
             return MotionPlanner(arm, float(k.edge))
-        seen, k = k, getattr(k, "inner", None)
+        k = getattr(k, "inner", None)
     return None
