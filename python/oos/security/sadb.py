@@ -121,13 +121,15 @@ class SecurityAssociationDB(StateDB):
         if row is None:
             return ReplayWindow(size=self._window)
         size, highest, bitmap = row
-        return ReplayWindow(int(size), int(highest), int(bitmap, 16)).resized(self._window)
+        stored = {"size": size, "highest": highest, "bitmap": bitmap}
+        return ReplayWindow.from_record(stored).resized(self._window)
 
     def _write(self, spi: int, win: ReplayWindow) -> None:
+        stored = win.to_record()
         self._conn.execute(
             "INSERT INTO sa_window (spi, size, highest, bitmap, accepted, updated_at) "
             "VALUES (?, ?, ?, ?, 1, ?) ON CONFLICT(spi) DO UPDATE SET size = excluded.size, "
             "highest = excluded.highest, bitmap = excluded.bitmap, "
             "accepted = accepted + 1, updated_at = excluded.updated_at",
-            (spi, win.size, str(win.highest), format(win.bitmap, "x"), self._clock()),
+            (spi, stored["size"], stored["highest"], stored["bitmap"], self._clock()),
         )

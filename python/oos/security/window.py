@@ -20,7 +20,9 @@ the window and a restart never reopens it.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import Any
 
 __all__ = ["DEFAULT_WINDOW", "SEQ_MAX", "ReplayWindow", "WindowCheck"]
 
@@ -85,6 +87,16 @@ class ReplayWindow:
             bitmap = ((self.bitmap << shift) | 1) & mask if shift < self.size else 1
             return ReplayWindow(self.size, seq, bitmap)
         return ReplayWindow(self.size, self.highest, self.bitmap | (1 << (self.highest - seq)))
+
+    def to_record(self) -> dict[str, Any]:
+        """The window as stored (the SA database) and recorded (a recording's start input):
+        numbers as decimal text, the bitmap as hex, so 64-bit values survive JSON and SQLite."""
+        return {"size": self.size, "highest": str(self.highest), "bitmap": format(self.bitmap, "x")}
+
+    @classmethod
+    def from_record(cls, record: Mapping[str, Any]) -> ReplayWindow:
+        """The window `to_record` wrote."""
+        return cls(int(record["size"]), int(record["highest"]), int(record["bitmap"], 16))
 
     def resized(self, size: int) -> ReplayWindow:
         """The same state under a new window size, never reopening a number.

@@ -21,7 +21,7 @@ import json
 import logging
 import os
 import sqlite3
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable
 from dataclasses import replace
 from pathlib import Path
 from typing import Any, Protocol
@@ -206,9 +206,7 @@ class TcGate:
                 "spi": spi, "role": str(sa.role), "label": sa.label, "check": sa.check_value,
                 "valid_from": sa.valid_from, "retire_at": sa.retire_at,
             })  # fmt: skip
-            w = self.sadb.window(spi)
-            windows[str(spi)] = {"size": w.size, "highest": str(w.highest),
-                                 "bitmap": format(w.bitmap, "x")}  # fmt: skip
+            windows[str(spi)] = self.sadb.window(spi).to_record()
         return out | {"sas": sas, "windows": windows}
 
     def describe(self) -> str:
@@ -238,11 +236,3 @@ def default_windows_path(state_db: Path | None, servicer: str) -> Path:
         return state_db.with_name(f"{state_db.stem}.tc-windows.sqlite")
     base = os.environ.get("XDG_STATE_HOME") or str(Path.home() / ".local" / "state")
     return Path(base) / "oos" / servicer / "tc-windows.sqlite"
-
-
-def mapping_of(verdict_json: bytes) -> Mapping[str, Any]:
-    """A recorded verdict read back (`verdict_record`)."""
-    obj = json.loads(verdict_json)
-    if not isinstance(obj, dict):
-        raise ValueError("a verdict record is a JSON object")
-    return obj

@@ -103,8 +103,7 @@ def replay_verifier(
         )  # fmt: skip
         checks[spi] = str(entry.get("check", ""))
     windows = {
-        int(spi): ReplayWindow(int(w["size"]), int(w["highest"]), int(w["bitmap"], 16))
-        for spi, w in snapshot.get("windows", {}).items()
+        int(spi): ReplayWindow.from_record(w) for spi, w in snapshot.get("windows", {}).items()
     }
     keys: dict[int, bytes] = {}
     for spi, sa in load_key_files(list(key_sources)).items():
