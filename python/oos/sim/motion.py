@@ -19,7 +19,6 @@ arm stay as they were.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, Protocol
@@ -28,7 +27,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from oos import kin_core, msgs
+from oos.kin_core.workspace import offset_index
 from oos.sim.motion_way import body_hit, frames, ride_reach, route
+from oos.sim.oracle.geometry import cell_of, rotation
 
 Vector = NDArray[np.float64]
 FACE_NAMES = msgs.FACES
@@ -145,12 +146,14 @@ class ArmMotion:
         """The carrying arm rides along the body's way at its joints: its links and the
         carried module, checked in the true scene at samples of the way (`motion_way.frames`)."""
         way = route(world.pose, step, self.edge)
-        origin = self.edge * np.array(_cell(world.pose), dtype=float)
+        origin = self.edge * np.array(cell_of(world.pose["cell"]), dtype=float)
         far = max(float(np.linalg.norm(p - origin)) for p, _ in way) / self.edge
         radius = kin_core.motion_radius_cells(self.arm, self.edge) + far + 1.0
         scene = kin_core.CollisionScene(self.arm)
         occ = _occupancy(world, ids, held)
-        kin_core.add_module_boxes(scene, occ, list(_cell(world.pose)), self.edge, -1, radius)
+        kin_core.add_module_boxes(
+            scene, occ, list(cell_of(world.pose["cell"])), self.edge, -1, radius
+        )
         grasp = self.grasp
         reach = ride_reach(self.arm, self.joints, grasp)
         still = np.array([self.joints, self.joints])
@@ -204,7 +207,7 @@ class ArmMotion:
         ids = _ids(world)
         scene = kin_core.CollisionScene(self.arm)
         occupancy = _occupancy(world, ids, None)
-        kin_core.add_module_boxes(scene, occupancy, list(_cell(world.pose)), self.edge)
+        kin_core.add_module_boxes(scene, occupancy, list(cell_of(world.pose["cell"])), self.edge)
         hit = self.checker.check(scene, _base(world.pose, self.edge), np.array([self.joints] * 2))
         number = hit.obstacle.removeprefix("module ")
         if hit.ok or hit.part != f"link {self.arm.description.tool.name}" or not number.isdigit():
@@ -229,7 +232,7 @@ class ArmMotion:
             return Refusal(f"the path's configurations need {self.arm.dof} joints")
         scene = kin_core.CollisionScene(self.arm)
         occ = _occupancy(world, ids, held)
-        kin_core.add_module_boxes(scene, occ, list(_cell(world.pose)), self.edge)
+        kin_core.add_module_boxes(scene, occ, list(cell_of(world.pose["cell"])), self.edge)
         touched = [ids[m] for m in [*touch, self.touching] if m is not None and m in ids]
         grasp = self.grasp if held is not None else None
         base = _base(world.pose, self.edge)
@@ -251,8 +254,10 @@ class ArmMotion:
         if self.grasp is None or not self.checking:
             return None
         frame = base @ self.arm.forward(goal) @ self.grasp.pose_in_tool
-        centre = self.edge * (np.array(step.cell, dtype=float) - np.array(_cell(world.pose)))
-        want = _rotation(step.orientation)
+        centre = self.edge * (
+            np.array(step.cell, dtype=float) - np.array(cell_of(world.pose["cell"]))
+        )
+        want = rotation(step.orientation)
         off = float(np.linalg.norm(frame[:3, 3] - centre))
         turn = float(np.linalg.norm(frame[:3, :3] - want))
         if off <= LANDING[0] and turn <= LANDING[1]:
@@ -268,25 +273,24 @@ def _ids(world: TrueWorld) -> dict[str, int]:
     return {m: i for i, m in enumerate(sorted(world.at))}
 
 
-def _cell(pose: Mapping[str, Any]) -> tuple[int, int, int]:
-    c = pose["cell"]
-    return (int(c[0]), int(c[1]), int(c[2]))
-
-
-def _offset_index(pose: Mapping[str, Any]) -> int:
+def _offset(pose: Mapping[str, Any]) -> tuple[int, int, int]:
     ox, oy, oz = pose.get("offset", (0, 0, 0))
-    return int(ox) + 2 * int(oy) + 4 * int(oz)
+    return (int(ox), int(oy), int(oz))
 
 
 def _base(pose: Mapping[str, Any], edge: float) -> Vector:
     """The arm base in the frame of the pose's cell."""
-    return kin_core.base_transform([0, 0, 0], _offset_index(pose), int(pose["orientation"]), edge)
+    return kin_core.base_transform(
+        [0, 0, 0], offset_index(_offset(pose)), int(pose["orientation"]), edge
+    )
 
 
 def _module_frame(world: TrueWorld, module: str, edge: float) -> Vector:
     frame = np.eye(4)
     frame[:3, :3] = np.asarray(world.rot[module], dtype=float)
-    frame[:3, 3] = edge * (np.array(world.at[module], dtype=float) - np.array(_cell(world.pose)))
+    frame[:3, 3] = edge * (
+        np.array(world.at[module], dtype=float) - np.array(cell_of(world.pose["cell"]))
+    )
     return frame
 
 
@@ -307,16 +311,6 @@ def _occupancy(world: TrueWorld, ids: dict[str, int], held: str | None) -> kin_c
             bits |= 1 << (2 * axis + (0 if w[axis] > 0 else 1))
         occ.occupy(list(cell), ids[m], bits)
     return occ
-
-
-def _rotation(rpy: Sequence[int]) -> Vector:
-    """R = Rz(yaw) Ry(pitch) Rx(roll) of `[roll, pitch, yaw]` degrees (docs/domain.md)."""
-    r, p, y = (math.radians(a) for a in rpy)
-    rx = np.array([[1, 0, 0], [0, math.cos(r), -math.sin(r)], [0, math.sin(r), math.cos(r)]])
-    ry = np.array([[math.cos(p), 0, math.sin(p)], [0, 1, 0], [-math.sin(p), 0, math.cos(p)]])
-    rz = np.array([[math.cos(y), -math.sin(y), 0], [math.sin(y), math.cos(y), 0], [0, 0, 1]])
-    out: Vector = rz @ ry @ rx
-    return out
 
 
 def _named(text: str, names: dict[int, str]) -> str:

@@ -14,6 +14,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from oos import kin_core, msgs
+from oos.sim.oracle.geometry import cell_of
 
 Vector = NDArray[np.float64]
 BODY_STEP = 0.01
@@ -22,11 +23,6 @@ between two checked samples."""
 FLUSH = 0.001
 """A body flush with a module is not in it: module boxes of the body check are this much
 smaller each side."""
-
-
-def _cell(pose: Mapping[str, Any]) -> tuple[int, int, int]:
-    c = pose["cell"]
-    return (int(c[0]), int(c[1]), int(c[2]))
 
 
 def body_hit(
@@ -41,7 +37,7 @@ def body_hit(
     or leg by leg through `step.via`, the base turning about the client x axis on the middle
     leg, the short way round), or None."""
     new = {"cell": step.pose.cell, "offset": step.pose.offset, "orientation": step.pose.orientation}
-    origin = edge * np.array(_cell(old), dtype=float)
+    origin = edge * np.array(cell_of(old["cell"]), dtype=float)
     points = [_position(old, edge), *(np.array(p, dtype=float) for p in step.via)]
     points.append(_position(new, edge))
     o0, o1 = int(old["orientation"]), int(step.pose.orientation)
@@ -113,7 +109,7 @@ def _boxes(arm: kin_core.ArmModel, centres: list[Vector], edge: float) -> kin_co
 
 
 def _position(pose: Mapping[str, Any], edge: float) -> Vector:
-    c = np.array(_cell(pose), dtype=float)
+    c = np.array(cell_of(pose["cell"]), dtype=float)
     o = np.array(pose.get("offset", (0, 0, 0)), dtype=float)
     out: Vector = edge * (c + 0.5 * o)
     return out
