@@ -131,7 +131,9 @@ def test_a_fade_holds_the_connection_and_delivers_after(echo: Echo) -> None:
 
 
 def test_a_cut_resets_and_refuses_until_the_window(echo: Echo) -> None:
-    doc = {"windows": [{"start": 0, "end": 0.3}, {"start": 1.0, "end": 1e9}]}
+    # The first window is long enough for one echo on a loaded machine: the test is about
+    # the cut at its end, not about how fast the echo comes back.
+    doc = {"windows": [{"start": 0, "end": 1.5}, {"start": 2.5, "end": 1e9}]}
     with relay_to(echo.port, doc) as relay:
         c = _client(relay)
         c.sendall(b"x")
