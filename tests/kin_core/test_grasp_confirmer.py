@@ -227,3 +227,41 @@ def test_reach_cells_covers_the_scene_and_the_body(model: kin_core.WorkspaceMode
     confirmer = kin_core.GraspConfirmer(LWR.model, model)
     body = max(abs(v) for kind in range(64) for c in confirmer.body_cells(kind) for v in c)
     assert confirmer.reach_cells == max(int(np.ceil(confirmer.near_cells)), body)
+
+
+def test_body_fits_rows_is_body_fits_per_row(model: kin_core.WorkspaceModel) -> None:
+    """The batch over a workspace answer's rows (relative to an origin) says what body_fits
+    says of each pose, for int32 rows read in place and for other integer types alike."""
+    confirmer = kin_core.GraspConfirmer(LWR.model, model)
+    rng = np.random.default_rng(3)
+    occupancy = kin_core.CellOccupancy()
+    for i, cell in enumerate(rng.integers(-4, 5, size=(200, 3))):
+        occupancy.occupy(tuple(cell.tolist()), i)
+    rows = model.poses_reaching_all([((0, 0, 0), 4)])[0]
+    origin = (1, -2, 0)
+    fits = confirmer.body_fits_rows(occupancy, rows, origin)
+    assert fits.dtype == np.bool_ and fits.shape == (len(rows),)
+    want = [
+        confirmer.body_fits(occupancy, 8 * o + n, (x + origin[0], y + origin[1], z + origin[2]))
+        for x, y, z, o, n in rows.tolist()
+    ]
+    assert fits.tolist() == want and 0 < sum(want) < len(want)
+    wide = confirmer.body_fits_rows(occupancy, rows.astype(np.int64), origin)
+    np.testing.assert_array_equal(wide, fits)
+    backwards = confirmer.body_fits_rows(occupancy, rows[::-1], origin)  # not in C order
+    np.testing.assert_array_equal(backwards, fits[::-1])
+    empty = confirmer.body_fits_rows(occupancy, np.zeros((0, 5), dtype=np.int32), origin)
+    assert empty.shape == (0,)
+
+
+def test_body_fits_rows_names_bad_rows(model: kin_core.WorkspaceModel) -> None:
+    confirmer = kin_core.GraspConfirmer(LWR.model, model)
+    occupancy = kin_core.CellOccupancy()
+    with pytest.raises(kin_core.InputError, match=r"rows\[1\]: servicer pose offset"):
+        confirmer.body_fits_rows(occupancy, np.array([[0, 0, 0, 0, 0], [0, 0, 0, 8, 0]]), (0, 0, 0))
+    with pytest.raises(kin_core.InputError, match=r"rows\[0\]: values beyond the int range"):
+        confirmer.body_fits_rows(occupancy, np.array([[2**40, 0, 0, 0, 0]]), (0, 0, 0))
+    with pytest.raises(kin_core.InputError, match=r"expected shape \(N, 5\)"):
+        confirmer.body_fits_rows(occupancy, np.zeros((3, 4), dtype=np.int32), (0, 0, 0))
+    with pytest.raises(kin_core.InputError, match="integer array"):
+        confirmer.body_fits_rows(occupancy, np.zeros((3, 5)), (0, 0, 0))

@@ -27,6 +27,42 @@ std::vector<SceneCell> cells_from_rows(const std::vector<std::array<int, 4>>& ro
 
 py::object joints_or_none(const std::optional<Eigen::VectorXd>& q) { return q ? py::cast(*q) : py::none(); }
 
+// GraspConfirmer::body_fits_rows for the (N, 5) integer array `rows_in`, as a bool array
+// (N,): an int32 array in C order (the workspace model's answers) is read where it lies;
+// another integer type is copied, its values checked against the int range.
+py::array_t<bool> body_fits_rows(const GraspConfirmer& confirmer, const CellOccupancy& occupancy,
+                                 const py::object& rows_in, const Eigen::Vector3i& origin) {
+  using Rows = GraspConfirmer::PoseRows;
+  const std::string what = "body_fits_rows: rows";
+  const py::array rows = py::array::ensure(rows_in);
+  if (!rows || (rows.dtype().kind() != 'i' && rows.dtype().kind() != 'u')) {
+    throw InputError(what + ": expected an integer array (N, 5), got " +
+                     (rows ? std::string(py::str(rows.dtype())) : std::string("no array")));
+  }
+  if (rows.ndim() != 2 || rows.shape(1) != 5) throw shape_error(rows, what, "(N, 5)", 2);
+  const auto n = static_cast<Eigen::Index>(rows.shape(0));
+  Eigen::Array<bool, Eigen::Dynamic, 1> fits;
+  if (rows.dtype().is(py::dtype::of<int>())) {
+    using Ints = py::array_t<int, py::array::c_style | py::array::forcecast>;
+    const Ints ints = Ints::ensure(rows);  // no copy when already in C order
+    fits = confirmer.body_fits_rows(occupancy, Eigen::Map<const Rows>(ints.data(), n, 5), origin);
+  } else {
+    using Longs = py::array_t<long long, py::array::c_style | py::array::forcecast>;
+    const Longs longs = Longs::ensure(rows);
+    const auto r = longs.unchecked<2>();
+    Rows copy(n, 5);
+    for (Eigen::Index i = 0; i < n; ++i) {
+      for (Eigen::Index k = 0; k < 5; ++k) {
+        const long long v = r(i, k);
+        if (v < INT_MIN || v > INT_MAX) throw InputError(what + "[" + std::to_string(i) + "]: values beyond the int range");
+        copy(i, k) = static_cast<int>(v);
+      }
+    }
+    fits = confirmer.body_fits_rows(occupancy, copy, origin);
+  }
+  return py::array_t<bool>(static_cast<py::ssize_t>(fits.size()), fits.data());
+}
+
 }  // namespace
 
 void init_grasp_confirmer(py::module_& m) {
@@ -149,6 +185,14 @@ void init_grasp_confirmer(py::module_& m) {
           py::arg("occupancy"), py::arg("kind"), py::arg("base_cell"),
           "True when no module of occupancy stands in a cell (body_cells) that the servicer body of pose kind "
           "0..63 at base_cell (3,) occupies.")
+      .def(
+          "body_fits_rows",
+          [](const LockedGraspConfirmer& s, const CellOccupancy& occupancy, const py::object& rows,
+             const Eigen::Vector3i& origin) { return body_fits_rows(s.confirmer, occupancy, rows, origin); },
+          py::arg("occupancy"), py::arg("rows"), py::arg("origin"),
+          "body_fits for each row of rows (N, 5) int: (x, y, z, offset, orientation), the pose of kind "
+          "8 * offset + orientation at base cell origin (3,) + (x, y, z); bool (N,). The occupancy must hold "
+          "every cell within reach_cells of those base cells.")
       .def(
           "body_cells",
           [](const LockedGraspConfirmer& s, int kind) {

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "kin_core/errors.hpp"
+#include "kin_core/servicer_pose.hpp"
 
 namespace kin_core {
 namespace {
@@ -124,6 +125,28 @@ bool GraspConfirmer::body_fits(const CellOccupancy& occupancy, int kind, const E
   const std::vector<Eigen::Vector3i>& cells = body_cells(kind);
   return std::none_of(cells.begin(), cells.end(),
                       [&](const Eigen::Vector3i& d) { return occupancy.at(base_cell + d) != nullptr; });
+}
+
+Eigen::Array<bool, Eigen::Dynamic, 1> GraspConfirmer::body_fits_rows(const CellOccupancy& occupancy,
+                                                                      const Eigen::Ref<const PoseRows>& rows,
+                                                                      const Eigen::Vector3i& origin) const {
+  CellOccupancy::check_cell(origin, "origin");
+  Eigen::Array<bool, Eigen::Dynamic, 1> out(rows.rows());
+  for (Eigen::Index i = 0; i < rows.rows(); ++i) {
+    const Eigen::Vector3i d = rows.row(i).head<3>().transpose();
+    const int offset = rows(i, 3);
+    const int orientation = rows(i, 4);
+    // Checked here, so that the error names the row (its text is made only then): with
+    // |origin| and |d| within kMaxCoordinate, origin + d cannot overflow.
+    try {
+      CellOccupancy::check_cell(d, "cell");
+      check_pose(ServicerPose{d, offset, orientation});
+    } catch (const InputError& e) {
+      throw InputError("rows[" + std::to_string(i) + "]: " + e.what());
+    }
+    out(i) = body_fits(occupancy, offset * kOrientations + orientation, origin + d);
+  }
+  return out;
 }
 
 std::vector<SceneCell> GraspConfirmer::scene_near(const CellOccupancy& occupancy, const Eigen::Vector3i& base_cell,

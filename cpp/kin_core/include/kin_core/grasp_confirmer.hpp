@@ -82,6 +82,19 @@ class GraspConfirmer {
   /// kind `kind` at `base_cell` occupies (`body_cells`).
   bool body_fits(const CellOccupancy& occupancy, int kind, const Eigen::Vector3i& base_cell) const;
 
+  /// Servicer poses as the workspace model ranks them: rows (x, y, z, offset, orientation),
+  /// the base cell relative to an origin cell (WorkspaceModel::poses_reaching_all's layout).
+  using PoseRows = Eigen::Matrix<int, Eigen::Dynamic, 5, Eigen::RowMajor>;
+
+  /// `body_fits` for each row of `rows`: the pose of kind 8 * offset + orientation whose base
+  /// cell is `origin` + (x, y, z). Get Servicer Position filters whole workspace answers (a
+  /// thousand poses and more) by it: one call per answer, not one per pose. Throws
+  /// InputError naming the row on an offset or orientation beyond 0..7, or a cell beyond
+  /// kMaxCoordinate.
+  Eigen::Array<bool, Eigen::Dynamic, 1> body_fits_rows(const CellOccupancy& occupancy,
+                                                       const Eigen::Ref<const PoseRows>& rows,
+                                                       const Eigen::Vector3i& origin) const;
+
   /// The radius (cells, from the base cell's centre) within which scene_near takes modules.
   double near_cells() const { return near_cells_; }
   /// How far (cells, on each axis) from a base cell scene_near and body_fits look: what a
