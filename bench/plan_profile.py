@@ -317,8 +317,8 @@ def _print_search(log: SearchLog) -> None:
         f"({sum(r['fits'] for r in empty)} body checks, {sum(r['confirms'] for r in empty)} "
         "IK + collision checks); the costliest:"
     )
-    distinct = {(r["targets"], r["held"]) for r in empty}
-    scenes = {(r["targets"], r["held"], r["scene"]) for r in empty}
+    distinct = {(_frozen(r["targets"]), r["held"]) for r in empty}
+    scenes = {(_frozen(r["targets"]), r["held"], r["scene"]) for r in empty}
     print(
         f"  the {len(empty)} without a pose: {len(distinct)} distinct (targets, held), "
         f"{len(scenes)} distinct with the scene within {SCENE_REACH} cells of the target"
@@ -337,6 +337,11 @@ def _print_search(log: SearchLog) -> None:
         )
         for reason, n in log.failures[name].most_common(4):
             print(f"      {n} x {reason}")
+
+
+def _frozen(targets: Sequence[Any]) -> tuple[Any, ...]:
+    """A scan's targets as a set member (they may come as lists)."""
+    return tuple((tuple(c), f) for c, f in targets)
 
 
 def _print_kinematics(k: CountingKinematics) -> None:

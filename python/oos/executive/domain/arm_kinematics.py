@@ -199,6 +199,25 @@ class ArmKinematics:
             ),
         )
 
+    def search_scene_near(
+        self, state: WorldState, cell: Cell, face: Face, held: str | None
+    ) -> Hashable:
+        """The part of `search_scene`'s key in the 3 x 3 x 3 cells around `cell` (those of
+        them inside its box): 27 lookups where the whole key may list hundreds of modules,
+        and equal whole keys have equal parts (the no-pose memo files keys under it)."""
+        (ax, ay, az), (bx, by, bz) = face_boxes(self.model)[face]
+        n = self.confirmer.reach_cells
+        occupant, specs, rot_of = state.occupant, state.specs, state.rot_of
+        x, y, z = cell
+        near = []
+        for i in range(max(-1, ax - n), min(1, bx + n) + 1):
+            for j in range(max(-1, ay - n), min(1, by + n) + 1):
+                for k in range(max(-1, az - n), min(1, bz + n) + 1):
+                    m = occupant.get((x + i, y + j, z + k))
+                    if m is not None:
+                        near.append(((i, j, k), payload_bits(specs[m].faces, rot_of[m]), m == held))
+        return face, tuple(near)
+
     def servicer_fits(self, state: WorldState, pose: ServicerPose) -> bool:
         """No module stands in a cell the servicer body at `pose` occupies (`body_cells`:
         invariant 1 of docs/domain.md as the plan validators check it)."""

@@ -6,13 +6,14 @@ engine as `Options`, so backtracking walks down the ranking.
 
 from __future__ import annotations
 
-from collections.abc import Hashable, Iterator, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Iterator, Sequence
+from dataclasses import InitVar, dataclass, field
 
 from oos.executive.domain.kinematics import Kinematics, Target
+from oos.executive.domain.no_pose import NoPoseMemo
 from oos.executive.domain.operators import place_problem
 from oos.executive.scenario.goals import Goal
-from oos.executive.world.geometry import Cell, Face, ring, world_face
+from oos.executive.world.geometry import Cell, ring, world_face
 from oos.executive.world.pose import ServicerPose
 from oos.executive.world.state import INTERFACE, WorldState
 
@@ -24,20 +25,22 @@ class PlanContext:
     `order` is the goals in file order; `goals` (module -> Goal) and `goal_cells` (cell ->
     module) are derived from it. `max_options` bounds how many ranked candidates a
     heuristic hands to backtracking; `max_chain` how deep Move Somewhere may recurse
-    (modules cleared to clear a module ...). `no_pose` holds, per face, the scene keys for
+    (modules cleared to clear a module ...). `no_pose` holds the targets and scenes for
     which Get Servicer Position found no pose (`Methods.m_position_servicer`); the passes of
-    one plan share it, as the answer does not depend on the depth.
+    one plan share it (`shared_no_pose`), as the answer does not depend on the depth.
     """
 
     kin: Kinematics
     order: tuple[Goal, ...]
     max_options: int = 4
     max_chain: int = 12
-    no_pose: dict[Face, set[Hashable]] = field(default_factory=dict)
+    shared_no_pose: InitVar[NoPoseMemo | None] = None
+    no_pose: NoPoseMemo = field(init=False)
     goals: dict[str, Goal] = field(init=False)
     goal_cells: dict[Cell, str] = field(init=False)
 
-    def __post_init__(self) -> None:
+    def __post_init__(self, shared_no_pose: NoPoseMemo | None) -> None:
+        self.no_pose = NoPoseMemo(self.kin) if shared_no_pose is None else shared_no_pose
         self.goals = {g.module: g for g in self.order}
         self.goal_cells = {g.cell: g.module for g in self.order}
 

@@ -52,7 +52,8 @@ class Kinematics(Protocol):
 
 SearchScene = Callable[[WorldState, Cell, Face, str | None], Hashable]
 """`search_scene(state, cell, face, held)`: a key for what Get Servicer Position's answer for
-one first target depends on in the state (ArmKinematics.search_scene)."""
+one first target depends on in the state (ArmKinematics.search_scene; with it, the planner
+remembers targets no servicer pose reaches in a scene: `no_pose.NoPoseMemo`)."""
 
 
 def optional_part(kin: Kinematics, name: str) -> Any:
@@ -67,13 +68,6 @@ def optional_part(kin: Kinematics, name: str) -> Any:
             return got
         k = getattr(k, "inner", None)
     return None
-
-
-def search_scene_of(kin: Kinematics) -> SearchScene | None:
-    """`kin`'s `search_scene` if it has one (an optional part of `Kinematics`: with it, the
-    planner remembers targets no servicer pose reaches in a scene), else None."""
-    got: SearchScene | None = optional_part(kin, "search_scene")
-    return got
 
 
 class RefusingKinematics:

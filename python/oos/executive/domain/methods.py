@@ -40,7 +40,7 @@ from oos.executive.domain.heuristics import (
     regrasp_cells,
     servicer_positions,
 )
-from oos.executive.domain.kinematics import Target, search_scene_of
+from oos.executive.domain.kinematics import Target
 from oos.executive.domain.operators import Operators, place_problem
 from oos.executive.htn import Domain, Failure, Options, Task
 from oos.executive.world.geometry import (
@@ -87,7 +87,6 @@ class Methods:
     def __init__(self, ctx: PlanContext) -> None:
         self.ctx = ctx
         self.kin = ctx.kin
-        self._scene_of = search_scene_of(ctx.kin)
 
     # ---------------------------------------------------------------- Move / Move Somewhere
     def m_move(
@@ -314,7 +313,7 @@ class Methods:
             targets: list[Target] = [(here, state.world_dir(m, local))]
             if target is not None:
                 place = (target[0], world_face(target[1], local))
-                if memo and self._known_blocked(state, place, m):
+                if memo and self.ctx.no_pose.known(state, place, m):
                     continue
                 targets.append(place)
             choices.append(
@@ -340,15 +339,6 @@ class Methods:
             return Failure(f"pick {m}: {why}")
         return Options(tuple(choices))
 
-    def _known_blocked(self, state: WorldState, target: Target, held: str | None) -> bool:
-        """The no-pose memo already holds Get Servicer Position's failure for `target` in
-        the scene `state` shows (with `held` carried)."""
-        failed = self.ctx.no_pose.get(target[1])
-        scene_of = self._scene_of
-        if failed is None or scene_of is None:
-            return False
-        return scene_of(state, target[0], target[1], held) in failed
-
     def _regrasps(
         self,
         state: WorldState,
@@ -365,7 +355,7 @@ class Methods:
         busy_c = (target[0], *ring(target[0]))
         for local in self._grasp_faces(state, m, None):
             pick: Target = (here, state.world_dir(m, local))
-            if self._known_blocked(state, pick, None):
+            if self.ctx.no_pose.known(state, pick, None):
                 continue
             cells = regrasp_cells(state, self.ctx, m, local, target, busy_c)
             for cell in cells:
@@ -404,7 +394,7 @@ class Methods:
             )
             for (cell, face), held in ends:
                 front = state.occupant.get(neighbour(cell, face))
-                if front not in (None, m) or not self._known_blocked(state, (cell, face), held):
+                if front not in (None, m) or not self.ctx.no_pose.known(state, (cell, face), held):
                     continue
                 way = approach(cell, face)
                 for x in self._rank(state, _occupants(state, way, (m, *tried)), goal):
@@ -437,15 +427,11 @@ class Methods:
         mark = state.mark()
         state.move_module(x, _FAR, state.rot_of[x])
         try:
-            cell, face = target
-            scene_of = self._scene_of
-            key = None if scene_of is None else scene_of(state, cell, face, held)
-            failed = self.ctx.no_pose.setdefault(face, set())
-            if key is not None and key in failed:
+            if self.ctx.no_pose.known(state, target, held):
                 return False  # asked before, in the same scene
             found = next(servicer_positions(state, self.kin, [target], held), None) is not None
-            if not found and key is not None:
-                failed.add(key)
+            if not found:
+                self.ctx.no_pose.add(state, target, held)
             return found
         finally:
             state.undo_to(mark)
@@ -539,21 +525,15 @@ class Methods:
             return []
         # A failed search depends only on the scene around the first target (not on the
         # current pose, which was just refused, nor on the later targets, whose poses all
-        # reach the first): remembered by its key, which is worked out only for a face
-        # that has failed before (most searches find a pose).
-        scene_of = self._scene_of
-        failed = self.ctx.no_pose.get(face)
-        key = None if scene_of is None or failed is None else scene_of(state, cell, face, held)
-        if failed is not None and key in failed:
+        # reach the first): the no-pose memo remembers it.
+        if self.ctx.no_pose.known(state, targets[0], held):
             return Failure(f"no servicer pose reaches face {FACE_NAMES[face]} at {list(cell)}")
         # Get Servicer Position, lazily: the first pose now, the others (each confirmed by
         # IK + collision, up to max_options in all) only if backtracking asks for them.
         poses = servicer_positions(state, self.kin, targets, held)
         first = next(poses, None)
         if first is None:
-            if scene_of is not None:
-                key = scene_of(state, cell, face, held) if key is None else key
-                self.ctx.no_pose.setdefault(face, set()).add(key)
+            self.ctx.no_pose.add(state, targets[0], held)
             return Failure(f"no servicer pose reaches face {FACE_NAMES[face]} at {list(cell)}")
         rest = islice(poses, self.ctx.max_options - 1)
         if held is None and len(targets) > 1:
@@ -572,7 +552,7 @@ class Methods:
         """A pick's further poses from `rest`, until the coming `place` of m is known to
         have no pose (then none of them can matter)."""
         for p in rest:
-            if self._known_blocked(state, place, m):
+            if self.ctx.no_pose.known(state, place, m):
                 return
             yield [("position_servicer", p)]
 

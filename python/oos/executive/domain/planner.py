@@ -11,7 +11,7 @@ again (`MOTION_BLOCKS` times at most).
 from __future__ import annotations
 
 import time
-from collections.abc import Hashable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -23,10 +23,11 @@ from oos.executive.domain.infeasibility import proof
 from oos.executive.domain.kinematics import Kinematics, memoised
 from oos.executive.domain.methods import build_domain
 from oos.executive.domain.motion import MotionBlocks, MotionPlanner, MotionStart
+from oos.executive.domain.no_pose import NoPoseMemo
 from oos.executive.htn import Limits, Step, TreeNode, collector_paused, find_plan, task_text
 from oos.executive.scenario.goals import Goal, goal_problems
 from oos.executive.scenario.loader import Scenario
-from oos.executive.world.geometry import Face, rpy_of
+from oos.executive.world.geometry import rpy_of
 from oos.executive.world.state import WorldState
 
 PLAN_SCHEMA = "oos.plan/2"
@@ -211,7 +212,7 @@ def _plan_task(
         )
     with collector_paused():
         spent, elapsed = 0, 0.0
-        no_pose: dict[Face, set[Hashable]] = {}  # shared by the passes (PlanContext.no_pose)
+        no_pose = NoPoseMemo(cached)  # shared by the passes (PlanContext.no_pose)
         for depth, share in zip(CHAIN_DEPTHS, PASS_SHARES, strict=True):
             ctx = PlanContext(cached, goals, max_options, depth, no_pose)
             left = limits.max_expansions - spent, limits.max_seconds - elapsed / 1e3
