@@ -17,9 +17,28 @@ the same command in again.
 An authentic, fresh command beyond its role (FORBIDDEN) still uses up its sequence
 number: every authentic number is accepted once, whatever the verdict.
 
-Thread-safe: the window update of one command is one transaction under a lock, and
-`BEGIN IMMEDIATE` re-reads the row, so even two processes sharing the file cannot both
-accept one number.
+Two ways to keep the windows (`block`):
+
+- exact (`block=None`, the telecommand gate): every accepted number commits the whole
+  window (one fsync per command), and `BEGIN IMMEDIATE` re-reads the row, so even two
+  processes sharing the file cannot both accept one number.
+- block ceilings (`block=R`, the arm, whose commands come many a second): the exact window
+  lives in memory; on disk is a ceiling C per SA, stored as the window "every number up to
+  C is used" (highest C, every bit set). Accepting a number s above C first commits
+  C = the last number of the block of s (`window.block_ceiling`), then acts: one fsync per
+  R numbers. Every accepted number is <= the stored C before its command acts, so after a
+  restart (or a crash, or a power cut) the window read back refuses all of them as
+  REPLAYED, and the numbers up to C it never saw with them (burnt, never accepted). The
+  sender starts a new block when the arm comes back (`Signer.new_block`). The ceiling
+  never moves down, even with another process on the file, but only one process may
+  verify against a file in this mode: two would each keep a window of their own.
+
+The stored form is the same table either way, and a file written in one mode is safe to
+open in the other: with block ceilings the stored `highest` is read as C (every number up
+to it used, even one an exact window had not seen), and a ceiling read as an exact window
+refuses everything up to C.
+
+Thread-safe: the window update of one command runs under a lock.
 """
 
 from __future__ import annotations
@@ -34,7 +53,7 @@ from oos.security.checks import Refusal, WindowStep, verify_signed
 from oos.security.keys import SecurityAssociation, load_key_files
 from oos.security.store import StateDB, transaction
 from oos.security.verdict import Verdict
-from oos.security.window import DEFAULT_WINDOW, ReplayWindow
+from oos.security.window import DEFAULT_WINDOW, ReplayWindow, block_ceiling
 
 __all__ = ["SecurityAssociationDB"]
 
@@ -48,6 +67,8 @@ CREATE TABLE IF NOT EXISTS sa_window (
     updated_at REAL NOT NULL
 )
 """
+# `accepted` counts the commits of the row: one per accepted number (exact), one per block
+# (block ceilings).
 
 
 class SecurityAssociationDB(StateDB):
@@ -60,12 +81,18 @@ class SecurityAssociationDB(StateDB):
         window: int = DEFAULT_WINDOW,
         clock: Callable[[], float] = time.time,
         key_sources: Iterable[Path] = (),
+        block: int | None = None,
     ) -> None:
         ReplayWindow(size=window)  # validate the size now, not at the first command
+        if block is not None and block < 1:
+            raise ValueError(f"block must be at least 1, got {block}")
         self._sas = dict(associations)
         self._window = window
         self._clock = clock
         self._sources = list(key_sources)
+        self._block = block
+        self._memory: dict[int, ReplayWindow] = {}  # block ceilings: the exact windows
+        self._ceilings: dict[int, int] = {}  # block ceilings: the stored C of each SPI
         super().__init__(state_path, _SCHEMA)
         self._lock = threading.Lock()
 
@@ -76,10 +103,11 @@ class SecurityAssociationDB(StateDB):
         state_path: Path,
         window: int = DEFAULT_WINDOW,
         clock: Callable[[], float] = time.time,
+        block: int | None = None,
     ) -> SecurityAssociationDB:
         """Load every key file named (files, or directories of `*.key.json`)."""
         sources = list(key_sources)
-        return cls(load_key_files(sources), state_path, window, clock, sources)
+        return cls(load_key_files(sources), state_path, window, clock, sources, block)
 
     def reload(self) -> None:
         """Re-read the key files (a rotation added or retired a key); windows are kept."""
@@ -100,18 +128,44 @@ class SecurityAssociationDB(StateDB):
         return verify_signed(payload, ns, self._sas, self._clock(), self._advance)
 
     def window(self, spi: int) -> ReplayWindow:
-        """The stored window of `spi` (empty if nothing was accepted yet)."""
+        """The window the next command of `spi` is checked against (empty if nothing was
+        accepted yet): the stored one, or with block ceilings the exact one in memory."""
         with self._lock:
-            return self._read(spi)
+            if self._block is None:
+                return self._read(spi)
+            return self._memory.get(spi) or self._read(spi)
 
     def _advance(self, spi: int, step: WindowStep) -> Refusal | None:
-        """Apply `step` to the stored window of `spi`; the new window is committed (one
-        transaction under the lock) before this returns None."""
+        """Apply `step` to the window of `spi`; what must be on disk for the new window is
+        committed before this returns None (see the module docstring)."""
+        if self._block is not None:
+            return self._advance_block(spi, step, self._block)
         with self._lock, transaction(self._conn):
             after = step(self._read(spi))
             if not isinstance(after, ReplayWindow):
                 return after
             self._write(spi, after)
+        return None
+
+    def _advance_block(self, spi: int, step: WindowStep, block: int) -> Refusal | None:
+        """`_advance` with block ceilings: the step runs on the exact window in memory; a
+        number above the stored ceiling first commits the ceiling of its block."""
+        with self._lock:
+            before = self._memory.get(spi)
+            if before is None:  # first command since the start: all up to C is used
+                ceiling = self._read(spi).highest
+                before = _used_up_to(ceiling, self._window)
+                self._ceilings[spi] = ceiling
+            after = step(before)
+            if not isinstance(after, ReplayWindow):
+                return after
+            if after.highest > self._ceilings[spi]:
+                with transaction(self._conn):
+                    stored = self._read(spi).highest  # never move it down
+                    ceiling = max(block_ceiling(after.highest, block), stored)
+                    self._write(spi, _used_up_to(ceiling, after.size))
+                self._ceilings[spi] = ceiling
+            self._memory[spi] = after
         return None
 
     def _read(self, spi: int) -> ReplayWindow:
@@ -133,3 +187,8 @@ class SecurityAssociationDB(StateDB):
             "accepted = accepted + 1, updated_at = excluded.updated_at",
             (spi, stored["size"], stored["highest"], stored["bitmap"], self._clock()),
         )
+
+
+def _used_up_to(ceiling: int, size: int) -> ReplayWindow:
+    """The stored form of a ceiling: the window in which every number up to it is used."""
+    return ReplayWindow(size, ceiling, (1 << min(size, ceiling)) - 1)

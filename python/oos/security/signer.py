@@ -8,7 +8,8 @@
 `Signer` reserves each sequence number in its own SQLite file, committed to disk, before
 it returns the signed command, so a ground station that crashes and restarts never sends a
 number twice (the receiver would refuse it as REPLAYED). The next number is
-`max(last + 1, microseconds since the epoch)` when a clock is given (the default): a
+`max(last + 1, microseconds since the epoch)` when a clock is given (the default; with
+`reserve` > 1, the first number of the next block from there): a
 ground station that lost its state file still moves ahead of every number it used before,
 as long as its clock is not set back. At 2^64-1 the signer refuses: a new key is needed.
 """
@@ -27,7 +28,7 @@ import msgspec
 from oos.security.canonical import canonical_bytes, compute_mac
 from oos.security.keys import SecurityAssociation, load_key_file
 from oos.security.store import StateDB, transaction
-from oos.security.window import SEQ_MAX
+from oos.security.window import SEQ_MAX, block_ceiling, block_start
 
 __all__ = ["SequenceExhausted", "Signer", "as_object", "default_state_path", "sign"]
 
@@ -75,9 +76,12 @@ class Signer(StateDB):
     """Signs commands with one SA, persisting each sequence number before it is used.
 
     `reserve` > 1 reserves numbers in blocks (one commit per block): for a sender that
-    signs often, such as the executive on the arm link. Two processes sharing one state
-    file still never share a number, but with blocks their numbers interleave far apart
-    and the receiver may refuse the older ones as below its window: one process per key.
+    signs often, such as the executive on the arm link. A block is aligned, from
+    `b*reserve + 1` to `(b+1)*reserve`, the blocks of a receiver that commits one ceiling
+    per block (`SecurityAssociationDB(block=reserve)`); `new_block` moves to the next one.
+    Two processes sharing one state file still never share a number, but with blocks their
+    numbers interleave far apart and the receiver may refuse the older ones as below its
+    window: one process per key.
     """
 
     def __init__(
@@ -120,7 +124,8 @@ class Signer(StateDB):
         """A number never handed out before; it is reserved on disk when this returns.
 
         Reserves `reserve` numbers per commit: a block costs one fsync, and after a
-        restart the unused rest of a block is skipped (the receiver accepts the jump).
+        restart (or `new_block`) the unused rest of a block is skipped (the receiver
+        accepts the jump).
         """
         with self._lock:
             if self._next <= self._end:
@@ -134,8 +139,8 @@ class Signer(StateDB):
                         f"SPI {self.sa.spi} has used its last sequence number (2^64-1): "
                         f"make a new key (oos keys new) and retire this one"
                     )
-                start = min(max(last + 1, floor), SEQ_MAX)
-                end = min(start + self._reserve - 1, SEQ_MAX)
+                start = block_start(max(last + 1, floor), self._reserve)
+                end = block_ceiling(start, self._reserve)
                 self._store(end)
             self._next, self._end = start + 1, end
             return start
@@ -152,6 +157,14 @@ class Signer(StateDB):
             if last > self._last():
                 self._store(last)
                 self._next, self._end = 1, 0  # the block in memory is behind: drop it
+
+    def new_block(self) -> None:
+        """Drop the rest of the current block: the next number is the first of a new block
+        (reserved with one commit when it is taken). For a receiver with block ceilings
+        that came back from a restart, or refused a number as REPLAYED: it refuses every
+        number up to the end of the last block it accepted one of."""
+        with self._lock:
+            self._next, self._end = 1, 0
 
     def sign(self, command: Mapping[str, Any], ns: str) -> dict[str, Any]:
         """`command` signed for `ns` with a fresh sequence number."""

@@ -24,13 +24,38 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-__all__ = ["DEFAULT_WINDOW", "SEQ_MAX", "ReplayWindow", "WindowCheck"]
+__all__ = [
+    "BLOCK",
+    "DEFAULT_WINDOW",
+    "SEQ_MAX",
+    "ReplayWindow",
+    "WindowCheck",
+    "block_ceiling",
+    "block_start",
+]
 
 SEQ_MAX = 2**64 - 1
 """The last usable sequence number of an SA."""
 
 DEFAULT_WINDOW = 64
 MAX_WINDOW = 4096
+
+BLOCK = 100
+"""Sequence numbers per block on the arm link: block b is b*BLOCK+1 .. (b+1)*BLOCK. The
+executive reserves a whole block per commit (`Signer(reserve=BLOCK)`) and the arm commits
+one ceiling per block (`SecurityAssociationDB(block=BLOCK)`)."""
+
+
+def block_ceiling(seq: int, block: int) -> int:
+    """The last number of the block of `seq` (blocks of `block` numbers from 1), at most
+    SEQ_MAX: `block_ceiling(1, 100) == block_ceiling(100, 100) == 100`."""
+    return min(-(-seq // block) * block, SEQ_MAX)
+
+
+def block_start(seq: int, block: int) -> int:
+    """The first number of a block at or after `seq` (1 <= seq), at most SEQ_MAX:
+    `block_start(1, 100) == 1`, `block_start(2, 100) == 101`."""
+    return min(block_ceiling(seq - 1, block) + 1, SEQ_MAX)
 
 
 @dataclass(frozen=True)

@@ -9,7 +9,10 @@ The arm accepts commands, stops and state requests only from the holder of an `o
 security association (docs/security.md): `SecurityAssociationDB.verify` checks, on the raw
 payload, the canonical form, the SPI, the MAC over the command and the arm's namespace, the
 sequence number against the SA's window (committed to disk before the request acts) and
-the role. A refused request never acts and never reaches the desk, so its command id is
+the role. The windows are kept with block ceilings (`SecurityAssociationDB(block=BLOCK)`,
+the executive's blocks of sequence numbers): one fsync per block of numbers, not per
+request, and after a restart every number up to the end of the last block used is
+refused. A refused request never acts and never reaches the desk, so its command id is
 not remembered: only the REPLAYED of the window says "this signature was used", while a
 repeated command id with a fresh signature still gets the desk's REPLAYED with the first
 run's feedback.
@@ -21,7 +24,6 @@ and `insecure`, signed requests are verified all the same and unsigned ones pass
 from __future__ import annotations
 
 import argparse
-import json
 import logging
 import threading
 from pathlib import Path
@@ -31,7 +33,8 @@ from oos import msgs
 from oos.cli.auth_args import auth_arguments
 from oos.msgs.validate import MAX_ID_LENGTH
 from oos.security.sadb import SecurityAssociationDB
-from oos.security.verdict import MAX_PAYLOAD
+from oos.security.verdict import MAX_PAYLOAD, Verdict
+from oos.security.window import BLOCK
 
 __all__ = ["RequestGuard", "add_guard_arguments", "guard_from_args"]
 
@@ -59,18 +62,21 @@ class RequestGuard:
         if self.sadb is None:
             self._warn_once()
             return None
-        unsigned = _unsigned(data)
-        if unsigned is not None:
-            if self.insecure:
-                self._warn_once()
+        unsigned: dict[str, Any] = {}  # an empty payload: unsigned
+        if len(data) > MAX_PAYLOAD or data.strip():  # parsed once, by `verify`: 10 us less
+            verdict = self.sadb.verify(data, self.ns)
+            if verdict.ok:
                 return None
-            log.warning("refused an unsigned request")
-            return msgs.Ack(id=_id(unsigned), code=msgs.ReplyCode.UNAUTHENTICATED, message=UNSIGNED)
-        verdict = self.sadb.verify(data, self.ns)
-        if verdict.ok:
+            if not _unsigned(verdict):
+                log.warning("refused a request: %s %s", verdict.code, verdict.message)
+                cid = _id(verdict.command or {})
+                return msgs.Ack(id=cid, code=verdict.code, message=verdict.message)
+            unsigned = verdict.command or {}
+        if self.insecure:
+            self._warn_once()
             return None
-        log.warning("refused a request: %s %s", verdict.code, verdict.message)
-        return msgs.Ack(id=_id(verdict.command or {}), code=verdict.code, message=verdict.message)
+        log.warning("refused an unsigned request")
+        return msgs.Ack(id=_id(unsigned), code=msgs.ReplyCode.UNAUTHENTICATED, message=UNSIGNED)
 
     def close(self) -> None:
         """Close the window database."""
@@ -83,19 +89,11 @@ class RequestGuard:
             log.warning("INSECURE: acted on a request it did not verify (--insecure, lab only)")
 
 
-def _unsigned(data: bytes) -> dict[str, Any] | None:
-    """The object of a request that carries no signature (empty, or a JSON object without
-    `auth` or with `auth: null`), else None: signed, or too broken to tell (the SA database
-    answers that with FORMAT_ERROR)."""
-    if len(data) > MAX_PAYLOAD:
-        return None  # not read at all: the SA database refuses it by its size
-    if not data.strip():
-        return {}
-    try:
-        obj = json.loads(data)
-    except (ValueError, RecursionError):
-        return None
-    return obj if isinstance(obj, dict) and obj.get("auth") is None else None
+def _unsigned(verdict: Verdict) -> bool:
+    """Whether a refused request carries no signature: a JSON object without `auth` or with
+    `auth: null`. Else it is signed, or too broken to tell, and the verdict is the answer.
+    A request without `auth` never reached the window: refusing it first moved nothing."""
+    return verdict.command is not None and verdict.command.get("auth") is None
 
 
 def _id(command: dict[str, Any]) -> str | None:
@@ -142,7 +140,7 @@ def guard_from_args(args: argparse.Namespace, ns: str) -> RequestGuard:
     if args.insecure:
         log.warning("INSECURE: unsigned requests are accepted (lab only); signed ones verified")
     windows = args.sa_state or _default_windows(args)
-    sadb = SecurityAssociationDB.from_files(args.keys, windows)
+    sadb = SecurityAssociationDB.from_files(args.keys, windows, block=BLOCK)
     if not sadb.associations:
         sadb.close()
         raise ValueError(f"--keys {' '.join(map(str, args.keys))}: no key files found")

@@ -12,26 +12,40 @@ numbers were, and a resend of one command (same id) gets a fresh sequence number
 arm answers it from its command memory (REPLAYED with the first run's feedback) rather
 than refusing a reused signature.
 
-The sequence numbers come from a `Signer` that reserves them in blocks of `RESERVE` (one
-fsync per block, not per request), in `arm_seq_path`: next to `--state-db` when the
-executive has one, else next to the key file. A restart skips the unused rest of a block;
-the arm's window accepts the jump. Without a key (`--insecure`, lab only) requests go out
-unsigned, and an arm that verifies refuses them.
+The sequence numbers come from a `Signer` that reserves them in aligned blocks of
+`RESERVE` (one fsync per block, not per request), in `arm_seq_path`: next to `--state-db`
+when the executive has one, else next to the key file. A restart skips the unused rest of
+a block; the arm's window accepts the jump.
+
+The arm keeps the same blocks (docs/security.md, "Block ceilings"): it commits the end of
+the block of the first number it accepts in it, and after its own restart refuses every
+number up to there. So the link starts a new block (`new_block`, one commit at the next
+request) whenever the arm's presence comes back (`arm_back`) and whenever the arm refuses a
+number as REPLAYED (`on_reply`): the first request after that is accepted.
+
+Without a key (`--insecure`, lab only) requests go out unsigned, and an arm that verifies
+refuses them.
 """
 
 from __future__ import annotations
 
+import logging
 from pathlib import Path
 
+from oos import msgs
 from oos.executive.node.core import Dispatch, QueryArmState, StopArm
 from oos.security.keys import load_key_file
 from oos.security.roles import Role
 from oos.security.signer import Signer, default_state_path
+from oos.security.window import BLOCK
 
 __all__ = ["RESERVE", "ArmLink", "arm_seq_path"]
 
-RESERVE = 100
-"""Sequence numbers reserved per commit: a goal of 20 steps costs one fsync, not 60."""
+log = logging.getLogger("oos.exec")
+
+RESERVE = BLOCK
+"""Sequence numbers reserved per commit, the arm's block: a goal of 20 steps costs one
+fsync, not 60, at either end."""
 
 ArmRequest = Dispatch | StopArm | QueryArmState
 
@@ -75,6 +89,25 @@ class ArmLink:
         if isinstance(request, StopArm):
             return self.signer.sign_bytes(request.stop, self.ns)
         return self.signer.sign_bytes(request.request, self.ns)
+
+    def arm_back(self) -> None:
+        """The arm's presence came back (it may have restarted): start a new block."""
+        if self.signer is not None:
+            self.signer.new_block()
+
+    def on_reply(self, data: bytes) -> None:
+        """An answer of the arm to a request (an Ack, from an ordinary or error reply): a
+        number refused as REPLAYED (a window's refusal carries no feedback) starts a new
+        block. Anything else, or what does not decode, changes nothing here."""
+        if self.signer is None:
+            return
+        try:
+            ack = msgs.decode(data, msgs.Ack)
+        except msgs.DecodeError:
+            return
+        if ack.code is msgs.ReplyCode.REPLAYED and ack.feedback is None:
+            log.warning("the arm refused a sequence number as REPLAYED: new block of numbers")
+            self.signer.new_block()
 
     def describe(self) -> str:
         """One line for the log: how the arm link is protected."""

@@ -152,6 +152,8 @@ class ExecutiveNode:
                 return []
             if node == GROUND_NODE:
                 (self.telemetry.ground_back if up else self.telemetry.ground_lost)()
+            if node == ARM_NODE and up:  # before anything is signed for the arm again
+                self.arm_link.arm_back()
             return self.decider.handle(alive_input(now, node, up))[0]
         if kind == "log":  # the ground fetches the onboard recording (no decision of the core)
             self._answer_log(value, now)
@@ -169,7 +171,10 @@ class ExecutiveNode:
             return out
         if kind == "ack":
             cid, payload = value
+            self.arm_link.on_reply(payload)  # a REPLAYED number: a new block, before a resend
             return self.decider.handle(ack_input(now, cid, payload))[0]
+        if kind == "state_error":
+            self.arm_link.on_reply(value)
         return self.decider.handle(Input(kind, now, value))[0]
 
     def _refused(self, query: zenoh.Query, on: str, now: float) -> bool:
