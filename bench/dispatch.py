@@ -3,19 +3,20 @@
 1. Command round trip: this process plays the executive and sends 1000 `ArmCommand`s (a
    `position_servicer` to where the servicer already is: legal, instant at `--speed 0`) to an
    arm stub process; the time from `get` to the stub's accepting `Ack`. Median and p99.
-2. The same round trip secured, in the same run, against an insecure arm stub: this process
-   signs each command as the executive does (its onboard key, sequence numbers reserved
-   `arm_link.RESERVE` at a time) and talks to an arm stub that verifies it (`--keys`), over
-   mutual TLS with access control (`--tls`); the arm's anti-replay windows on the state disk
-   (each accepted command fsyncs its window before it acts) and, to show what that costs, on
-   /dev/shm. The three stubs run side by side and take blocks of commands in turn, so drift
-   of the machine touches all alike.
+2. The same round trip secured, in the same run, against the insecure arm stub of 1: this
+   process signs each command as the executive does (its onboard key, sequence numbers
+   reserved `arm_link.RESERVE` at a time) and talks to an arm stub that verifies it
+   (`--keys`), over mutual TLS with access control (`--tls`), the arm's anti-replay windows
+   on the state disk (block ceilings: one fsync per block of numbers, before the first
+   command of the block acts). To split the cost: signed over plain TCP, unsigned over TLS,
+   and signed + TLS with the windows on /dev/shm (no fsync cost). The five stubs run side by
+   side and take blocks of commands in turn, so drift of the machine touches all alike.
 3. Replanning latency: an executive and an arm stub (which fails one command), the time from
    the failed feedback to the next command the executive dispatches, as seen by a third
    session listening to both (feedback on the arm's key, `step_started` on the executive's).
 4. Verification of a signed goal telecommand in process (`SecurityAssociationDB.verify`,
    bench/verify.py): the parse + canonical form + HMAC check alone, and with the durable
-   commit of the anti-replay window, split.
+   commit of the anti-replay window, split; and with the arm's block ceilings.
 
 The machine-speed probe (bench/paper_tables.py) is printed beside the figures.
 
@@ -118,29 +119,52 @@ def measure_round_trips(
     return out
 
 
-SECURE_LINKS = ("plain", "signed+TLS", "signed+TLS, window on /dev/shm")
+SECURE_LINKS = (
+    "plain",
+    "signed",
+    "TLS",
+    "signed+TLS",
+    "signed+TLS, windows on /dev/shm",
+)
+"""The rows of `secure_round_trips`: plain TCP, unsigned, to an insecure stub; signed over
+plain TCP; unsigned over TLS (an insecure stub with TLS); signed over TLS, the arm's windows
+on the state disk; the same with them on /dev/shm."""
 
 
 def secure_round_trips(n: int, logs: Path, block: int = 50) -> dict[str, list[float]]:
-    """Milliseconds per command to an insecure stub, to a verifying stub over TLS (windows
-    on the state disk) and to the same on /dev/shm; `n` each, blocks of `block` in turn."""
+    """Milliseconds per command of each row of SECURE_LINKS, `n` each, blocks of `block` in
+    turn. Every verifying stub has a window file of its own: with block ceilings, a stub
+    sharing another's file would refuse the numbers below the other's ceiling."""
     creds = make_credentials(logs / "keys")
     ports = [free_port() for _ in SECURE_LINKS]
     shm = Path(tempfile.mkdtemp(dir="/dev/shm")) if Path("/dev/shm").is_dir() else logs
     base = ["sim", "--scenario", str(SCENARIO), "--speed", "0"]
+    signed = [*base, *creds.node_flags("sim")]
+    tls = ["--tls", str(creds.tls)]
+    windows = logs / "windows"
+    flags = [
+        [*base, "--insecure"],
+        [*signed, "--sa-state", str(windows / "signed.sqlite")],
+        [*base, *tls, "--insecure"],
+        [*signed, *tls, "--sa-state", str(windows / "signed-tls.sqlite")],
+        [*signed, *tls, "--sa-state", str(shm / "windows.sqlite")],
+    ]
     with running_nodes(logs) as nodes, contextlib.ExitStack() as stack:
         stack.callback(shutil.rmtree, shm, True)
-        nodes.start("sim-plain", [*base, "--listen", endpoint(ports[0]), "--insecure"])
-        secure = [*base, *creds.node_flags("sim", tls=True)]
-        nodes.start("sim-tls", [*secure, "--listen", endpoint(ports[1])])
-        sa_state = ["--sa-state", str(shm / "windows.sqlite")]
-        nodes.start("sim-tls-shm", [*secure, *sa_state, "--listen", endpoint(ports[2])])
-        sessions = [stack.enter_context(zenoh.open(session_config(connect=[endpoint(ports[0])])))]
-        sessions += [stack.enter_context(zenoh.open(_tls_config(creds, p))) for p in ports[1:]]
+        for i, (args, port) in enumerate(zip(flags, ports, strict=True)):
+            nodes.start(f"sim-{i}", [*args, "--listen", endpoint(port)])
+        sessions = [
+            stack.enter_context(zenoh.open(_tls_config(creds, p) if "--tls" in f else _tcp(p)))
+            for f, p in zip(flags, ports, strict=True)
+        ]
         signer = stack.enter_context(
             Signer(load_key_file(creds.onboard_key), logs / "arm-signer.sqlite", reserve=RESERVE)
         )
-        encoders: list[Encode] = [msgs.encode] + [lambda c: signer.sign_bytes(c, NS)] * 2
+
+        def sign(c: msgs.ArmCommand) -> bytes:
+            return signer.sign_bytes(c, NS)
+
+        encoders = [sign if "--keys" in f else msgs.encode for f in flags]
         out: dict[str, list[float]] = {name: [] for name in SECURE_LINKS}
         for b in range(-(-n // block)):
             for name, s, encode in zip(SECURE_LINKS, sessions, encoders, strict=True):
@@ -150,6 +174,11 @@ def secure_round_trips(n: int, logs: Path, block: int = 50) -> dict[str, list[fl
         for name in nodes.children:
             assert "Traceback" not in nodes.log(name), nodes.log(name)
     return out
+
+
+def _tcp(port: int) -> zenoh.Config:
+    """A plain TCP session to the endpoint on `port`."""
+    return session_config(connect=[endpoint(port)])
 
 
 def _tls_config(creds: Credentials, port: int) -> zenoh.Config:
@@ -223,11 +252,17 @@ def _ms(samples: list[float]) -> tuple[float, float]:
 def verification_figures(n: int, tmp: Path) -> dict[str, float]:
     """Verification of the goal telecommand of SCENARIO, signed, in process (microseconds):
     `check` (parse, canonical form, HMAC), `durable` (verify, the window committed),
-    `commit` (the difference of the medians), `no_fsync` (verify with synchronous=OFF)."""
+    `commit` (the difference of the medians), `no_fsync` (verify with synchronous=OFF),
+    `blocks` (verify with the arm's block ceilings)."""
     placements = tuple(map(placement_message, load_scenario(SCENARIO).goals))
     goal = msgs.Goal(id="g-1", sender="ground-1", placements=placements)
     rows, size = verification(tmp, json.loads(msgs.encode(goal)), n)
-    names = {"check": "check", "durable": "verify", "no_fsync": "verify_no_fsync"}
+    names = {
+        "check": "check",
+        "durable": "verify",
+        "no_fsync": "verify_no_fsync",
+        "blocks": "verify_blocks",
+    }
     figures = {
         f"verify_{name}_{q}_us": float(rows[row][f"{q}_us"])
         for name, row in names.items()
@@ -271,14 +306,16 @@ def main() -> None:
         f"command round trip over {len(rt)} commands: median {plain_median} ms "
         f"(target <= 2 ms), p99 {plain_p99} ms"
     )
-    for name, key in zip(SECURE_LINKS[1:], ("secure", "secure_shm"), strict=True):
+    row_keys = ("signed_tcp", "tls", "secure", "secure_shm")
+    for name, key in zip(SECURE_LINKS[1:], row_keys, strict=True):
         median, p99 = _ms(secured[name])
         figures[f"round_trip_{key}_median_ms"] = median
         figures[f"round_trip_{key}_p99_ms"] = p99
         figures[f"round_trip_{key}_ratio"] = round(median / plain_median, 2)
+        target = " (target <= 1.5x)" if key == "secure" else ""
         print(
-            f"  {name}: median {median} ms = {median / plain_median:.2f}x plain "
-            f"(target <= 1.5x), p99 {p99} ms"
+            f"  {name}: median {median} ms = {median / plain_median:.2f}x plain{target}, "
+            f"p99 {p99} ms"
         )
     print(
         f"replanning latency, failure report -> next dispatch, {len(rp)} runs: median "
@@ -301,6 +338,10 @@ def main() -> None:
     print(
         f"  the window's SQLite work without its fsync: median {ver['verify_no_fsync_median_us']}"
         f" us, p99 {ver['verify_no_fsync_p99_us']} us"
+    )
+    print(
+        f"  verify with the arm's block ceilings (a commit per {RESERVE} numbers): median "
+        f"{ver['verify_blocks_median_us']} us, p99 {ver['verify_blocks_p99_us']} us"
     )
     if args.json:
         print(json.dumps(figures))

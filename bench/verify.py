@@ -5,7 +5,9 @@
 2. verify: `SecurityAssociationDB.verify` as a node calls it: the check, then the window
    read and update in one SQLite transaction committed with `synchronous=FULL` (an fsync),
    then the role. This is the cost per accepted command. For comparison only, the same
-   with `synchronous=OFF` (not durable): the SQLite work without the fsync.
+   with `synchronous=OFF` (not durable): the SQLite work without the fsync; and with the
+   arm's block ceilings (`block=BLOCK`: the window in memory, one committed ceiling per
+   block of numbers).
 3. sign: `Signer.sign_bytes`, which commits the sender's counter first (also an fsync),
    and with `reserve=64`, which commits once per block of 64 numbers.
 
@@ -37,6 +39,7 @@ from oos.security import (
 )
 from oos.security.keys import load_key_file
 from oos.security.verdict import AuthFields, parse_signed, read_auth
+from oos.security.window import BLOCK
 
 NS = "oos/servicer1"
 GOAL = {
@@ -77,8 +80,9 @@ def verification(
     """Microseconds per telecommand of the verification of `command` (signed afresh with
     numbers 1, 2, ... by a new operator key in `d`): `check` (parse, canonical form, auth,
     HMAC, constant-time compare: no database), `verify` (the real path, the window committed
-    with synchronous=FULL) and `verify_no_fsync` (the same with synchronous=OFF: the window's
-    SQLite work without its fsync); and the size of the signed payload in bytes."""
+    with synchronous=FULL), `verify_no_fsync` (the same with synchronous=OFF: the window's
+    SQLite work without its fsync) and `verify_blocks` (the arm's block ceilings); and the
+    size of the signed payload in bytes."""
     new_key_file(d / "op.key.json", 1, "operator")
     sa = load_key_file(d / "op.key.json")
     count = max(n, checks)
@@ -107,6 +111,11 @@ def verification(
         db._conn.execute("PRAGMA synchronous=OFF")  # comparison only: not durable
         no_fsync = timed(verify_with(db), n)
     out["verify_no_fsync"] = summary("verify, synchronous=OFF (SQLite without fsync)", no_fsync)
+    with SecurityAssociationDB.from_files(
+        [d / "op.key.json"], d / "blocks.sqlite", block=BLOCK
+    ) as db:
+        blocks = timed(verify_with(db), n)
+    out["verify_blocks"] = summary(f"verify, block ceilings (a commit per {BLOCK})", blocks)
     return out, len(payloads[0])
 
 
