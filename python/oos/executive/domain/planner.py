@@ -34,12 +34,15 @@ PLAN_SCHEMA = "oos.plan/2"
 CHAIN_DEPTHS = (1, 3, 12)
 """Iterative deepening on how far Move Somewhere may recurse: shallow passes fail fast
 and make DFS try other goal orders before it digs deep obstacle chains."""
-PASS_SHARES = (0.05, 0.25, 1.0)
+PASS_SHARES = (0.0125, 0.25, 1.0)
 """The share of the expansions left that each pass of `CHAIN_DEPTHS` may spend: a shallow
 pass that cannot finish must not use up the budget of the deeper passes that may (the last
 pass gets all that is left). Expansions only, not time: a pass cut by a share of the time
 would end at another point on a slower machine, and the plan (and so a replay) would depend
-on the machine's speed. The time limit binds only the whole search."""
+on the machine's speed. The time limit binds only the whole search. The first share, 2,500
+of the default 200,000 expansions, is above what any cell of the paper's tables (at most
+1,582) or any of 200 seeded random tasks (1,622) spends at depth 1, and cuts the depth-1
+pass that is stuck at its chain bound four times sooner than 5 % did."""
 INFEASIBLE = "infeasible: "
 """How a failure proved by `infeasibility.proof` begins (no plan exists at all)."""
 MOTION_BLOCKS = 40
