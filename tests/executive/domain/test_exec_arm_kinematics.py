@@ -467,3 +467,57 @@ def test_no_infeasibility_proof_refuses_a_packaged_scenario(kin: ArmKinematics, 
     assert complete_inverse(kin)
     sc = load_scenario(SCENARIOS / name)
     assert proof(sc.state, sc.goals, ArmKinematics(ARM, kin.model)) is None
+
+
+def test_fitting_is_servicer_fits_pose_by_pose(
+    kin: ArmKinematics, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """`fitting` streams the poses of a workspace answer that servicer_fits accepts, in
+    order, on a client copied block by block (`OccupancyMirror.around`) and after moves and
+    undo; the poses it gives are known to fit afterwards (a lookup); a plain sequence is
+    filtered pose by pose."""
+    import oos.executive.domain.occupancy_mirror as om
+    from oos.executive.domain.pose_answers import LazyPoses
+
+    monkeypatch.setattr(om, "COPY_AT_ONCE", 0)
+    state = parse_scenario(stack_scenario(60, 1)).state
+    lazy = ArmKinematics(ARM, kin.model)
+    m = state.mark()
+    for moved in (False, True):
+        if moved:
+            state.move_module("M30", (30, 1, 0), 0)  # onto the stack, in reach of its poses
+        for cell, face in (((20, 0, 0), 2), ((30, 0, 0), 4), ((45, 0, 0), 3)):
+            poses = lazy.poses_reaching([(cell, face)])
+            assert isinstance(poses, LazyPoses) and len(poses) > 500
+            fresh = ArmKinematics(ARM, kin.model)  # its copy made for each pose asked
+            want = [p for p in poses if fresh.servicer_fits(state, p)]
+            assert 0 < len(want) < len(poses)
+            assert list(lazy.fitting(state, poses)) == want
+            assert all(lazy._mirror_of(state).fits[p] for p in want)
+            assert list(lazy.fitting(state, list(poses))) == want
+    state.undo_to(m)
+    poses = lazy.poses_reaching([((30, 0, 0), 4)])
+    fresh = ArmKinematics(ARM, kin.model)
+    assert list(lazy.fitting(state, poses)) == [p for p in poses if fresh.servicer_fits(state, p)]
+    assert list(lazy.fitting(state, lazy.poses_reaching([((30, 0, 0), 4), ((0, 9, 0), 0)]))) == []
+
+
+def test_the_copy_around_a_box_of_base_cells_holds_their_scenes(
+    kin: ArmKinematics, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """`OccupancyMirror.around` copies what every base cell of the box reads (here: corners
+    and a middle of a box across block borders), nothing far from it."""
+    import oos.executive.domain.occupancy_mirror as om
+
+    monkeypatch.setattr(om, "COPY_AT_ONCE", 0)
+    state = parse_scenario(stack_scenario(400, 1)).state
+    mirror = om.OccupancyMirror(state, kin.confirmer.reach_cells)
+    lo, hi = (5, -3, -2), (17, 2, 3)
+    occupancy = mirror.around(lo, hi)
+    assert len(occupancy) < 60  # the blocks around the box only
+    radius = kin.confirmer.near_cells
+    for base in (lo, hi, (lo[0], hi[1], lo[2]), (11, 0, 0)):
+        target = (base[0] + 1, 0, 0)
+        got = kin.confirmer.scene_near(occupancy, base, target)
+        assert got == _scene_from_state(state, base, target, radius)
+    assert mirror.around(lo, hi) is occupancy and len(occupancy) == len(mirror.occupancy)

@@ -19,7 +19,9 @@ for a scenario.
 
 from __future__ import annotations
 
-from collections.abc import Hashable, Sequence
+from collections.abc import Hashable, Iterator, Sequence
+
+import numpy as np
 
 from oos import kin_core
 from oos.executive.domain.kinematics import Target
@@ -36,6 +38,13 @@ from oos.executive.domain.pose_answers import LazyPoses, PoseAnswer
 from oos.executive.world.geometry import Cell, Face
 from oos.executive.world.pose import ServicerPose
 from oos.executive.world.state import WorldState
+
+FIT_SINGLY = 4
+"""The first poses of a workspace answer that `ArmKinematics.fitting` checks one by one."""
+FIT_CHUNK = 32
+"""Rows of a workspace answer `ArmKinematics.fitting` checks in its first kin_core call."""
+FIT_CHUNK_GROWTH = 4
+"""How many times larger each next chunk is than the one before."""
 
 
 class ArmKinematics:
@@ -231,6 +240,44 @@ class ArmKinematics:
                 occupancy, pose_kind(pose), pose.cell
             )
         return fits
+
+    def fitting(self, state: WorldState, poses: Sequence[ServicerPose]) -> Iterator[ServicerPose]:
+        """The poses of `poses` (as `poses_reaching` returned them) where the servicer body
+        fits (`servicer_fits`), in their order, as a lazy stream; the state must be the same
+        whenever it advances.
+
+        Get Servicer Position filters answers of a thousand poses and more so, and a plan
+        that finds a pose usually reads only the first few: the first `FIT_SINGLY` poses
+        are checked one by one (`servicer_fits`: answers already known cost a lookup), the
+        rest of the rows of a `LazyPoses` in kin_core (`body_fits_rows`), a chunk at a time,
+        each `FIT_CHUNK_GROWTH` times larger than the one before, where one Python call per
+        pose cost far more than the check. A ServicerPose is made only of a row that fits,
+        noted in the mirror's `fits` so that `servicer_fits` on it is a lookup. Any other
+        sequence is checked pose by pose."""
+        if not isinstance(poses, LazyPoses):
+            for p in poses:
+                if self.servicer_fits(state, p):
+                    yield p
+            return
+        rows = poses.rows()
+        start = min(FIT_SINGLY, len(rows))
+        for i in range(start):
+            p = poses.pose(i)
+            if self.servicer_fits(state, p):
+                yield p
+        box = poses.bounds()
+        if box is None:  # no rows
+            return
+        origin, size = poses.origin, FIT_CHUNK
+        while start < len(rows):
+            stop = start + size
+            occupancy = self._mirror_of(state).around(*box)
+            fits = self.confirmer.body_fits_rows(occupancy, rows[start:stop], origin)
+            for i in np.flatnonzero(fits).tolist():
+                p = poses.pose(start + i)
+                self._mirror_of(state).fits[p] = True  # (the mirror of the state as it is now)
+                yield p
+            start, size = stop, size * FIT_CHUNK_GROWTH
 
     def body_cells(self, pose: ServicerPose) -> list[Cell]:
         """Cells the servicer body occupies: those whose cube its bounding box reaches into by

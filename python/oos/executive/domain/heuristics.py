@@ -9,7 +9,7 @@ from __future__ import annotations
 from collections.abc import Iterator, Sequence
 from dataclasses import InitVar, dataclass, field
 
-from oos.executive.domain.kinematics import Kinematics, Target
+from oos.executive.domain.kinematics import Kinematics, Target, optional_part
 from oos.executive.domain.no_pose import NoPoseMemo
 from oos.executive.domain.operators import place_problem
 from oos.executive.scenario.goals import Goal
@@ -62,7 +62,9 @@ def servicer_positions(
     fails IK + collision are dropped; if the longest set has none left, shorter prefixes
     are tried. Each pose is confirmed only when it is asked for, so candidates that
     backtracking never reaches cost nothing. The state must be the same whenever the
-    stream advances (the engine restores it)."""
+    stream advances (the engine restores it). The body checks of a set go through the
+    kinematics' optional `fitting` (ArmKinematics.fitting: many poses per call) where it
+    has one, else `servicer_fits` pose by pose: the same poses either way."""
     sets: list[Sequence[ServicerPose]] = []
     for n in range(1, len(targets) + 1):
         got = kin.poses_reaching(targets[:n])
@@ -72,9 +74,15 @@ def servicer_positions(
     cell, face = targets[0]
     here = state.pose
     out: set[ServicerPose] = set()
+    fitting = optional_part(kin, "fitting")
     for poses in reversed(sets):
-        for p in poses:
-            if p in out or p == here or not kin.servicer_fits(state, p):
+        fit: Iterator[ServicerPose] = (
+            fitting(state, poses)
+            if fitting is not None
+            else (p for p in poses if kin.servicer_fits(state, p))
+        )
+        for p in fit:
+            if p in out or p == here:
                 continue
             if kin.confirm(state, p, cell, face, held) is not None:
                 out.add(p)

@@ -44,6 +44,7 @@ class OccupancyMirror:
         self._reach = reach
         self._blocks: set[Cell] = set()  # copied
         self._bases: set[Cell] = set()  # base cells whose surroundings are copied
+        self._boxes: set[tuple[Cell, Cell]] = set()  # boxes of base cells (`around`) likewise
         self._whole = len(state.occupant) <= COPY_AT_ONCE
         self.confirmed: dict[Question, tuple[float, ...] | None] = {}
         self.fits: dict[ServicerPose, bool] = {}
@@ -57,19 +58,30 @@ class OccupancyMirror:
     def near(self, base: Cell) -> kin_core.CellOccupancy:
         """The copy, with every cell within `reach` of `base` (on each axis) in it."""
         if not self._whole and base not in self._bases:
-            n = self._reach
-            lo, hi = (
-                block_of((base[0] - n, base[1] - n, base[2] - n)),
-                block_of((base[0] + n, base[1] + n, base[2] + n)),
-            )
-            for bx in range(lo[0], hi[0] + 1):
-                for by in range(lo[1], hi[1] + 1):
-                    for bz in range(lo[2], hi[2] + 1):
-                        if (bx, by, bz) not in self._blocks:
-                            self._blocks.add((bx, by, bz))
-                            self._copy(self.state.blocks.get((bx, by, bz), {}))
+            self._copy_blocks(base, base)
             self._bases.add(base)
         return self.occupancy
+
+    def around(self, lo: Cell, hi: Cell) -> kin_core.CellOccupancy:
+        """The copy, with every cell within `reach` (on each axis) of a base cell in the box
+        `lo`..`hi` in it: what a batch of questions about those base cells reads (the body
+        checks of a whole workspace answer)."""
+        if not self._whole and (lo, hi) not in self._boxes:
+            self._copy_blocks(lo, hi)
+            self._boxes.add((lo, hi))
+        return self.occupancy
+
+    def _copy_blocks(self, lo: Cell, hi: Cell) -> None:
+        """Copies the state's blocks within `reach` of the box `lo`..`hi` not copied yet."""
+        n = self._reach
+        blo = block_of((lo[0] - n, lo[1] - n, lo[2] - n))
+        bhi = block_of((hi[0] + n, hi[1] + n, hi[2] + n))
+        for bx in range(blo[0], bhi[0] + 1):
+            for by in range(blo[1], bhi[1] + 1):
+                for bz in range(blo[2], bhi[2] + 1):
+                    if (bx, by, bz) not in self._blocks:
+                        self._blocks.add((bx, by, bz))
+                        self._copy(self.state.blocks.get((bx, by, bz), {}))
 
     def _forget(self) -> None:
         self.confirmed.clear()

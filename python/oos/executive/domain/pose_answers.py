@@ -33,6 +33,7 @@ class PoseAnswer:
         self._rel = rel
         self._rows: NDArray[np.int32] | None = _NO_ROWS if empty else None
         self._any: bool | None = False if empty else None
+        self._bounds: tuple[Cell, Cell] | None = None
 
     def any(self) -> bool:
         if self._any is None:
@@ -51,6 +52,17 @@ class PoseAnswer:
             )
         return self._rows
 
+    def bounds(self) -> tuple[Cell, Cell] | None:
+        """The lowest and the highest base cell of the rows on each axis (relative to the
+        first target's cell), or None if there are none: the box a batch over them reads."""
+        if self._bounds is None:
+            rows = self.rows()
+            if len(rows) == 0:
+                return None
+            lo, hi = rows[:, :3].min(axis=0).tolist(), rows[:, :3].max(axis=0).tolist()
+            self._bounds = ((lo[0], lo[1], lo[2]), (hi[0], hi[1], hi[2]))
+        return self._bounds
+
 
 class LazyPoses(Sequence[ServicerPose]):
     """The model's ranked candidates (rows relative to `origin`), turned into ServicerPose
@@ -61,6 +73,30 @@ class LazyPoses(Sequence[ServicerPose]):
         self._answer = answer
         self._origin = origin
         self._made: dict[int, ServicerPose] = {}
+
+    @property
+    def origin(self) -> Cell:
+        """The cell the rows are relative to."""
+        return self._origin
+
+    def rows(self) -> NDArray[np.int32]:
+        """The model's rows (x, y, z, offset, orientation), base cells relative to `origin`,
+        best rated first (shared: not to be changed)."""
+        return self._answer.rows()
+
+    def bounds(self) -> tuple[Cell, Cell] | None:
+        """The lowest and the highest base cell of the poses on each axis, or None if there
+        are none."""
+        got = self._answer.bounds()
+        if got is None:
+            return None
+        (lx, ly, lz), (hx, hy, hz) = got
+        x, y, z = self._origin
+        return (lx + x, ly + y, lz + z), (hx + x, hy + y, hz + z)
+
+    def pose(self, i: int) -> ServicerPose:
+        """Pose `i` (0 <= i < len(self)), made once: `self[i]` without the checks."""
+        return self._at(self._answer.rows(), i)
 
     def __bool__(self) -> bool:
         return self._answer.any()
