@@ -57,7 +57,7 @@ remembers targets no servicer pose reaches in a scene: `no_pose.NoPoseMemo`)."""
 
 
 def optional_part(kin: Kinematics, name: str) -> Any:
-    """`kin`'s optional attribute `name` (`search_scene`, `memoises_model_queries`,
+    """`kin`'s optional attribute `name` (`search_scene`, `fitting`, `memoises_model_queries`,
     `inverse_complete`, `arm_file`), looked up through the wrappers (`inner`, as
     CachedKinematics and RefusingKinematics have) down to the kinematics that has it; None
     if none has."""
