@@ -5,7 +5,6 @@ new block when the arm comes back or refuses a number as REPLAYED (docs/security
 from __future__ import annotations
 
 import json
-import sqlite3
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -17,7 +16,7 @@ from oos.executive.node.arm_link import RESERVE, ArmLink
 from oos.executive.node.core import QueryArmState
 from oos.msgs import ReplyCode
 from oos.msgs.examples import examples
-from oos.security import SecurityAssociationDB, Signer
+from oos.security import SecurityAssociationDB, Signer, store
 from oos.security.window import BLOCK, SEQ_MAX, block_ceiling, block_start
 
 NS = "oos/servicer1"
@@ -46,12 +45,12 @@ def seq_of(payload: bytes) -> int:
     return seq
 
 
-def stored(state_path: Path) -> tuple[int, str, int]:
-    """The stored row of SPI 3: (highest, bitmap, commits)."""
-    with sqlite3.connect(state_path) as conn:
-        highest, bitmap, commits = conn.execute(
-            "SELECT highest, bitmap, accepted FROM sa_window WHERE spi = 3"
-        ).fetchone()
+def stored(db: SecurityAssociationDB) -> tuple[int, str, int]:
+    """The stored row of SPI 3: (highest, bitmap, commits), read over the database's own
+    connection (with block ceilings it holds the file alone)."""
+    highest, bitmap, commits = db._conn.execute(
+        "SELECT highest, bitmap, accepted FROM sa_window WHERE spi = 3"
+    ).fetchone()
     return int(highest), bitmap, commits
 
 
@@ -69,7 +68,7 @@ def test_the_arm_commits_one_ceiling_per_block_before_the_command_acts(
     with arm(key_dir, state_path) as db:
         for i in range(1, 2 * R + 2):  # 1 .. 2R+1: three blocks
             assert db.verify(onboard.sign_bytes(stop(f"c{i}"), NS), NS).ok
-            highest, bitmap, commits = stored(state_path)
+            highest, bitmap, commits = stored(db)
             assert highest == block_ceiling(i, R) >= i  # on disk before verify returned
             assert bitmap == format((1 << min(64, highest)) - 1, "x")  # all up to it used
             assert commits == -(-i // R)  # one commit per block
@@ -80,11 +79,10 @@ def test_a_restart_refuses_every_accepted_number_and_the_rest_of_its_block(
     key_dir: Path, state_path: Path, onboard: Signer
 ) -> None:
     payloads = [onboard.sign_bytes(stop(f"c{i}"), NS) for i in range(R + 3)]
-    crashed = arm(key_dir, state_path)
-    accepted = [payloads[i] for i in (0, 2, R + 1)]  # 1, 3, R+2: out of order, two blocks
-    assert all(crashed.verify(p, NS).ok for p in accepted)
-    assert crashed.verify(payloads[1], NS).ok  # 2: reordered, still fresh in memory
-    # No close: the new database reads only what the first one committed.
+    with arm(key_dir, state_path) as first:  # a kill -9 instead: test_security_arm_restart
+        accepted = [payloads[i] for i in (0, 2, R + 1)]  # 1, 3, R+2: out of order, two blocks
+        assert all(first.verify(p, NS).ok for p in accepted)
+        assert first.verify(payloads[1], NS).ok  # 2: reordered, still fresh in memory
     with arm(key_dir, state_path) as again:
         for p in payloads:  # accepted before, and the burnt rest up to 2R
             verdict = again.verify(p, NS)
@@ -93,7 +91,6 @@ def test_a_restart_refuses_every_accepted_number_and_the_rest_of_its_block(
         fresh = onboard.sign_bytes(stop("fresh"), NS)
         assert seq_of(fresh) == 2 * R + 1
         assert again.verify(fresh, NS).ok
-    crashed.close()
 
 
 def test_a_refused_mac_or_an_old_number_commits_nothing(
@@ -103,16 +100,15 @@ def test_a_refused_mac_or_an_old_number_commits_nothing(
         wrong = signer("operator").sign(stop("c"), NS)  # SPI 1's MAC under SPI 3
         wrong["auth"]["spi"] = 3
         assert db.verify(wrong, NS).code is ReplyCode.UNAUTHENTICATED
-        assert not state_path.exists() or _rows(state_path) == 0
+        assert _rows(db) == 0
         first = onboard.sign_bytes(stop("c1"), NS)
         assert db.verify(first, NS).ok
         assert db.verify(first, NS).code is ReplyCode.REPLAYED
-        assert stored(state_path)[2] == 1
+        assert stored(db)[2] == 1
 
 
-def _rows(state_path: Path) -> int:
-    with sqlite3.connect(state_path) as conn:
-        count: int = conn.execute("SELECT count(*) FROM sa_window").fetchone()[0]
+def _rows(db: SecurityAssociationDB) -> int:
+    count: int = db._conn.execute("SELECT count(*) FROM sa_window").fetchone()[0]
     return count
 
 
@@ -132,20 +128,18 @@ def test_an_exact_window_read_with_ceilings_counts_its_gaps_as_used(
         assert exact_again.verify(payloads[1], NS).code is ReplyCode.REPLAYED  # <= ceiling
 
 
-def test_the_stored_ceiling_never_moves_down(
-    key_dir: Path, state_path: Path, onboard: Signer
+def test_one_process_at_a_time_holds_a_file_with_ceilings(
+    key_dir: Path, state_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    """Even a second process on the file (a misconfiguration) cannot lower it."""
-    low = onboard.sign_bytes(stop("low"), NS)  # 1
-    onboard.new_block()
-    middle = onboard.sign_bytes(stop("middle"), NS)  # R+1
-    onboard.new_block()
-    high = onboard.sign_bytes(stop("high"), NS)  # 2R+1
-    with arm(key_dir, state_path) as first, arm(key_dir, state_path) as second:
-        assert first.verify(low, NS).ok  # ceiling R
-        assert second.verify(high, NS).ok  # ceiling 3R
-        assert first.verify(middle, NS).ok  # above its ceiling R: it commits, at least 3R
-        assert stored(state_path)[0] == 3 * R
+    """Two would each keep a window in memory and could both accept one number."""
+    monkeypatch.setattr(store, "BUSY_TIMEOUT_MS", 100)
+    with arm(key_dir, state_path):
+        with pytest.raises(ValueError, match="another process holds it"):
+            arm(key_dir, state_path)
+        with pytest.raises(ValueError, match="locked"):
+            SecurityAssociationDB.from_files([key_dir], state_path)
+    with arm(key_dir, state_path):  # closed: free again
+        pass
 
 
 def test_a_signer_with_a_clock_starts_its_blocks_on_a_boundary(

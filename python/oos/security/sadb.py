@@ -30,8 +30,9 @@ Two ways to keep the windows (`block`):
   restart (or a crash, or a power cut) the window read back refuses all of them as
   REPLAYED, and the numbers up to C it never saw with them (burnt, never accepted). The
   sender starts a new block when the arm comes back (`Signer.new_block`). The ceiling
-  never moves down, even with another process on the file, but only one process may
-  verify against a file in this mode: two would each keep a window of their own.
+  never moves down. One process per file: two would each keep a window of their own, so
+  the database holds the file's lock until `close` (SQLite's exclusive locking mode) and
+  another opener fails once the busy timeout is over.
 
 The stored form is the same table either way, and a file written in one mode is safe to
 open in the other: with block ceilings the stored `highest` is read as C (every number up
@@ -93,7 +94,14 @@ class SecurityAssociationDB(StateDB):
         self._block = block
         self._memory: dict[int, ReplayWindow] = {}  # block ceilings: the exact windows
         self._ceilings: dict[int, int] = {}  # block ceilings: the stored C of each SPI
-        super().__init__(state_path, _SCHEMA)
+        try:
+            super().__init__(state_path, _SCHEMA)
+        except ValueError as e:
+            if block is not None and "locked" in str(e):
+                raise ValueError(f"{e}: another process holds it (one arm per file)") from None
+            raise
+        if block is not None:
+            self._hold_alone()
         self._lock = threading.Lock()
 
     @classmethod
@@ -167,6 +175,15 @@ class SecurityAssociationDB(StateDB):
                 self._ceilings[spi] = ceiling
             self._memory[spi] = after
         return None
+
+    def _hold_alone(self) -> None:
+        """With block ceilings, keep the file to this connection until `close`: two
+        processes would each keep a window in memory and could both accept one number.
+        SQLite's exclusive locking mode holds the write lock from the first transaction on;
+        another opener waits for it (`store.BUSY_TIMEOUT_MS`), then fails."""
+        self._conn.execute("PRAGMA locking_mode=EXCLUSIVE")
+        with transaction(self._conn):
+            pass
 
     def _read(self, spi: int) -> ReplayWindow:
         row = self._conn.execute(

@@ -116,7 +116,8 @@ def add_guard_arguments(p: argparse.ArgumentParser) -> None:
         type=Path,
         default=None,
         metavar="FILE",
-        help="SQLite file of the anti-replay windows (default: <--state-file>.sa.sqlite, "
+        help="SQLite file of the anti-replay windows, one arm per file (default: "
+        "<--state-file>.sa.sqlite, "
         "else arm-windows-<servicer>.sqlite in the first --keys directory)",
     )
     g.add_argument(
