@@ -102,6 +102,18 @@ class CountingKinematics:
         self._count("servicer_fits", got, t0)
         return got
 
+    def fitting(self, state: Any, poses: Sequence[Any]) -> Iterator[Any]:
+        """The inner batch body check, each pose it gives (or its end) counted and timed
+        as one `fitting` answer."""
+        stream = self.inner.fitting(state, poses)
+        while True:
+            t0 = time.perf_counter()
+            got = next(stream, None)
+            self._count("fitting", got is not None, t0)
+            if got is None:
+                return
+            yield got
+
     def body_occupies(self, pose: Any, cell: Any) -> bool:
         return bool(self.inner.body_occupies(pose, cell))
 
@@ -194,7 +206,8 @@ def observed(log: SearchLog) -> Iterator[None]:
                 t0 = time.perf_counter()
                 p = next(poses, None)
                 rec["ms"] += (time.perf_counter() - t0) * 1e3
-                rec["fits"] += kin.totals["servicer_fits"] - before.get("servicer_fits", 0)
+                for query in ("servicer_fits", "fitting"):
+                    rec["fits"] += kin.totals[query] - before.get(query, 0)
                 rec["confirms"] += kin.totals["confirm"] - before.get("confirm", 0)
                 if p is None:
                     if rec["poses"] == 0:
@@ -314,7 +327,7 @@ def _print_search(log: SearchLog) -> None:
     print(
         f"\nGet Servicer Position: {len(log.scans)} calls, {sum(r['ms'] for r in log.scans):.1f}"
         f" ms; {len(empty)} found no pose, in {sum(r['ms'] for r in empty):.1f} ms "
-        f"({sum(r['fits'] for r in empty)} body checks, {sum(r['confirms'] for r in empty)} "
+        f"({sum(r['fits'] for r in empty)} body-fit answers, {sum(r['confirms'] for r in empty)} "
         "IK + collision checks); the costliest:"
     )
     distinct = {(_frozen(r["targets"]), r["held"]) for r in empty}

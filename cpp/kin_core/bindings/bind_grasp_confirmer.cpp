@@ -129,6 +129,15 @@ void init_grasp_confirmer(py::module_& m) {
             return py::make_tuple(m->id, static_cast<unsigned>(m->payloads));
           },
           py::arg("cell"), "(id, payload bits) of the module in cell (3,), or None.")
+      .def(
+          "box_signature",
+          [](const CellOccupancy& o, const Eigen::Vector3i& lo, const Eigen::Vector3i& hi,
+             const Eigen::Vector3i& origin, int marked) {
+            return py::bytes(o.box_signature(lo, hi, origin, marked));
+          },
+          py::arg("lo"), py::arg("hi"), py::arg("origin"), py::arg("marked") = -1,
+          "The box lo..hi as bytes, relative to origin: equal exactly when the same offsets hold "
+          "modules with the same payloads and the same one (id marked) marked.")
       .def("__len__", &CellOccupancy::size);
   py::class_<LockedGraspConfirmer>(m, "GraspConfirmer",
                                    "Confirms a workspace-model answer in a scene: IK from the model's own "

@@ -1,5 +1,6 @@
 #include "kin_core/cell_occupancy.hpp"
 
+#include <cstring>
 #include <string>
 
 #include "kin_core/errors.hpp"
@@ -68,6 +69,25 @@ std::vector<std::pair<CellOccupancy::Cell, CellOccupancy::Module>> CellOccupancy
       }
       ++y;
     }
+  }
+  return out;
+}
+
+std::string CellOccupancy::box_signature(const Eigen::Vector3i& lo, const Eigen::Vector3i& hi,
+                                         const Eigen::Vector3i& origin, int marked) const {
+  const auto entries = in_box(lo, hi);
+  constexpr std::size_t kEntry = 3 * sizeof(std::int32_t) + 2;
+  std::string out(entries.size() * kEntry, '\0');
+  char* p = out.data();
+  for (const auto& [cell, module] : entries) {
+    for (int axis = 0; axis < 3; ++axis) {
+      // Cells and origin lie within kMaxCoordinate, so the offset fits an int32.
+      const std::int32_t d = cell[static_cast<std::size_t>(axis)] - origin[axis];
+      std::memcpy(p, &d, sizeof d);
+      p += sizeof d;
+    }
+    *p++ = static_cast<char>(module.payloads);
+    *p++ = static_cast<char>(module.id == marked ? 1 : 0);
   }
   return out;
 }

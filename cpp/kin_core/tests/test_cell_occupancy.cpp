@@ -1,7 +1,8 @@
 // CellOccupancy: in_box against a brute-force scan of random clients, through occupy and
-// vacate; bad input.
+// vacate; box signatures of shifted copies; bad input.
 #include <limits>
 #include <map>
+#include <string>
 
 #include "check.hpp"
 #include "kin_core/cell_occupancy.hpp"
@@ -47,6 +48,35 @@ TEST(in_box_is_every_occupied_cell_in_the_box_in_cell_order) {
       CHECK(got[i].second.id == want[i].second);
       CHECK(got[i].second.payloads == want[i].second % 64);
     }
+  }
+}
+
+TEST(box_signatures_are_equal_exactly_for_equal_boxes_relative_to_their_origins) {
+  SplitMix64 rng(11);
+  for (int round = 0; round < 200; ++round) {
+    CellOccupancy a, b;
+    const Eigen::Vector3i shift = random_cell(rng, 50);
+    const Eigen::Vector3i lo(-3, -3, -3), hi(3, 3, 3);
+    for (int i = 0; i < 30; ++i) {
+      const Eigen::Vector3i c = random_cell(rng, 5);  // some fall outside the box
+      const int payloads = pick(rng, 0, 63);
+      a.occupy(c, i, payloads);
+      b.occupy(c + shift, 100 + i, payloads);  // other ids: only the marked one counts
+    }
+    const int marked = pick(rng, 0, 29);
+    const std::string sa = a.box_signature(lo, hi, Eigen::Vector3i::Zero(), marked);
+    CHECK(sa == b.box_signature(lo + shift, hi + shift, shift, 100 + marked));
+    CHECK(sa.size() == a.in_box(lo, hi).size() * 14);
+    // One change inside the box changes the signature: a payload, the mark, a module more.
+    const auto inside = a.in_box(lo, hi);
+    if (inside.empty()) continue;
+    const auto& [cell, module] = inside[static_cast<std::size_t>(pick(rng, 0, static_cast<int>(inside.size()) - 1))];
+    const Eigen::Vector3i c(cell[0], cell[1], cell[2]);
+    CHECK(sa != a.box_signature(lo, hi, Eigen::Vector3i::Zero(), module.id == marked ? -1 : module.id));
+    b.occupy(c + shift, 999, module.payloads ^ 1);
+    CHECK(sa != b.box_signature(lo + shift, hi + shift, shift, 100 + marked));
+    b.vacate(c + shift);
+    CHECK(sa != b.box_signature(lo + shift, hi + shift, shift, 100 + marked));
   }
 }
 

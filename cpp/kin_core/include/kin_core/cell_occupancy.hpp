@@ -12,6 +12,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <map>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -57,6 +58,15 @@ class CellOccupancy {
   /// Every occupied cell with lo <= cell <= hi on each axis, in cell order (x, then y, then
   /// z); the cost grows with the box, not with the whole client.
   std::vector<std::pair<Cell, Module>> in_box(const Eigen::Vector3i& lo, const Eigen::Vector3i& hi) const;
+
+  /// What `in_box(lo, hi)` holds, as bytes: per occupied cell (in cell order) its offset from
+  /// `origin` (three int32), its payload bits and whether its module is `marked` (one byte
+  /// each). Two boxes have equal signatures exactly when the same offsets hold modules with
+  /// the same payloads and the same one marked: a key for answers that depend on nothing
+  /// else (the planner's no-pose memo), worked out here because a box can hold hundreds of
+  /// modules.
+  std::string box_signature(const Eigen::Vector3i& lo, const Eigen::Vector3i& hi, const Eigen::Vector3i& origin,
+                            int marked) const;
 
  private:
   std::map<Cell, Module> cells_;  // ordered: scenes come out in the same order every time

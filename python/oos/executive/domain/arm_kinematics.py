@@ -168,45 +168,21 @@ class ArmKinematics:
         `face`) with `held` carried can depend on, relative to `cell`: the modules (payload
         directions, whether held) in the box of base cells of the poses reaching the face,
         widened by the reach of `confirm` and `servicer_fits` (`reach_cells`). The model is
-        the same at every cell, so equal keys mean equal answers anywhere."""
+        the same at every cell, so equal keys mean equal answers anywhere. The box can hold
+        hundreds of modules: the occupancy copy lists them (`CellOccupancy.box_signature`,
+        about 10x faster than a set of them made here)."""
         (ax, ay, az), (bx, by, bz) = face_boxes(self.model)[face]
-        n = self.confirmer.reach_cells
         x, y, z = cell
-        lx, ly, lz, hx, hy, hz = (
-            x + ax - n,
-            y + ay - n,
-            z + az - n,
-            x + bx + n,
-            y + by + n,
-            z + bz + n,
+        lo, hi = (x + ax, y + ay, z + az), (x + bx, y + by, z + bz)
+        mirror = self._mirror_of(state)
+        n = self.confirmer.reach_cells
+        signature = mirror.around(lo, hi).box_signature(
+            (lo[0] - n, lo[1] - n, lo[2] - n),
+            (hi[0] + n, hi[1] + n, hi[2] + n),
+            cell,
+            -1 if held is None else mirror.id(held),
         )
-        occupant, specs, rot_of = state.occupant, state.specs, state.rot_of
-        volume = (hx - lx + 1) * (hy - ly + 1) * (hz - lz + 1)
-        if len(occupant) <= volume:
-            near = [
-                (c, m)
-                for c, m in occupant.items()
-                if lx <= c[0] <= hx and ly <= c[1] <= hy and lz <= c[2] <= hz
-            ]
-        else:
-            near = []
-            for i in range(lx, hx + 1):
-                for j in range(ly, hy + 1):
-                    for k in range(lz, hz + 1):
-                        m = occupant.get((i, j, k))
-                        if m is not None:
-                            near.append(((i, j, k), m))
-        return (
-            face,
-            frozenset(
-                (
-                    (c[0] - x, c[1] - y, c[2] - z),
-                    payload_bits(specs[m].faces, rot_of[m]),
-                    m == held,
-                )
-                for c, m in near
-            ),
-        )
+        return face, signature
 
     def search_scene_near(
         self, state: WorldState, cell: Cell, face: Face, held: str | None
