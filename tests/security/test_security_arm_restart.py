@@ -18,13 +18,16 @@ import zenoh
 from oos import msgs
 from oos.data import SCENARIOS
 from oos.deploy.processes import Nodes, endpoint, free_port, wait_for
+from oos.executive.node.arm_link import arm_seq_path
 from oos.executive.scenario.goals import placement_message
 from oos.executive.scenario.loader import load_scenario
 from oos.executive.world.snapshot import pose_message
 from oos.ground.station import send
 from oos.msgs import keys
-from oos.security import Signer
+from oos.security import SecurityAssociationDB, Signer, load_key_file
+from oos.security.canonical import canonical_bytes
 from oos.security.provision import Credentials, make_credentials
+from oos.security.signer import as_object, sign
 from oos.security.window import BLOCK
 
 NS = "oos/servicer1"
@@ -132,3 +135,48 @@ def test_the_executive_goes_on_after_the_arm_crashed_and_came_back(
             nodes.log("sim-again")[-3000:],
         )
     assert "refused" not in nodes.log("sim-again"), nodes.log("sim-again")
+
+
+def test_a_replayed_number_moves_the_executive_to_a_new_block(
+    tmp_path: Path, creds: Credentials, nodes: Nodes, client_sessions: Any, launch: Any
+) -> None:
+    """The arm burnt the executive's next block in a restart the executive never saw: the
+    first request is REPLAYED, and the executive's next one (after a hold and a new goal,
+    if it held) is accepted."""
+    state_db, windows = tmp_path / "exec.sqlite", tmp_path / "arm" / "windows.sqlite"
+    last = 3 * 10**15  # ahead of the clock floor (microseconds): the next block is last+1..
+    with Signer(load_key_file(creds.onboard_key), arm_seq_path(creds.onboard_key, state_db),
+                reserve=BLOCK) as executive:  # fmt: skip
+        executive.advance_to(last)
+    with SecurityAssociationDB.from_files([creds.onboard_keys], windows, block=BLOCK) as arm:
+        command = as_object(stay("before"))
+        burnt = canonical_bytes(sign(command, load_key_file(creds.onboard_key), NS, last + 1))
+        assert arm.verify(burnt, NS).ok  # ceiling last + BLOCK
+    port = free_port()
+    launch.exec(nodes, SCENARIO, port, "--state-db", str(state_db), *creds.node_flags("exec"),
+                lease_ms=LEASE)  # fmt: skip
+    arm_flags = ["--connect", endpoint(port), "--sa-state", str(windows), *creds.node_flags("sim")]
+    launch.sim(nodes, SCENARIO, tmp_path / "report.json", *arm_flags, lease_ms=LEASE)
+    ground = client_sessions.open(port, LEASE)
+    with Signer.from_key_file(creds.operator_key, tmp_path / "operator.seq") as operator:
+        assert wait_for(lambda: launch.arm_up(ground, NS, operator), 60), launch.tails(nodes)
+        sc = load_scenario(SCENARIO)
+        goal = msgs.Goal(id="g1", placements=tuple(placement_message(g) for g in sc.goals))
+        assert send(ground, NS, goal, signer=operator).code is C.OK, nodes.log("exec")
+
+        def ended() -> msgs.Status | None:
+            st = launch.status(ground, NS, operator)
+            done = st is not None and st.state in (msgs.ExecState.DONE, msgs.ExecState.HOLDING_SAFE)
+            return st if done else None
+
+        assert wait_for(lambda: ended() is not None, 120, interval=0.5), launch.tails(nodes)
+        final = ended()
+        if final is not None and final.state is msgs.ExecState.HOLDING_SAFE:
+            assert "REPLAYED" in final.detail, final
+            again = msgs.Goal(id="g2", placements=goal.placements)  # what takes it on
+            assert send(ground, NS, again, signer=operator).code is C.OK, nodes.log("exec")
+            assert wait_for(
+                lambda: (s := ended()) is not None and s.state is msgs.ExecState.DONE, 120, 0.5
+            ), launch.tails(nodes)
+    assert "REPLAYED" in nodes.log("sim")  # the burnt number was refused
+    assert "new block" in nodes.log("exec")
