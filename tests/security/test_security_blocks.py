@@ -84,6 +84,8 @@ def test_a_restart_refuses_every_accepted_number_and_the_rest_of_its_block(
         assert all(first.verify(p, NS).ok for p in accepted)
         assert first.verify(payloads[1], NS).ok  # 2: reordered, still fresh in memory
     with arm(key_dir, state_path) as again:
+        start = again.window(3)  # what the first command is checked against: all up to 2R
+        assert start.highest == 2 * R and not start.check(R + 3).fresh
         for p in payloads:  # accepted before, and the burnt rest up to 2R
             verdict = again.verify(p, NS)
             assert verdict.code is ReplyCode.REPLAYED, (seq_of(p), verdict.message)

@@ -44,6 +44,7 @@ Thread-safe: the window update of one command runs under a lock.
 
 from __future__ import annotations
 
+import sqlite3
 import threading
 import time
 from collections.abc import Callable, Iterable, Mapping
@@ -101,7 +102,11 @@ class SecurityAssociationDB(StateDB):
                 raise ValueError(f"{e}: another process holds it (one arm per file)") from None
             raise
         if block is not None:
-            self._hold_alone()
+            try:
+                self._hold_alone()
+            except sqlite3.Error as e:
+                self._conn.close()
+                raise ValueError(f"{state_path}: {e}: another process holds it") from None
         self._lock = threading.Lock()
 
     @classmethod
@@ -141,7 +146,8 @@ class SecurityAssociationDB(StateDB):
         with self._lock:
             if self._block is None:
                 return self._read(spi)
-            return self._memory.get(spi) or self._read(spi)
+            held = self._memory.get(spi)
+            return held if held is not None else _used_up_to(self._read(spi).highest, self._window)
 
     def _advance(self, spi: int, step: WindowStep) -> Refusal | None:
         """Apply `step` to the window of `spi`; what must be on disk for the new window is
