@@ -99,7 +99,7 @@ class ArmLink:
         """An answer of the arm to a request (an Ack, from an ordinary or error reply): a
         number refused as REPLAYED (a window's refusal carries no feedback) starts a new
         block. Anything else, or what does not decode, changes nothing here."""
-        if self.signer is None:
+        if self.signer is None or b"REPLAYED" not in data:  # most replies: no decoding
             return
         try:
             ack = msgs.decode(data, msgs.Ack)
