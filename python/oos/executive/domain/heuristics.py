@@ -50,6 +50,14 @@ class PlanContext:
         return g is None or (state.cell_of[module] == g.cell and state.rot_of[module] == g.rot)
 
 
+CONFIRMS_PER_SEARCH = 128
+"""Most poses one Get Servicer Position confirms (IK + collision, 60-70 us each when the
+answer is no): a breadth limit like `PlanContext.max_options`, counted, so deterministic.
+Of 2,252 searches that found a pose in 200 seeded random tasks, 2 needed more than 128 and
+none more than 210, while a search that finds none asked up to 1,001. With it those 200
+tasks summed 2.9 s of planning instead of 4.2 s, all still solved (48 lost one)."""
+
+
 def servicer_positions(
     state: WorldState, kin: Kinematics, targets: Sequence[Target], held: str | None
 ) -> Iterator[ServicerPose]:
@@ -62,9 +70,11 @@ def servicer_positions(
     fails IK + collision are dropped; if the longest set has none left, shorter prefixes
     are tried. Each pose is confirmed only when it is asked for, so candidates that
     backtracking never reaches cost nothing. The state must be the same whenever the
-    stream advances (the engine restores it). The body checks of a set go through the
-    kinematics' optional `fitting` (ArmKinematics.fitting: many poses per call) where it
-    has one, else `servicer_fits` pose by pose: the same poses either way."""
+    stream advances (the engine restores it). At most `CONFIRMS_PER_SEARCH` poses are
+    confirmed, so "none" means none among that many of the best rated. The body checks of
+    a set go through the kinematics' optional `fitting` (ArmKinematics.fitting: many poses
+    per call) where it has one, else `servicer_fits` pose by pose: the same poses either
+    way."""
     sets: list[Sequence[ServicerPose]] = []
     for n in range(1, len(targets) + 1):
         got = kin.poses_reaching(targets[:n])
@@ -74,6 +84,7 @@ def servicer_positions(
     cell, face = targets[0]
     here = state.pose
     out: set[ServicerPose] = set()
+    tried: set[ServicerPose] = set()  # confirmed or refused: a shorter prefix asks no again
     fitting = optional_part(kin, "fitting")
     for poses in reversed(sets):
         fit: Iterator[ServicerPose] = (
@@ -82,8 +93,11 @@ def servicer_positions(
             else (p for p in poses if kin.servicer_fits(state, p))
         )
         for p in fit:
-            if p in out or p == here:
+            if p in tried or p == here:
                 continue
+            if len(tried) == CONFIRMS_PER_SEARCH:
+                return
+            tried.add(p)
             if kin.confirm(state, p, cell, face, held) is not None:
                 out.add(p)
                 yield p
