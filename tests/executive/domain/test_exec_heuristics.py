@@ -96,3 +96,45 @@ def test_get_place_position_rates_the_whole_client_past_20_steps() -> None:
     cells = get_place_position(state, ctx, "M59", (), busy)
     assert cells and cells[0][0] < 25  # far past the nearest candidates (next to x = 25)
     assert ctx.kin.reaches(state.pose, cells[0], 0)
+
+
+class _ConfirmsOnly:
+    """Kinematics offering `n` poses for any targets, every body fitting, confirming only
+    the pose at rank `yes`; it counts the confirmations asked."""
+
+    def __init__(self, n: int, yes: int) -> None:
+        from oos.executive.world.pose import ServicerPose
+
+        self.poses = [ServicerPose((100 + i, 0, 0)) for i in range(n)]
+        self.yes = self.poses[yes] if yes < n else None
+        self.asked = 0
+
+    def poses_reaching(self, targets: Sequence[Any]) -> list[Any]:
+        return self.poses
+
+    def servicer_fits(self, state: Any, pose: Any) -> bool:
+        return True
+
+    def confirm(self, state: Any, pose: Any, cell: Any, face: int, held: Any) -> Any:
+        self.asked += 1
+        return (0.0,) * 7 if pose == self.yes else None
+
+
+def _first_pose(kin: _ConfirmsOnly) -> Any:
+    from oos.executive.domain.heuristics import servicer_positions
+    from oos.executive.scenario import parse_scenario, stack_scenario
+
+    state = parse_scenario(stack_scenario(3, 1)).state
+    targets = (((2, 0, 0), 0), ((0, 0, 0), 0))  # two targets: the shorter prefix is tried too
+    return next(servicer_positions(state, kin, targets, None), None)  # type: ignore[arg-type]
+
+
+def test_get_servicer_position_confirms_at_most_its_breadth() -> None:
+    """The pose ranked last of the breadth is found; the one after it is not looked for, and
+    a search that finds nothing asks no more than the breadth (no pose twice)."""
+    from oos.executive.domain.heuristics import CONFIRMS_PER_SEARCH as N
+
+    last = _ConfirmsOnly(N + 50, N - 1)
+    assert _first_pose(last) == last.poses[N - 1] and last.asked == N
+    beyond = _ConfirmsOnly(N + 50, N)
+    assert _first_pose(beyond) is None and beyond.asked == N
