@@ -88,6 +88,7 @@ def test_a_killed_arm_refuses_every_number_it_accepted_and_their_blocks(
                 pass
         unseen = signer.sign_bytes(stay("unseen"), NS)  # BLOCK+4: never sent before the kill
         nodes.stop("sim", signal.SIGKILL)
+        assert wait_for(lambda: not arm_alive(session), 30)  # its token seen gone first
 
         start_arm(nodes, "sim-again", port, creds, windows)
         assert wait_for(lambda: arm_alive(session), 30), nodes.log("sim-again")
