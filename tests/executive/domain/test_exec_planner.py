@@ -311,3 +311,30 @@ def test_a_stopped_search_names_the_whole_budget() -> None:
     out = plan_goals(sc.state, sc.goals, FakeKinematics(), Limits(5, 10.0))
     assert not out.ok and out.failure is not None
     assert out.failure.startswith("search stopped after 5 expansions over all passes")
+
+
+def test_a_failure_without_proof_names_the_goal_it_was_working_on() -> None:
+    """A search that fails names the goal whose Move it was in, beside the last failure: M9
+    cannot be picked (no pose confirms its cell), which says nothing of its goal cell."""
+    from oos.executive.htn import Limits
+
+    class PickRefused(FakeKinematics):
+        def confirm(self, state: Any, pose: Any, cell: Any, face: int, held: Any) -> Any:
+            if cell == (9, 0, 0) and held is None:
+                return None
+            return super().confirm(state, pose, cell, face, held)
+
+    sc = parse_scenario(stack_scenario(10, 3))
+    out = plan_goals(sc.state, sc.goals, PickRefused(), Limits(20_000, 10.0))
+    assert out.failure is not None and out.failure.startswith("no servicer pose found for")
+    assert out.failure.endswith("(working on goal M9 at [-1, 0, 0])")
+
+
+def test_a_failure_naming_its_goal_cell_is_not_told_it_twice() -> None:
+    from oos.executive.htn import Limits
+
+    doc = stack_scenario(10, 3)
+    doc["goal"][0]["cell"] = [4, 3, 0]  # next to nothing: M9 can never lock there
+    sc = parse_scenario(doc)
+    out = plan_goals(sc.state, sc.goals, FakeKinematics(), Limits(20_000, 10.0))
+    assert out.failure == "move M9: no interface to lock to next to [4, 3, 0] yet"

@@ -527,14 +527,14 @@ class Methods:
         # current pose, which was just refused, nor on the later targets, whose poses all
         # reach the first): the no-pose memo remembers it.
         if self.ctx.no_pose.known(state, targets[0], held):
-            return Failure(f"no servicer pose reaches face {FACE_NAMES[face]} at {list(cell)}")
+            return Failure(f"no servicer pose found for face {FACE_NAMES[face]} at {list(cell)}")
         # Get Servicer Position, lazily: the first pose now, the others (each confirmed by
         # IK + collision, up to max_options in all) only if backtracking asks for them.
         poses = servicer_positions(state, self.kin, targets, held)
         first = next(poses, None)
         if first is None:
             self.ctx.no_pose.add(state, targets[0], held)
-            return Failure(f"no servicer pose reaches face {FACE_NAMES[face]} at {list(cell)}")
+            return Failure(f"no servicer pose found for face {FACE_NAMES[face]} at {list(cell)}")
         rest = islice(poses, self.ctx.max_options - 1)
         if held is None and len(targets) > 1:
             # A pick's further poses matter only if its place can still be served: once the

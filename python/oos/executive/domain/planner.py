@@ -24,7 +24,15 @@ from oos.executive.domain.kinematics import Kinematics, memoised
 from oos.executive.domain.methods import build_domain
 from oos.executive.domain.motion import MotionBlocks, MotionPlanner, MotionStart
 from oos.executive.domain.no_pose import NoPoseMemo
-from oos.executive.htn import Limits, Step, TreeNode, collector_paused, find_plan, task_text
+from oos.executive.htn import (
+    Limits,
+    Step,
+    Task,
+    TreeNode,
+    collector_paused,
+    find_plan,
+    task_text,
+)
 from oos.executive.scenario.goals import Goal, goal_problems
 from oos.executive.scenario.loader import Scenario
 from oos.executive.world.geometry import rpy_of
@@ -240,9 +248,23 @@ def _plan_task(
             which = "expansions" if "expansions" in failure.split(";")[0] else "s"
             total = limits.max_expansions if which == "expansions" else limits.max_seconds
             failure = f"search stopped after {total} {which} over all passes{sep}{last}"
+        goal = _goal_worked_on(result.failure_path)
+        if failure is not None and goal is not None and goal[1] not in failure:
+            failure = f"{failure} (working on {goal[0]})"
         return PlanOutcome(None, elapsed, spent, failure, path, result.tree)
     steps = steps_json(result.plan)
     return PlanOutcome(steps, elapsed, spent, None, [], result.tree)
+
+
+def _goal_worked_on(path: Sequence[Task]) -> tuple[str, str] | None:
+    """The goal whose Move the failed task was part of (the outermost Move of the path, as
+    Process Goal takes goals up), as a phrase and its cell's text: a failure without a
+    proof names its goal (unless it names the goal's cell already)."""
+    for task in path:
+        if task[0] == "move":
+            cell = str(list(task[2]))
+            return f"goal {task[1]} at {cell}", cell
+    return None
 
 
 def plan_scenario(
