@@ -9,6 +9,7 @@ from __future__ import annotations
 import json
 import signal
 import time
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -54,6 +55,13 @@ def stay(cid: str) -> msgs.ArmCommand:
     """Position the servicer where it already is: legal, instant at speed 0, repeatable."""
     pose = pose_message(load_scenario(SCENARIO).state.pose)
     return msgs.ArmCommand(id=cid, deadline=time.time() + 60, step=msgs.PositionServicer(pose=pose))
+
+
+def _ended(launch: Any, ground: zenoh.Session, operator: Signer) -> msgs.Status | None:
+    """The executive's status once its goal is over: DONE, or holding safe."""
+    st = launch.status(ground, NS, operator)
+    done = st is not None and st.state in (msgs.ExecState.DONE, msgs.ExecState.HOLDING_SAFE)
+    return st if done else None
 
 
 def start_arm(nodes: Nodes, name: str, port: int, creds: Credentials, windows: Path) -> None:
@@ -123,11 +131,7 @@ def test_the_executive_goes_on_after_the_arm_crashed_and_came_back(
         args = ["sim", "--scenario", str(SCENARIO), "--speed", "0", "--lease-ms", str(LEASE)]
         nodes.start("sim-again", [*args, *arm, "--report", str(tmp_path / "report.json")])
 
-        def ended() -> msgs.Status | None:
-            st = launch.status(ground, NS, operator)
-            done = st is not None and st.state in (msgs.ExecState.DONE, msgs.ExecState.HOLDING_SAFE)
-            return st if done else None
-
+        ended = partial(_ended, launch, ground, operator)
         assert wait_for(lambda: ended() is not None, 120, interval=0.5), launch.tails(nodes)
         final = ended()
         assert final is not None and final.state is msgs.ExecState.DONE, (
@@ -165,11 +169,7 @@ def test_a_replayed_number_moves_the_executive_to_a_new_block(
         goal = msgs.Goal(id="g1", placements=tuple(placement_message(g) for g in sc.goals))
         assert send(ground, NS, goal, signer=operator).code is C.OK, nodes.log("exec")
 
-        def ended() -> msgs.Status | None:
-            st = launch.status(ground, NS, operator)
-            done = st is not None and st.state in (msgs.ExecState.DONE, msgs.ExecState.HOLDING_SAFE)
-            return st if done else None
-
+        ended = partial(_ended, launch, ground, operator)
         assert wait_for(lambda: ended() is not None, 120, interval=0.5), launch.tails(nodes)
         final = ended()
         if final is not None and final.state is msgs.ExecState.HOLDING_SAFE:
