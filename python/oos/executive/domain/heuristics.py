@@ -83,8 +83,8 @@ def servicer_positions(
         sets.append(got)
     cell, face = targets[0]
     here = state.pose
-    out: set[ServicerPose] = set()
-    tried: set[ServicerPose] = set()  # confirmed or refused: a shorter prefix asks no again
+    asked: list[ServicerPose] = []  # confirmed or refused, in order
+    before: set[ServicerPose] = set()  # those of longer prefixes: a shorter one skips them
     fitting = optional_part(kin, "fitting")
     for poses in reversed(sets):
         fit: Iterator[ServicerPose] = (
@@ -92,17 +92,19 @@ def servicer_positions(
             if fitting is not None
             else (p for p in poses if kin.servicer_fits(state, p))
         )
+        found = False
         for p in fit:
-            if p in tried or p == here:
+            if p == here or p in before:
                 continue
-            if len(tried) == CONFIRMS_PER_SEARCH:
+            if len(asked) == CONFIRMS_PER_SEARCH:
                 return
-            tried.add(p)
+            asked.append(p)
             if kin.confirm(state, p, cell, face, held) is not None:
-                out.add(p)
+                found = True
                 yield p
-        if out:
+        if found:
             return
+        before = set(asked)
 
 
 _Scored = list[tuple[tuple[int, int, int, int, int, Cell], Cell]]
