@@ -53,6 +53,49 @@ def test_a_module_in_front_of_the_face_blocks_it(model: kin_core.WorkspaceModel)
     assert confirmer.confirm(0, cell, face, free, kin_core.NO_TAG) is None
 
 
+def _with_roll_of(target: np.ndarray, reached: np.ndarray) -> np.ndarray:
+    """`target` turned about its z axis so that its x axis matches `reached`'s (as the
+    confirmer keeps the roll of the model's configuration)."""
+    x = reached[:3, 0]
+    roll = np.arctan2(x @ target[:3, 1], x @ target[:3, 0])
+    c, s = np.cos(roll), np.sin(roll)
+    turn = np.eye(4)
+    turn[:2, :2] = [[c, -s], [s, c]]
+    return target @ turn
+
+
+def test_a_walled_in_tool_is_refused_as_ik_in_the_scene_refuses_it(
+    model: kin_core.WorkspaceModel,
+) -> None:
+    """The confirmer says no without a scene or IK when the tool's capsule lies deep in a box;
+    every answer is still the one of IK + collision in the same scene (solve_in_scene): a
+    module in each cell around the one in front of the face."""
+    confirmer = kin_core.GraspConfirmer(LWR.model, model)
+    solver = kin_core.IkSolver(LWR.model)
+    edge = model.edge
+    answers = {True: 0, False: 0}
+    for kind in (0, 37):
+        base = np.asarray(kin_core.base_transform((0, 0, 0), kind // 8, kind % 8, edge))
+        for cell, face in _reachable(model, kind)[:4]:
+            v = FACE_VECTORS[face]
+            seed = model.seed_joints(kind, cell, face)
+            assert seed is not None
+            target = np.linalg.inv(base) @ np.asarray(kin_core.face_target(cell, face, edge))
+            target = _with_roll_of(target, np.asarray(LWR.model.forward(seed)))
+            for d in np.ndindex(3, 3, 3):
+                blocker = tuple(int(cell[i] + v[i] + d[i] - 1) for i in range(3))
+                if blocker == tuple(cell):
+                    continue
+                got = confirmer.confirm(kind, cell, face, [(*cell, 1), (*blocker, 0)], 1)
+                scene = kin_core.CollisionScene(LWR.model)
+                scene.add_box(edge * np.asarray(cell), (edge,) * 3, 1)
+                scene.add_box(edge * np.asarray(blocker), (edge,) * 3, 0)
+                want = solver.solve_in_scene(target, seed, scene, base, 1)
+                assert (got is not None) == want.success, (kind, cell, face, blocker)
+                answers[want.success] += 1
+    assert answers[True] > 0 and answers[False] > 0  # both kinds of answer were asked
+
+
 def test_bad_input_is_a_clear_error(model: kin_core.WorkspaceModel) -> None:
     confirmer = kin_core.GraspConfirmer(LWR.model, model)
     with pytest.raises(TypeError, match="confirm"):  # rows of three, not (x, y, z, tag)

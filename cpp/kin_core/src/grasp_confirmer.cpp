@@ -70,6 +70,12 @@ GraspConfirmer::GraspConfirmer(std::shared_ptr<const ArmModel> arm, std::shared_
     bases_[k] = base_transform(ServicerPose{{0, 0, 0}, kind / kOrientations, kind % kOrientations}, model_->edge());
     body_cells_[k] = cells_occupied(arm_->description().servicer_body, bases_[k], model_->edge());
   }
+  const std::vector<int>& segments = arm_->capsule_segments();
+  if (!segments.empty() && segments.back() == arm_->dof()) {  // the last capsule is the tool's
+    Eigen::Isometry3d gripper;
+    const LinkCapsule c = arm_->capsules(Eigen::VectorXd::Zero(arm_->dof()), gripper).back();
+    tool_ = ToolCapsule{gripper.inverse() * c.a, gripper.inverse() * c.b, c.radius};
+  }
   reach_cells_ = static_cast<int>(std::ceil(near_cells_));
   for (const auto& cells : body_cells_) {
     for (const Eigen::Vector3i& c : cells) reach_cells_ = std::max(reach_cells_, c.cwiseAbs().maxCoeff());
@@ -102,7 +108,6 @@ std::optional<Eigen::VectorXd> GraspConfirmer::confirm(int kind, const Eigen::Ve
   if (kind < 0 || kind >= kPoseKinds) throw InputError("kind: expected 0..63, got " + std::to_string(kind));
   const double edge = model_->edge();
   const Eigen::Isometry3d& base = bases_[static_cast<std::size_t>(kind)];
-  fill_scene(cells);
   Eigen::Isometry3d target = base.inverse() * face_target(d, face, edge);
   Eigen::VectorXd seed = model_->seed_joints(kind, d, face);
   if (seed.size() == 0) {
@@ -110,9 +115,28 @@ std::optional<Eigen::VectorXd> GraspConfirmer::confirm(int kind, const Eigen::Ve
   } else {
     target = with_roll_of(target, arm_->forward(seed));
   }
+  if (tool_walled_in(base * target, cells, grasped_tag)) return std::nullopt;
+  fill_scene(cells);
   const IkResult r = solve_in_scene(solver_, swivel_, scene_, base, target, seed, grasped_tag);
   if (!r.success) return std::nullopt;
   return r.q;
+}
+
+bool GraspConfirmer::tool_walled_in(const Eigen::Isometry3d& gripper, const std::vector<SceneCell>& cells,
+                                    int grasped_tag) const {
+  if (!tool_ || tool_->radius <= kToolMargin) return false;
+  const Eigen::Vector3d a = gripper * tool_->a;
+  const Eigen::Vector3d b = gripper * tool_->b;
+  const double reach = tool_->radius - kToolMargin;
+  const double edge = model_->edge();
+  const double half = 0.5 * edge - kContactTolerance;  // the boxes as CollisionScene shrinks them
+  for (const SceneCell& c : cells) {
+    if (c.tag == grasped_tag && grasped_tag != kNoTag) continue;
+    const Eigen::Vector3d centre = edge * c.cell.cast<double>();
+    const Eigen::AlignedBox3d box(centre.array() - half, centre.array() + half);
+    if (segment_box_distance2(a, b, box) < reach * reach) return true;
+  }
+  return false;
 }
 
 const std::vector<Eigen::Vector3i>& GraspConfirmer::body_cells(int kind) const {

@@ -103,6 +103,24 @@ class GraspConfirmer {
 
  private:
   void fill_scene(const std::vector<SceneCell>& cells);
+  /// True when the tool's capsule, which the gripper frame `gripper` (client frame) alone
+  /// places, lies more than kToolMargin deep in a box of `cells` it may not touch (all but
+  /// those tagged `grasped_tag`): then every configuration that reaches the target collides
+  /// (CollisionScene::is_collision_free checks that capsule against those boxes), and
+  /// neither the scene nor IK is needed to say no.
+  bool tool_walled_in(const Eigen::Isometry3d& gripper, const std::vector<SceneCell>& cells,
+                      int grasped_tag) const;
+
+  /// The tool's capsule in the gripper frame (it is rigid there), if the arm has one.
+  struct ToolCapsule {
+    Eigen::Vector3d a;
+    Eigen::Vector3d b;
+    double radius = 0.0;
+  };
+  /// How deep the tool must lie in a box for tool_walled_in: far more than an IK solution
+  /// within its tolerances (1e-5 m, 1e-4 rad) moves the capsule, so the answer is the one the
+  /// collision check of any such solution gives.
+  static constexpr double kToolMargin = 1e-3;
 
   std::shared_ptr<const ArmModel> arm_;
   std::shared_ptr<const WorkspaceModel> model_;
@@ -111,6 +129,7 @@ class GraspConfirmer {
   CollisionScene scene_;       // refilled on every call: its tree, boxes and link shapes are kept
   std::vector<int> box_ids_;   // the boxes of the last call
   std::array<Eigen::Isometry3d, kPoseKinds> bases_;  // base frame of each kind at cell 0
+  std::optional<ToolCapsule> tool_;
   std::array<std::vector<Eigen::Vector3i>, kPoseKinds> body_cells_;
   double near_cells_ = 0.0;  // scene_near's radius, in cells
   int reach_cells_ = 0;
