@@ -57,6 +57,15 @@ def stay(cid: str) -> msgs.ArmCommand:
     return msgs.ArmCommand(id=cid, deadline=time.time() + 60, step=msgs.PositionServicer(pose=pose))
 
 
+def _goal_sent(launch: Any, nodes: Nodes, ground: zenoh.Session, operator: Signer) -> msgs.Goal:
+    """Once the arm is up, the scenario's goal, sent and accepted."""
+    assert wait_for(lambda: launch.arm_up(ground, NS, operator), 60), launch.tails(nodes)
+    sc = load_scenario(SCENARIO)
+    goal = msgs.Goal(id="g1", placements=tuple(placement_message(g) for g in sc.goals))
+    assert send(ground, NS, goal, signer=operator).code is C.OK, nodes.log("exec")
+    return goal
+
+
 def _ended(launch: Any, ground: zenoh.Session, operator: Signer) -> msgs.Status | None:
     """The executive's status once its goal is over: DONE, or holding safe."""
     st = launch.status(ground, NS, operator)
@@ -122,10 +131,7 @@ def test_the_executive_goes_on_after_the_arm_crashed_and_came_back(
     launch.sim(nodes, SCENARIO, tmp_path / "report.json", *arm, "--crash-at", "4", lease_ms=LEASE)
     ground = client_sessions.open(port, LEASE)
     with Signer.from_key_file(creds.operator_key, tmp_path / "operator.seq") as operator:
-        assert wait_for(lambda: launch.arm_up(ground, NS, operator), 60), launch.tails(nodes)
-        sc = load_scenario(SCENARIO)
-        goal = msgs.Goal(id="g1", placements=tuple(placement_message(g) for g in sc.goals))
-        assert send(ground, NS, goal, signer=operator).code is C.OK, nodes.log("exec")
+        _goal_sent(launch, nodes, ground, operator)
         assert nodes.children["sim"].wait(timeout=60) == 17, nodes.log("sim")  # the crash
 
         args = ["sim", "--scenario", str(SCENARIO), "--speed", "0", "--lease-ms", str(LEASE)]
@@ -164,10 +170,7 @@ def test_a_replayed_number_moves_the_executive_to_a_new_block(
     launch.sim(nodes, SCENARIO, tmp_path / "report.json", *arm_flags, lease_ms=LEASE)
     ground = client_sessions.open(port, LEASE)
     with Signer.from_key_file(creds.operator_key, tmp_path / "operator.seq") as operator:
-        assert wait_for(lambda: launch.arm_up(ground, NS, operator), 60), launch.tails(nodes)
-        sc = load_scenario(SCENARIO)
-        goal = msgs.Goal(id="g1", placements=tuple(placement_message(g) for g in sc.goals))
-        assert send(ground, NS, goal, signer=operator).code is C.OK, nodes.log("exec")
+        goal = _goal_sent(launch, nodes, ground, operator)
 
         ended = partial(_ended, launch, ground, operator)
         assert wait_for(lambda: ended() is not None, 120, interval=0.5), launch.tails(nodes)
