@@ -4,6 +4,8 @@ namespaces, talk to it from the ground host, and always remove it."""
 from __future__ import annotations
 
 import json
+import os
+import tempfile
 import time
 import uuid
 from collections.abc import Callable, Iterator
@@ -125,6 +127,43 @@ def start_fleet(tmp: Path, doc: dict[str, Any]) -> Iterator[Fleet]:
             assert not netns.existing(f"oos-{dep.name}-"), "namespaces left behind"
 
 
+OWNERS = Path(tempfile.gettempdir()) / "oos-test-deployments"
+"""One file per deployment a test named (`unique`), holding the pid of the test process."""
+
+
 def unique(prefix: str) -> str:
-    """A deployment name no other run uses."""
-    return f"{prefix}-{uuid.uuid4().hex[:6]}"
+    """A deployment name no other run uses, noted in `OWNERS` with this process's pid, so
+    that a later run removes its namespaces should this one be killed before its own
+    cleanup runs (`sweep_stale`)."""
+    name = f"{prefix}-{uuid.uuid4().hex[:6]}"
+    OWNERS.mkdir(exist_ok=True)
+    (OWNERS / name).write_text(str(os.getpid()))
+    return name
+
+
+def sweep_stale() -> list[str]:
+    """Removes the namespaces of deployments named by test processes that are gone (killed
+    with their fixtures' finally never run), and their notes; returns the namespaces."""
+    removed: list[str] = []
+    for note in sorted(OWNERS.glob("*")) if OWNERS.is_dir() else []:
+        try:
+            pid = int(note.read_text())
+        except (OSError, ValueError):
+            pid = 0
+        if pid > 0 and _alive(pid):
+            continue
+        left = netns.existing(f"oos-{note.name}-")
+        netns.remove(left)
+        removed += left
+        note.unlink(missing_ok=True)
+    return removed
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True

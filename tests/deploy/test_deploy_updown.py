@@ -107,3 +107,24 @@ def test_up_runs_routers_on_loopback_and_down_stops_them(tmp_path: Path) -> None
             sup.wait(10)
         down(path, tmp_path)
     assert MARK not in os.environ
+
+
+def test_a_killed_runs_namespaces_are_swept_and_a_live_ones_kept(netns_permitted: None) -> None:
+    """Namespaces of a deployment whose test process is gone go at the next sweep; those of
+    a process still running stay."""
+    from deploy_helpers import OWNERS, sweep_stale
+
+    gone = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"],
+                          capture_output=True, text=True, check=True)  # fmt: skip
+    dead, live = unique("sw"), unique("sw")
+    (OWNERS / dead).write_text(gone.stdout.strip())
+    made = [f"oos-{dead}-host", f"oos-{live}-host"]
+    try:
+        for ns in made:
+            netns.ip("netns", "add", ns)
+        assert sweep_stale() == [f"oos-{dead}-host"]
+        assert netns.existing(f"oos-{dead}-") == [] and not (OWNERS / dead).exists()
+        assert netns.existing(f"oos-{live}-") == [f"oos-{live}-host"]  # this process lives
+    finally:
+        netns.remove([ns for ns in made if netns.existing(ns)])
+        (OWNERS / live).unlink(missing_ok=True)
