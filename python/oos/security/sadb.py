@@ -144,10 +144,7 @@ class SecurityAssociationDB(StateDB):
         """The window the next command of `spi` is checked against (empty if nothing was
         accepted yet): the stored one, or with block ceilings the exact one in memory."""
         with self._lock:
-            if self._block is None:
-                return self._read(spi)
-            held = self._memory.get(spi)
-            return held if held is not None else _used_up_to(self._read(spi).highest, self._window)
+            return self._read(spi) if self._block is None else self._exact(spi)
 
     def _advance(self, spi: int, step: WindowStep) -> Refusal | None:
         """Apply `step` to the window of `spi`; what must be on disk for the new window is
@@ -165,12 +162,7 @@ class SecurityAssociationDB(StateDB):
         """`_advance` with block ceilings: the step runs on the exact window in memory; a
         number above the stored ceiling first commits the ceiling of its block."""
         with self._lock:
-            before = self._memory.get(spi)
-            if before is None:  # first command since the start: all up to C is used
-                ceiling = self._read(spi).highest
-                before = _used_up_to(ceiling, self._window)
-                self._ceilings[spi] = ceiling
-            after = step(before)
+            after = step(self._exact(spi))
             if not isinstance(after, ReplayWindow):
                 return after
             if after.highest > self._ceilings[spi]:
@@ -181,6 +173,16 @@ class SecurityAssociationDB(StateDB):
                 self._ceilings[spi] = ceiling
             self._memory[spi] = after
         return None
+
+    def _exact(self, spi: int) -> ReplayWindow:
+        """With block ceilings, the exact window of `spi` in memory; before its first command
+        since the start, the one in which every number up to the stored ceiling is used."""
+        held = self._memory.get(spi)
+        if held is None:
+            ceiling = self._read(spi).highest
+            held = self._memory[spi] = _used_up_to(ceiling, self._window)
+            self._ceilings[spi] = ceiling
+        return held
 
     def _hold_alone(self) -> None:
         """With block ceilings, keep the file to this connection until `close`: two
