@@ -21,7 +21,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any, Protocol
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -29,27 +29,13 @@ from numpy.typing import NDArray
 from oos import kin_core, msgs
 from oos.kin_core.workspace import offset_index
 from oos.sim.motion_way import body_hit, frames, ride_reach, route
+from oos.sim.oracle.arm import occupancy
 from oos.sim.oracle.geometry import cell_of, rotation
+from oos.sim.oracle.world import World
 
 Vector = NDArray[np.float64]
-FACE_NAMES = msgs.FACES
 LANDING = (1e-3, 1e-2)
 """How far (m, rad) a placed module may be from its cell's centre and orientation."""
-
-
-class TrueWorld(Protocol):
-    """What the check reads of the stub's world (the oracle's `World` has it)."""
-
-    @property
-    def at(self) -> Mapping[str, tuple[int, int, int]]: ...  # module -> cell
-    @property
-    def rot(self) -> Mapping[str, Any]: ...  # module -> 3x3 rotation, local -> client frame
-    @property
-    def payload(self) -> Mapping[str, Mapping[str, str]]: ...  # module -> face -> kind
-    @property
-    def pose(self) -> Mapping[str, Any]: ...  # the servicer pose, as in files
-    @property
-    def grasp(self) -> tuple[str, str] | None: ...  # what the gripper holds
 
 
 @dataclass(frozen=True)
@@ -83,7 +69,7 @@ class ArmMotion:
         return None
 
     def refuses(
-        self, world: TrueWorld, step: msgs.Step, rules: Callable[[], str | None]
+        self, world: World, step: msgs.Step, rules: Callable[[], str | None]
     ) -> Refusal | None:
         """`follow`, but only for a step the rules allow (`rules()`: why not, or None), so
         that a step the rules refuse is answered by them; the refusal, or None when the arm
@@ -98,7 +84,7 @@ class ArmMotion:
         """The arm's joints to report: where its last motion left it."""
         return tuple(float(q) for q in self.joints)
 
-    def follow(self, world: TrueWorld, step: msgs.Step, check: bool = True) -> Refusal | None:
+    def follow(self, world: World, step: msgs.Step, check: bool = True) -> Refusal | None:
         """Checks `step`'s motion in `world` (before the step) and, if it is free, moves
         the arm along it; the refusal otherwise (nothing changes). `check=False` moves the
         arm without looking (for a bench that counts what a replay would hit)."""
@@ -114,7 +100,7 @@ class ArmMotion:
         return None
 
     # -- the steps -----------------------------------------------------------------------
-    def _position(self, world: TrueWorld, step: msgs.PositionServicer) -> Refusal | None:
+    def _position(self, world: World, step: msgs.PositionServicer) -> Refusal | None:
         """The arm along the path at the old pose (to the stow; empty: it stays as it is),
         then the body to the new one."""
         ids = _ids(world)
@@ -141,7 +127,7 @@ class ArmMotion:
         return None
 
     def _ride(
-        self, world: TrueWorld, ids: dict[str, int], held: str, step: msgs.PositionServicer
+        self, world: World, ids: dict[str, int], held: str, step: msgs.PositionServicer
     ) -> Refusal | None:
         """The carrying arm rides along the body's way at its joints: its links and the
         carried module, checked in the true scene at samples of the way (`motion_way.frames`)."""
@@ -150,7 +136,7 @@ class ArmMotion:
         far = max(float(np.linalg.norm(p - origin)) for p, _ in way) / self.edge
         radius = kin_core.motion_radius_cells(self.arm, self.edge) + far + 1.0
         scene = kin_core.CollisionScene(self.arm)
-        occ = _occupancy(world, ids, held)
+        occ = occupancy(world, ids, held)
         kin_core.add_module_boxes(
             scene, occ, list(cell_of(world.pose["cell"])), self.edge, -1, radius
         )
@@ -171,7 +157,7 @@ class ArmMotion:
                     )
         return None
 
-    def _arm_step(self, world: TrueWorld, step: msgs.Pick | msgs.Place) -> Refusal | None:
+    def _arm_step(self, world: World, step: msgs.Pick | msgs.Place) -> Refusal | None:
         ids = _ids(world)
         goal = np.array(step.joints, dtype=float) if step.joints else self.joints
         base = _base(world.pose, self.edge)
@@ -191,7 +177,7 @@ class ArmMotion:
         self.joints, self.touching, self.grasp = goal, step.module, None
         return None
 
-    def _grasp(self, world: TrueWorld, module: str, held_already: bool = False) -> None:
+    def _grasp(self, world: World, module: str, held_already: bool = False) -> None:
         """The gripper holds `module` where it stands, at the arm's joints (`held_already`:
         it has been in the gripper, perhaps since before the servicer moved: in front of the
         gripper, turned as the world says)."""
@@ -202,12 +188,12 @@ class ArmMotion:
         in_tool = np.linalg.inv(gripper) @ frame
         self.grasp = kin_core.GraspedModule(in_tool, [self.edge] * 3, _ids(world)[module])
 
-    def _touching_at(self, world: TrueWorld) -> str | None:
+    def _touching_at(self, world: World) -> str | None:
         """The module whose face the gripper is at now (the tool touches its box), if any."""
         ids = _ids(world)
         scene = kin_core.CollisionScene(self.arm)
-        occupancy = _occupancy(world, ids, None)
-        kin_core.add_module_boxes(scene, occupancy, list(cell_of(world.pose["cell"])), self.edge)
+        occ = occupancy(world, ids)
+        kin_core.add_module_boxes(scene, occ, list(cell_of(world.pose["cell"])), self.edge)
         hit = self.checker.check(scene, _base(world.pose, self.edge), np.array([self.joints] * 2))
         number = hit.obstacle.removeprefix("module ")
         if hit.ok or hit.part != f"link {self.arm.description.tool.name}" or not number.isdigit():
@@ -217,7 +203,7 @@ class ArmMotion:
     # -- the checks ----------------------------------------------------------------------
     def _check(
         self,
-        world: TrueWorld,
+        world: World,
         ids: dict[str, int],
         path: Sequence[Sequence[float]],
         goal: Vector,
@@ -231,7 +217,7 @@ class ArmMotion:
         if any(len(q) != self.arm.dof for q in run):
             return Refusal(f"the path's configurations need {self.arm.dof} joints")
         scene = kin_core.CollisionScene(self.arm)
-        occ = _occupancy(world, ids, held)
+        occ = occupancy(world, ids, held)
         kin_core.add_module_boxes(scene, occ, list(cell_of(world.pose["cell"])), self.edge)
         touched = [ids[m] for m in [*touch, self.touching] if m is not None and m in ids]
         grasp = self.grasp if held is not None else None
@@ -247,9 +233,7 @@ class ArmMotion:
             msgs.MotionCollision(part=part, obstacle=obstacle),
         )
 
-    def _landing(
-        self, world: TrueWorld, step: msgs.Place, base: Vector, goal: Vector
-    ) -> str | None:
+    def _landing(self, world: World, step: msgs.Place, base: Vector, goal: Vector) -> str | None:
         """Why the module, held as grasped, would not sit square in its cell at `goal`."""
         if self.grasp is None or not self.checking:
             return None
@@ -269,7 +253,7 @@ class ArmMotion:
 
 
 # -- the world as kin_core sees it ---------------------------------------------------------
-def _ids(world: TrueWorld) -> dict[str, int]:
+def _ids(world: World) -> dict[str, int]:
     return {m: i for i, m in enumerate(sorted(world.at))}
 
 
@@ -285,32 +269,13 @@ def _base(pose: Mapping[str, Any], edge: float) -> Vector:
     )
 
 
-def _module_frame(world: TrueWorld, module: str, edge: float) -> Vector:
+def _module_frame(world: World, module: str, edge: float) -> Vector:
     frame = np.eye(4)
     frame[:3, :3] = np.asarray(world.rot[module], dtype=float)
     frame[:3, 3] = edge * (
         np.array(world.at[module], dtype=float) - np.array(cell_of(world.pose["cell"]))
     )
     return frame
-
-
-def _occupancy(world: TrueWorld, ids: dict[str, int], held: str | None) -> kin_core.CellOccupancy:
-    """Every module but `held` in its cell, a bit per world direction a payload faces."""
-    occ = kin_core.CellOccupancy()
-    for m, cell in world.at.items():
-        if m == held:
-            continue
-        rot = np.asarray(world.rot[m], dtype=float)
-        bits = 0
-        for face in world.payload[m]:
-            i = FACE_NAMES.index(face)
-            local = np.zeros(3)
-            local[i // 2] = 1.0 if i % 2 == 0 else -1.0
-            w = np.rint(rot @ local).astype(int)
-            axis = int(np.argmax(np.abs(w)))
-            bits |= 1 << (2 * axis + (0 if w[axis] > 0 else 1))
-        occ.occupy(list(cell), ids[m], bits)
-    return occ
 
 
 def _named(text: str, names: dict[int, str]) -> str:

@@ -85,11 +85,12 @@ class ArmChecks:
         return [(c[0] + d[0], c[1] + d[1], c[2] + d[2]) for d in rel]
 
 
-def occupancy(world: World, ids: dict[str, int]) -> kin_core.CellOccupancy:
+def occupancy(world: World, ids: dict[str, int], held: str | None = None) -> kin_core.CellOccupancy:
     """The world as kin_core's scene source: each module's number (`ids`) in its cell, with
-    a bit per world direction a payload face of it points in."""
+    a bit per world direction a payload face of it points in; `held` left out (a module the
+    arm carries is no obstacle of its own path)."""
     occ = kin_core.CellOccupancy()
-    mods = sorted(world.at)
+    mods = sorted(m for m in world.at if m != held)
     if mods:
         bits = [
             sum(1 << DIRECTIONS.index(world.world(m, f)) for f in world.payload[m] if f in FACES)
