@@ -19,10 +19,12 @@ struct CollideQuery {
   bool hit = false;
 };
 
+// The broad-phase callbacks get the scene box first and the probe second: FCL's tree passes
+// its leaf first, and so does CollisionScene's list (FCL leaves a probe's user data unset, so
+// it cannot tell them apart).
 bool collide_callback(fcl::CollisionObjectd* a, fcl::CollisionObjectd* b, void* data) {
   auto* q = static_cast<CollideQuery*>(data);
-  // One of the two is the probe (no user data); the other is a scene box.
-  const fcl::CollisionObjectd* scene = a->getUserData() ? a : b;
+  const fcl::CollisionObjectd* scene = a;
   if (tag_of(scene) == q->ignore_tag && q->ignore_tag != kNoTag) return false;
   fcl::CollisionRequestd request;
   fcl::CollisionResultd result;
@@ -37,7 +39,7 @@ struct DistanceQuery {
 
 bool distance_callback(fcl::CollisionObjectd* a, fcl::CollisionObjectd* b, void* data, double& dist) {
   auto* q = static_cast<DistanceQuery*>(data);
-  const fcl::CollisionObjectd* scene = a->getUserData() ? a : b;
+  const fcl::CollisionObjectd* scene = a;
   if (tag_of(scene) == q->ignore_tag && q->ignore_tag != kNoTag) {
     dist = q->best;
     return false;
@@ -58,7 +60,7 @@ struct OverlapQuery {
 
 bool overlap_callback(fcl::CollisionObjectd* a, fcl::CollisionObjectd* b, void* data) {
   auto* q = static_cast<OverlapQuery*>(data);
-  const fcl::CollisionObjectd* scene = a->getUserData() ? a : b;
+  const fcl::CollisionObjectd* scene = a;
   const CollisionScene::BoxLabel& label = label_of(scene);
   const bool listed = std::find(q->tags->begin(), q->tags->end(), label.tag) != q->tags->end();
   if (listed != q->only) return false;
@@ -109,10 +111,10 @@ void check_box(const Eigen::Vector3d& center, const Eigen::Vector3d& size) {
 
 }  // namespace
 
-CollisionScene::CollisionScene(std::shared_ptr<const ArmModel> arm)
+CollisionScene::CollisionScene(std::shared_ptr<const ArmModel> arm, BroadPhase broad_phase)
     : arm_(std::move(arm)),
-      body_geometry_(std::make_shared<fcl::Boxd>(arm_->description().servicer_body.size)),
-      manager_(std::make_unique<fcl::DynamicAABBTreeCollisionManagerd>()) {
+      body_geometry_(std::make_shared<fcl::Boxd>(arm_->description().servicer_body.size)) {
+  if (broad_phase == BroadPhase::kTree) manager_ = std::make_unique<fcl::DynamicAABBTreeCollisionManagerd>();
   // A link's capsule has the same radius and length in every configuration: make it once.
   for (const LinkCapsule& c : arm_->capsules(Eigen::VectorXd::Zero(arm_->dof()))) {
     link_geometries_.push_back(std::make_shared<fcl::Capsuled>(c.radius, (c.b - c.a).norm()));
@@ -129,7 +131,7 @@ int CollisionScene::add_box(const Eigen::Vector3d& center, const Eigen::Vector3d
   b.object->computeAABB();
   auto& stored = boxes_.emplace(id, std::move(b)).first->second;
   stored.object->setUserData(&stored.label);
-  manager_->registerObject(stored.object.get());  // inserts into the tree: no rebuild needed
+  if (manager_) manager_->registerObject(stored.object.get());  // inserts into the tree: no rebuild
   return id;
 }
 
@@ -144,7 +146,7 @@ void CollisionScene::move_box(int id, const Eigen::Vector3d& center) {
   Box& b = box(id);
   b.object->setTranslation(center);
   b.object->computeAABB();
-  manager_->update(b.object.get());
+  if (manager_) manager_->update(b.object.get());
 }
 
 void CollisionScene::move_boxes(const std::vector<BoxMove>& moves) {
@@ -161,12 +163,12 @@ void CollisionScene::move_boxes(const std::vector<BoxMove>& moves) {
     b.label.tag = m.tag;
     moved.push_back(b.object.get());
   }
-  manager_->update(moved);
+  if (manager_) manager_->update(moved);
 }
 
 void CollisionScene::remove_box(int id) {
   Box& b = box(id);
-  manager_->unregisterObject(b.object.get());
+  if (manager_) manager_->unregisterObject(b.object.get());
   boxes_.erase(id);
 }
 
@@ -216,6 +218,30 @@ ArmCollisionProbe::ArmCollisionProbe(const ArmModel& arm, MotionContacts contact
   body_ = std::make_unique<fcl::CollisionObjectd>(std::make_shared<fcl::Boxd>(arm.description().servicer_body.size));
 }
 
+void CollisionScene::collide_boxes(fcl::CollisionObjectd& object, void* data,
+                                   fcl::CollisionCallBack<double> callback) const {
+  if (manager_) {
+    manager_->collide(&object, data, callback);
+    return;
+  }
+  const fcl::AABBd& bounds = object.getAABB();
+  for (const auto& [id, b] : boxes_) {
+    if (b.object->getAABB().overlap(bounds) && callback(b.object.get(), &object, data)) return;
+  }
+}
+
+void CollisionScene::distance_boxes(fcl::CollisionObjectd& object, void* data,
+                                    fcl::DistanceCallBack<double> callback) const {
+  if (manager_) {
+    manager_->distance(&object, data, callback);
+    return;
+  }
+  double dist = std::numeric_limits<double>::infinity();
+  for (const auto& [id, b] : boxes_) {
+    if (callback(b.object.get(), &object, data, dist)) return;
+  }
+}
+
 int CollisionScene::tag(int id) const {
   auto it = boxes_.find(id);
   if (it == boxes_.end()) throw InputError("box id " + std::to_string(id) + ": no such box");
@@ -225,7 +251,7 @@ int CollisionScene::tag(int id) const {
 int CollisionScene::lowest_overlapping_box(fcl::CollisionObjectd& object, const std::vector<int>& tags,
                                            bool only) const {
   OverlapQuery query{&tags, only};
-  manager_->collide(&object, &query, overlap_callback);
+  collide_boxes(object, &query, overlap_callback);
   return query.lowest;
 }
 
@@ -327,7 +353,7 @@ bool CollisionScene::is_collision_free(const Eigen::Isometry3d& base, const Eige
   const auto links = link_objects(base, q);
   for (std::size_t i = 0; i < links.size(); ++i) {
     CollideQuery query{i + 1 == links.size() ? ignore_tag : kNoTag};
-    manager_->collide(links[i].get(), &query, collide_callback);
+    collide_boxes(*links[i], &query, collide_callback);
     if (query.hit) return false;
   }
   const BoxDescription& body = arm_->description().servicer_body;
@@ -347,7 +373,7 @@ double CollisionScene::distance(const Eigen::Isometry3d& base, const Eigen::Vect
   double best = std::numeric_limits<double>::infinity();
   for (std::size_t i = 0; i < links.size() && best > 0.0; ++i) {
     DistanceQuery query{i + 1 == links.size() ? ignore_tag : kNoTag};
-    manager_->distance(links[i].get(), &query, distance_callback);
+    distance_boxes(*links[i], &query, distance_callback);
     best = std::min(best, query.best);
   }
   return best;
@@ -367,7 +393,7 @@ bool CollisionScene::body_collides(const Eigen::Isometry3d& base) const {
   const BoxDescription& body = arm_->description().servicer_body;
   fcl::CollisionObjectd probe(body_geometry_, base * Eigen::Translation3d(body.center));
   CollideQuery query{kNoTag};
-  manager_->collide(&probe, &query, collide_callback);
+  collide_boxes(probe, &query, collide_callback);
   return query.hit;
 }
 

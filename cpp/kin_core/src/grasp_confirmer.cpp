@@ -61,7 +61,7 @@ GraspConfirmer::GraspConfirmer(std::shared_ptr<const ArmModel> arm, std::shared_
       model_(std::move(model)),
       solver_(arm_, options),
       swivel_(arm_),
-      scene_(arm_),
+      scene_(arm_, CollisionScene::BroadPhase::kList),
       // A module can touch the arm only if its centre is within reach of the base, plus
       // half a cube's diagonal; the base lies anywhere in its cell (half a cell more).
       near_cells_(arm_->reach() / model_->edge() + std::sqrt(3.0) / 2 + 0.5) {

@@ -1,4 +1,5 @@
-// CollisionScene: true and false cases with known geometry, ignore tags, distance, body.
+// CollisionScene: true and false cases with known geometry, ignore tags, distance, body; the
+// list broad phase answers as the tree does.
 #include <cmath>
 
 #include "check.hpp"
@@ -87,6 +88,51 @@ TEST(arm_folded_into_its_own_body_collides) {
   const auto caps = s.arm().capsules(q);
   CHECK(caps.back().b.z() < 0.0);  // the tool ends below the base: inside the body
   CHECK(!s.is_collision_free(kBase, q));
+}
+
+TEST(list_broad_phase_answers_as_the_tree_does) {
+  // The same boxes (module cubes, some moved, retagged and removed) in both scenes; every
+  // query on random configurations and bases must give the same answer.
+  CollisionScene tree(arm(), CollisionScene::BroadPhase::kTree);
+  CollisionScene list(arm(), CollisionScene::BroadPhase::kList);
+  kin_core::SplitMix64 rng(7);
+  const auto cell = [&rng] { return Eigen::Vector3d(0.3 * std::round(rng.uniform(-4, 4)), 0.3 * std::round(rng.uniform(-4, 4)),
+                                                    0.3 * std::round(rng.uniform(-1, 5))); };
+  std::vector<int> ids;
+  for (int i = 0; i < 120; ++i) {
+    const Eigen::Vector3d c = cell();
+    const int id = tree.add_box(c, Eigen::Vector3d::Constant(0.3), i % 5);
+    CHECK(list.add_box(c, Eigen::Vector3d::Constant(0.3), i % 5) == id);
+    ids.push_back(id);
+  }
+  std::vector<CollisionScene::BoxMove> moves;
+  for (std::size_t i = 0; i < ids.size(); i += 3) moves.push_back({ids[i], cell(), static_cast<int>(i % 7)});
+  tree.move_boxes(moves);
+  list.move_boxes(moves);
+  for (std::size_t i = 1; i < ids.size(); i += 10) {
+    tree.remove_box(ids[i]);
+    list.remove_box(ids[i]);
+  }
+  const ArmModel& a = tree.arm();
+  int free = 0;
+  for (int trial = 0; trial < 400; ++trial) {
+    Eigen::VectorXd q(a.dof());
+    for (int j = 0; j < a.dof(); ++j) q(j) = rng.uniform(a.lower()(j), a.upper()(j));
+    Eigen::Isometry3d base = Eigen::Isometry3d::Identity();
+    base.translation() = cell() + Eigen::Vector3d(0, 0, 0.15);
+    const int ignore = trial % 6 - 1;
+    const bool f = tree.is_collision_free(base, q, ignore);
+    free += f ? 1 : 0;
+    CHECK(list.is_collision_free(base, q, ignore) == f);
+    CHECK(list.body_collides(base) == tree.body_collides(base));
+    CHECK_NEAR(list.distance(base, q, ignore), tree.distance(base, q, ignore), 1e-9);
+    const MotionContacts contacts{std::nullopt, {ignore}};
+    const auto ct = tree.first_collision(base, q, contacts);
+    const auto cl = list.first_collision(base, q, contacts);
+    CHECK(ct.has_value() == cl.has_value());
+    if (ct && cl) CHECK(ct->part == cl->part && ct->box_id == cl->box_id && ct->obstacle == cl->obstacle);
+  }
+  CHECK(free > 20 && free < 380);  // both kinds of answer were compared
 }
 
 TEST(bad_boxes_throw) {

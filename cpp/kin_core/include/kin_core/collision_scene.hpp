@@ -86,7 +86,14 @@ class ArmCollisionProbe {
 
 class CollisionScene {
  public:
-  explicit CollisionScene(std::shared_ptr<const ArmModel> arm);
+  /// How the scene finds the boxes near a link before the exact test.
+  enum class BroadPhase {
+    kTree,  ///< FCL's dynamic AABB tree: for large scenes that change a few boxes at a time
+    kList,  ///< every box's bounds in turn: for scenes of a few hundred boxes refilled
+            ///< for every query (GraspConfirmer's), where keeping the tree costs more than
+            ///< it saves
+  };
+  explicit CollisionScene(std::shared_ptr<const ArmModel> arm, BroadPhase broad_phase = BroadPhase::kTree);
   CollisionScene(const CollisionScene&) = delete;
   CollisionScene& operator=(const CollisionScene&) = delete;
 
@@ -163,13 +170,18 @@ class CollisionScene {
   std::vector<std::unique_ptr<fcl::CollisionObjectd>> link_objects(const Eigen::Isometry3d& base,
                                                                    const Eigen::VectorXd& q) const;
   Box& box(int id);
+  // FCL's broad-phase queries, over the tree or the list: `callback` for `object` (its AABB
+  // computed) with each box whose AABB overlaps it (collide) or with each box (distance,
+  // which the tree prunes by distance), until it returns true.
+  void collide_boxes(fcl::CollisionObjectd& object, void* data, fcl::CollisionCallBack<double> callback) const;
+  void distance_boxes(fcl::CollisionObjectd& object, void* data, fcl::DistanceCallBack<double> callback) const;
 
   std::shared_ptr<const ArmModel> arm_;
   std::vector<std::shared_ptr<fcl::Capsuled>> link_geometries_;  // one per link capsule, fixed
   std::shared_ptr<fcl::Boxd> body_geometry_;
   std::map<int, Box> boxes_;
   int next_id_ = 0;
-  std::unique_ptr<fcl::DynamicAABBTreeCollisionManagerd> manager_;
+  std::unique_ptr<fcl::DynamicAABBTreeCollisionManagerd> manager_;  // BroadPhase::kTree only
 };
 
 }  // namespace kin_core
