@@ -150,17 +150,19 @@ void CollisionScene::move_box(int id, const Eigen::Vector3d& center) {
 }
 
 void CollisionScene::move_boxes(const std::vector<BoxMove>& moves) {
+  std::vector<Box*> boxes;  // every id and centre is checked before anything moves
+  boxes.reserve(moves.size());
   for (const BoxMove& m : moves) {
     if (!m.center.allFinite()) throw InputError("box center: every entry must be finite");
-    box(m.id);  // checks every id before anything moves
+    boxes.push_back(&box(m.id));
   }
   std::vector<fcl::CollisionObjectd*> moved;
   moved.reserve(moves.size());
-  for (const BoxMove& m : moves) {
-    Box& b = box(m.id);
-    b.object->setTranslation(m.center);
+  for (std::size_t i = 0; i < moves.size(); ++i) {
+    Box& b = *boxes[i];
+    b.object->setTranslation(moves[i].center);
     b.object->computeAABB();
-    b.label.tag = m.tag;
+    b.label.tag = moves[i].tag;
     moved.push_back(b.object.get());
   }
   if (manager_) manager_->update(moved);

@@ -130,9 +130,12 @@ bool GraspConfirmer::tool_walled_in(const Eigen::Isometry3d& gripper, const std:
   const double reach = tool_->radius - kToolMargin;
   const double edge = model_->edge();
   const double half = 0.5 * edge - kContactTolerance;  // the boxes as CollisionScene shrinks them
+  // Only boxes within `reach` of the capsule's axis bounds can be that close to it.
+  const Eigen::AlignedBox3d near(a.cwiseMin(b).array() - reach - half, a.cwiseMax(b).array() + reach + half);
   for (const SceneCell& c : cells) {
     if (c.tag == grasped_tag && grasped_tag != kNoTag) continue;
     const Eigen::Vector3d centre = edge * c.cell.cast<double>();
+    if (!near.contains(centre)) continue;
     const Eigen::AlignedBox3d box(centre.array() - half, centre.array() + half);
     if (segment_box_distance2(a, b, box) < reach * reach) return true;
   }
