@@ -1,5 +1,6 @@
 #include "kin_core/cell_occupancy.hpp"
 
+#include <algorithm>
 #include <cstring>
 #include <string>
 
@@ -8,9 +9,24 @@
 namespace kin_core {
 namespace {
 
-CellOccupancy::Cell key(const Eigen::Vector3i& c) { return {c.x(), c.y(), c.z()}; }
+// The first entry of `column` at or above height z.
+template <typename C>
+auto first_at_or_above(C& column, int z) {
+  return std::lower_bound(column.begin(), column.end(), z, [](const auto& e, int v) { return e.first < v; });
+}
 
 }  // namespace
+
+void CellOccupancy::put(const Eigen::Vector3i& cell, const Module& module) {
+  Column& c = columns_[{cell.x(), cell.y()}];
+  const auto it = first_at_or_above(c, cell.z());
+  if (it != c.end() && it->first == cell.z()) {
+    it->second = module;
+  } else {
+    c.insert(it, {cell.z(), module});
+    ++size_;
+  }
+}
 
 void CellOccupancy::check_cell(const Eigen::Vector3i& cell, const char* what) {
   if ((cell.array().abs() > kMaxCoordinate).any()) {
@@ -28,7 +44,7 @@ void CellOccupancy::check(const Eigen::Vector3i& cell, int id, int payloads) {
 
 void CellOccupancy::occupy(const Eigen::Vector3i& cell, int id, int payloads) {
   check(cell, id, payloads);
-  cells_[key(cell)] = Module{id, static_cast<std::uint8_t>(payloads)};
+  put(cell, Module{id, static_cast<std::uint8_t>(payloads)});
 }
 
 void CellOccupancy::occupy_all(const std::vector<Placement>& placements) {
@@ -39,14 +55,26 @@ void CellOccupancy::occupy_all(const std::vector<Placement>& placements) {
       throw InputError("placements[" + std::to_string(i) + "]: " + e.what());
     }
   }
-  for (const Placement& p : placements) cells_[key(p.cell)] = Module{p.id, static_cast<std::uint8_t>(p.payloads)};
+  for (const Placement& p : placements) put(p.cell, Module{p.id, static_cast<std::uint8_t>(p.payloads)});
 }
 
-void CellOccupancy::vacate(const Eigen::Vector3i& cell) { cells_.erase(key(cell)); }
+void CellOccupancy::vacate(const Eigen::Vector3i& cell) {
+  const auto col = columns_.find({cell.x(), cell.y()});
+  if (col == columns_.end()) return;
+  Column& c = col->second;
+  const auto it = first_at_or_above(c, cell.z());
+  if (it == c.end() || it->first != cell.z()) return;
+  c.erase(it);
+  --size_;
+  if (c.empty()) columns_.erase(col);
+}
 
 const CellOccupancy::Module* CellOccupancy::at(const Eigen::Vector3i& cell) const {
-  const auto it = cells_.find(key(cell));
-  return it == cells_.end() ? nullptr : &it->second;
+  const auto col = columns_.find({cell.x(), cell.y()});
+  if (col == columns_.end()) return nullptr;
+  const Column& c = col->second;
+  const auto it = first_at_or_above(c, cell.z());
+  return it == c.end() || it->first != cell.z() ? nullptr : &it->second;
 }
 
 std::vector<std::pair<CellOccupancy::Cell, CellOccupancy::Module>> CellOccupancy::in_box(
@@ -55,20 +83,23 @@ std::vector<std::pair<CellOccupancy::Cell, CellOccupancy::Module>> CellOccupancy
   // Only occupied cells can be found: clamp the box to where they may be (no overflow below).
   const Eigen::Vector3i a = lo.cwiseMax(-kMaxCoordinate);
   const Eigen::Vector3i b = hi.cwiseMin(kMaxCoordinate);
-  // One ordered range per (x, y) row of the box; the search jumps over empty rows.
-  for (int x = a.x(); x <= b.x(); ++x) {
-    for (int y = a.y(); y <= b.y();) {
-      auto it = cells_.lower_bound({x, y, a.z()});
-      if (it == cells_.end() || it->first[0] != x) break;
-      if (it->first[1] != y) {  // rows y .. it's row - 1 are empty: search that row from a.z
-        y = it->first[1];
-        continue;
-      }
-      for (; it != cells_.end() && it->first[0] == x && it->first[1] == y && it->first[2] <= b.z(); ++it) {
-        out.emplace_back(it->first, it->second);
-      }
-      ++y;
+  if ((a.array() > b.array()).any()) return out;
+  // One search per x row of the box; rows without a column in the box are jumped over.
+  for (int x = a.x(); x <= b.x();) {
+    auto col = columns_.lower_bound({x, a.y()});
+    if (col == columns_.end()) break;
+    if (col->first[0] != x) {  // nothing at x from a.y on: go to the next column's row
+      if (col->first[0] > b.x()) break;
+      x = col->first[0];
+      continue;
     }
+    for (; col != columns_.end() && col->first[0] == x && col->first[1] <= b.y(); ++col) {
+      const Column& c = col->second;
+      for (auto it = first_at_or_above(c, a.z()); it != c.end() && it->first <= b.z(); ++it) {
+        out.push_back({Cell{x, col->first[1], it->first}, it->second});
+      }
+    }
+    ++x;
   }
   return out;
 }

@@ -33,6 +33,10 @@ TEST(in_box_is_every_occupied_cell_in_the_box_in_cell_order) {
       }
     }
     CHECK(occ.size() == truth.size());
+    for (const auto& [c, id] : truth) {
+      const CellOccupancy::Module* m = occ.at({c[0], c[1], c[2]});
+      CHECK(m != nullptr && m->id == id);
+    }
     Eigen::Vector3i lo = random_cell(rng, spread + 2);
     Eigen::Vector3i hi = lo + Eigen::Vector3i(pick(rng, 0, 9), pick(rng, 0, 9), pick(rng, 0, 9));
     std::vector<std::pair<Cell, int>> want;

@@ -11,8 +11,8 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
-#include <map>
 #include <string>
+#include <map>
 #include <utility>
 #include <vector>
 
@@ -51,9 +51,9 @@ class CellOccupancy {
   static void check_cell(const Eigen::Vector3i& cell, const char* what);
   /// Empties `cell` (nothing happens if it is empty).
   void vacate(const Eigen::Vector3i& cell);
-  /// The module in `cell`, or nullptr.
+  /// The module in `cell`, or nullptr (valid until the next change).
   const Module* at(const Eigen::Vector3i& cell) const;
-  std::size_t size() const { return cells_.size(); }
+  std::size_t size() const { return size_; }
 
   /// Every occupied cell with lo <= cell <= hi on each axis, in cell order (x, then y, then
   /// z); the cost grows with the box, not with the whole client.
@@ -69,7 +69,15 @@ class CellOccupancy {
                             int marked) const;
 
  private:
-  std::map<Cell, Module> cells_;  // ordered: scenes come out in the same order every time
+  // One column per (x, y) that holds a module: its modules in z order, the columns in (x, y)
+  // order. A box query searches once per x of the box and then walks the columns of that
+  // row; a map of single cells cost a search per (x, y) and a pointer chase per cell (on a
+  // 1000-module client, the largest part of making a confirmation's scene).
+  using Column = std::vector<std::pair<int, Module>>;  // (z, module), z ascending
+  void put(const Eigen::Vector3i& cell, const Module& module);
+
+  std::map<std::array<int, 2>, Column> columns_;
+  std::size_t size_ = 0;
 };
 
 }  // namespace kin_core
