@@ -8,6 +8,7 @@ OccupancyWatcher (every move and undo), copying only the blocks that questions r
 from __future__ import annotations
 
 from functools import lru_cache
+from itertools import chain
 
 import numpy as np
 
@@ -91,8 +92,11 @@ class OccupancyMirror:
         if not members:
             return
         specs, rot_of = self.state.specs, self.state.rot_of
+        n = len(members)
+        # fromiter over the flat coordinates: np.array of a list of cell tuples took half
+        # the time of a whole plan's copying on a 1000-module client.
         self.occupancy.occupy_all(
-            np.array(list(members), dtype=np.int32).reshape(-1, 3),
+            np.fromiter(chain.from_iterable(members), np.int32, 3 * n).reshape(n, 3),
             np.array([self.id(m) for m in members.values()], dtype=np.int32),
             np.array(
                 [payload_bits(specs[m].faces, rot_of[m]) for m in members.values()],
