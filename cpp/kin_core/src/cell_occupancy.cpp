@@ -7,16 +7,6 @@
 #include "kin_core/errors.hpp"
 
 namespace kin_core {
-namespace {
-
-// The first entry of `column` at or above height z.
-template <typename C>
-auto first_at_or_above(C& column, int z) {
-  return std::lower_bound(column.begin(), column.end(), z, [](const auto& e, int v) { return e.first < v; });
-}
-
-}  // namespace
-
 void CellOccupancy::put(const Eigen::Vector3i& cell, const Module& module) {
   Column& c = columns_[{cell.x(), cell.y()}];
   const auto it = first_at_or_above(c, cell.z());
@@ -80,27 +70,7 @@ const CellOccupancy::Module* CellOccupancy::at(const Eigen::Vector3i& cell) cons
 std::vector<std::pair<CellOccupancy::Cell, CellOccupancy::Module>> CellOccupancy::in_box(
     const Eigen::Vector3i& lo, const Eigen::Vector3i& hi) const {
   std::vector<std::pair<Cell, Module>> out;
-  // Only occupied cells can be found: clamp the box to where they may be (no overflow below).
-  const Eigen::Vector3i a = lo.cwiseMax(-kMaxCoordinate);
-  const Eigen::Vector3i b = hi.cwiseMin(kMaxCoordinate);
-  if ((a.array() > b.array()).any()) return out;
-  // One search per x row of the box; rows without a column in the box are jumped over.
-  for (int x = a.x(); x <= b.x();) {
-    auto col = columns_.lower_bound({x, a.y()});
-    if (col == columns_.end()) break;
-    if (col->first[0] != x) {  // nothing at x from a.y on: go to the next column's row
-      if (col->first[0] > b.x()) break;
-      x = col->first[0];
-      continue;
-    }
-    for (; col != columns_.end() && col->first[0] == x && col->first[1] <= b.y(); ++col) {
-      const Column& c = col->second;
-      for (auto it = first_at_or_above(c, a.z()); it != c.end() && it->first <= b.z(); ++it) {
-        out.push_back({Cell{x, col->first[1], it->first}, it->second});
-      }
-    }
-    ++x;
-  }
+  for_each_in_box(lo, hi, [&out](const Cell& cell, const Module& m) { out.emplace_back(cell, m); });
   return out;
 }
 

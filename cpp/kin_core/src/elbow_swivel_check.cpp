@@ -175,9 +175,13 @@ void ElbowSwivelCheck::classify() {
 
 bool ElbowSwivelCheck::always_collides(const CollisionScene& scene, const Eigen::Isometry3d& base,
                                        const Eigen::Isometry3d& target, int grasped_tag) const {
-  if (!applies_) return false;
-  const std::vector<CollisionScene::Bounds> boxes = scene.bounds();
-  if (boxes.empty()) return false;
+  return applies_ && always_collides(scene.bounds(), base, target, grasped_tag);
+}
+
+bool ElbowSwivelCheck::always_collides(const std::vector<CollisionScene::Bounds>& boxes,
+                                       const Eigen::Isometry3d& base, const Eigen::Isometry3d& target,
+                                       int grasped_tag) const {
+  if (!applies_ || boxes.empty()) return false;
   const Eigen::Isometry3d gripper = base * target;
   for (const FixedCapsule& c : on_base_) {
     if (capsule_hits(base * c.a, base * c.b, c.radius, boxes, c.is_tool ? grasped_tag : kNoTag)) return true;

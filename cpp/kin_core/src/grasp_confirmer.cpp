@@ -115,29 +115,46 @@ std::optional<Eigen::VectorXd> GraspConfirmer::confirm(int kind, const Eigen::Ve
   } else {
     target = with_roll_of(target, arm_->forward(seed));
   }
-  if (tool_walled_in(base * target, cells, grasped_tag)) return std::nullopt;
+  // Two proofs that every configuration collides, before the scene is filled and IK runs:
+  // most refusals on a large client end here (on the slowest random task, 2,413 of 2,493:
+  // 863 by the tool, 1,550 by the swivel circle), and the proofs are the answer IK +
+  // collision would give.
+  const std::vector<CollisionScene::Bounds> boxes = bounds_of(cells);
+  if (tool_walled_in(base * target, boxes, grasped_tag)) return std::nullopt;
+  if (swivel_.always_collides(boxes, base, target, grasped_tag)) return std::nullopt;
   fill_scene(cells);
-  const IkResult r = solve_in_scene(solver_, swivel_, scene_, base, target, seed, grasped_tag);
+  // The swivel proof has failed already: the restarts are worth running without asking it.
+  const IkResult r = solver_.solve(
+      target, seed, [&](const Eigen::VectorXd& q) { return scene_.is_collision_free(base, q, grasped_tag); },
+      [] { return true; });
   if (!r.success) return std::nullopt;
   return r.q;
 }
 
-bool GraspConfirmer::tool_walled_in(const Eigen::Isometry3d& gripper, const std::vector<SceneCell>& cells,
+std::vector<CollisionScene::Bounds> GraspConfirmer::bounds_of(const std::vector<SceneCell>& cells) const {
+  const double edge = model_->edge();
+  const double half = 0.5 * edge - kContactTolerance;  // the boxes as CollisionScene shrinks them
+  std::vector<CollisionScene::Bounds> out;
+  out.reserve(cells.size());
+  for (const SceneCell& c : cells) {
+    const Eigen::Vector3d centre = edge * c.cell.cast<double>();
+    out.push_back({Eigen::AlignedBox3d(centre.array() - half, centre.array() + half), c.tag});
+  }
+  return out;
+}
+
+bool GraspConfirmer::tool_walled_in(const Eigen::Isometry3d& gripper, const std::vector<CollisionScene::Bounds>& boxes,
                                     int grasped_tag) const {
   if (!tool_ || tool_->radius <= kToolMargin) return false;
   const Eigen::Vector3d a = gripper * tool_->a;
   const Eigen::Vector3d b = gripper * tool_->b;
   const double reach = tool_->radius - kToolMargin;
-  const double edge = model_->edge();
-  const double half = 0.5 * edge - kContactTolerance;  // the boxes as CollisionScene shrinks them
-  // Only boxes within `reach` of the capsule's axis bounds can be that close to it.
-  const Eigen::AlignedBox3d near(a.cwiseMin(b).array() - reach - half, a.cwiseMax(b).array() + reach + half);
-  for (const SceneCell& c : cells) {
-    if (c.tag == grasped_tag && grasped_tag != kNoTag) continue;
-    const Eigen::Vector3d centre = edge * c.cell.cast<double>();
-    if (!near.contains(centre)) continue;
-    const Eigen::AlignedBox3d box(centre.array() - half, centre.array() + half);
-    if (segment_box_distance2(a, b, box) < reach * reach) return true;
+  // Only boxes that meet the capsule's axis bounds grown by `reach` can be that close to it.
+  const Eigen::AlignedBox3d near(a.cwiseMin(b).array() - reach, a.cwiseMax(b).array() + reach);
+  for (const CollisionScene::Bounds& box : boxes) {
+    if (box.tag == grasped_tag && grasped_tag != kNoTag) continue;
+    if (!near.intersects(box.box)) continue;
+    if (segment_box_distance2(a, b, box.box) < reach * reach) return true;
   }
   return false;
 }
@@ -184,16 +201,24 @@ std::vector<SceneCell> GraspConfirmer::scene_near(const CellOccupancy& occupancy
   const double r2 = near_cells_ * near_cells_;
   const Eigen::Vector3i target = target_cell - base_cell;
   std::vector<SceneCell> out;
+  out.reserve(256);
   bool target_taken = false;
-  for (const auto& [cell, module] : occupancy.in_box(base_cell.array() - n, base_cell.array() + n)) {
+  const auto take = [&](const CellOccupancy::Cell& cell, const CellOccupancy::Module& module) {
     const Eigen::Vector3i d = Eigen::Vector3i(cell[0], cell[1], cell[2]) - base_cell;
-    if (module.id == exclude || d.squaredNorm() > r2) continue;
+    if (module.id == exclude || d.squaredNorm() > r2) return;
     const bool grasped = d == target;
     target_taken = target_taken || grasped;
     out.push_back({d, grasped ? kGraspedTag : kModuleTag});
     for (int w = 0; w < kFaces; ++w) {
       if (module.payloads & (1u << w)) out.push_back({d + face_direction(w), kNoTag});
     }
+  };
+  // Row by row of x, each over the y of the disc within the radius: the cells in order.
+  for (int dx = -n; dx <= n; ++dx) {
+    const int dy = static_cast<int>(std::floor(std::sqrt(std::max(0.0, r2 - dx * dx))));
+    const Eigen::Vector3i lo = base_cell + Eigen::Vector3i(dx, -dy, -n);
+    const Eigen::Vector3i hi = base_cell + Eigen::Vector3i(dx, dy, n);
+    occupancy.for_each_in_box(lo, hi, take);
   }
   if (!target_taken) out.push_back({target, kGraspedTag});  // the carried module, placed
   return out;

@@ -8,6 +8,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <array>
 #include <cstddef>
 #include <cstdint>
@@ -58,6 +59,10 @@ class CellOccupancy {
   /// Every occupied cell with lo <= cell <= hi on each axis, in cell order (x, then y, then
   /// z); the cost grows with the box, not with the whole client.
   std::vector<std::pair<Cell, Module>> in_box(const Eigen::Vector3i& lo, const Eigen::Vector3i& hi) const;
+  /// `visit(cell, module)` for each entry of `in_box(lo, hi)`, in the same order, without
+  /// the list (a confirmation's scene is read from a box a thousand times per plan).
+  template <typename Visit>
+  void for_each_in_box(const Eigen::Vector3i& lo, const Eigen::Vector3i& hi, Visit&& visit) const;
 
   /// What `in_box(lo, hi)` holds, as bytes: per occupied cell (in cell order) its offset from
   /// `origin` (three int32), its payload bits and whether its module is `marked` (one byte
@@ -75,9 +80,39 @@ class CellOccupancy {
   // 1000-module client, the largest part of making a confirmation's scene).
   using Column = std::vector<std::pair<int, Module>>;  // (z, module), z ascending
   void put(const Eigen::Vector3i& cell, const Module& module);
+  // The first entry of `column` at or above height z.
+  template <typename C>
+  static auto first_at_or_above(C& column, int z) {
+    return std::lower_bound(column.begin(), column.end(), z, [](const auto& e, int v) { return e.first < v; });
+  }
 
   std::map<std::array<int, 2>, Column> columns_;
   std::size_t size_ = 0;
 };
+
+template <typename Visit>
+void CellOccupancy::for_each_in_box(const Eigen::Vector3i& lo, const Eigen::Vector3i& hi, Visit&& visit) const {
+  // Only occupied cells can be found: clamp the box to where they may be (no overflow below).
+  const Eigen::Vector3i a = lo.cwiseMax(-kMaxCoordinate);
+  const Eigen::Vector3i b = hi.cwiseMin(kMaxCoordinate);
+  if ((a.array() > b.array()).any()) return;
+  // One search per x row of the box; rows without a column in the box are jumped over.
+  for (int x = a.x(); x <= b.x();) {
+    auto col = columns_.lower_bound({x, a.y()});
+    if (col == columns_.end()) return;
+    if (col->first[0] != x) {  // nothing at x from a.y on: go to the next column's row
+      if (col->first[0] > b.x()) return;
+      x = col->first[0];
+      continue;
+    }
+    for (; col != columns_.end() && col->first[0] == x && col->first[1] <= b.y(); ++col) {
+      const Column& c = col->second;
+      for (auto it = first_at_or_above(c, a.z()); it != c.end() && it->first <= b.z(); ++it) {
+        visit(Cell{x, col->first[1], it->first}, it->second);
+      }
+    }
+    ++x;
+  }
+}
 
 }  // namespace kin_core

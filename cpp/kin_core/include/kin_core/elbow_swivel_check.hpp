@@ -41,6 +41,10 @@ class ElbowSwivelCheck {
   /// "not proven": IK must decide.
   bool always_collides(const CollisionScene& scene, const Eigen::Isometry3d& base,
                        const Eigen::Isometry3d& target, int grasped_tag = kNoTag) const;
+  /// The same over `boxes` as the scene checks them (CollisionScene::bounds): for a caller
+  /// that has the boxes before it has a scene, and may need no scene when this says true.
+  bool always_collides(const std::vector<CollisionScene::Bounds>& boxes, const Eigen::Isometry3d& base,
+                       const Eigen::Isometry3d& target, int grasped_tag = kNoTag) const;
 
  private:
   // A capsule's axis runs from `from + t0 * (to - from)` to `from + t1 * (to - from)` of the

@@ -103,12 +103,15 @@ class GraspConfirmer {
 
  private:
   void fill_scene(const std::vector<SceneCell>& cells);
+  /// The boxes of `cells` as the scene checks them (CollisionScene::bounds, in the same
+  /// order), made without the scene.
+  std::vector<CollisionScene::Bounds> bounds_of(const std::vector<SceneCell>& cells) const;
   /// True when the tool's capsule, which the gripper frame `gripper` (client frame) alone
-  /// places, lies more than kToolMargin deep in a box of `cells` it may not touch (all but
+  /// places, lies more than kToolMargin deep in one of `boxes` it may not touch (all but
   /// those tagged `grasped_tag`): then every configuration that reaches the target collides
   /// (CollisionScene::is_collision_free checks that capsule against those boxes), and
   /// neither the scene nor IK is needed to say no.
-  bool tool_walled_in(const Eigen::Isometry3d& gripper, const std::vector<SceneCell>& cells,
+  bool tool_walled_in(const Eigen::Isometry3d& gripper, const std::vector<CollisionScene::Bounds>& boxes,
                       int grasped_tag) const;
 
   /// The tool's capsule in the gripper frame (it is rigid there), if the arm has one.
