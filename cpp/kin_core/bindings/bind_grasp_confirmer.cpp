@@ -70,7 +70,10 @@ void init_grasp_confirmer(py::module_& m) {
                             "Which cells hold a module (its number) and which world directions its "
                             "payloads face (bits, +x -x +y -y +z -z): the scene source of confirm_near.")
       .def(py::init<>())
-      .def("occupy", &CellOccupancy::occupy, py::arg("cell"), py::arg("id"), py::arg("payloads") = 0,
+      .def(
+          "occupy",
+          [](CellOccupancy& o, const CellArg& cell, int id, int payloads) { o.occupy(cell_of(cell), id, payloads); },
+          py::arg("cell"), py::arg("id"), py::arg("payloads") = 0,
            "Puts module id (0 or more) in cell (3,), payload direction bits 0..63.")
       .def(
           "occupy_all",
@@ -120,20 +123,21 @@ void init_grasp_confirmer(py::module_& m) {
           py::arg("cells"), py::arg("ids"), py::arg("payloads"),
           "occupy for each row: integer arrays cells (N, 3), ids (N,), payload bits (N,); all or, on bad "
           "input, none.")
-      .def("vacate", &CellOccupancy::vacate, py::arg("cell"), "Empties cell (3,).")
+      .def(
+          "vacate", [](CellOccupancy& o, const CellArg& cell) { o.vacate(cell_of(cell)); }, py::arg("cell"),
+          "Empties cell (3,).")
       .def(
           "at",
-          [](const CellOccupancy& o, const Eigen::Vector3i& cell) -> py::object {
-            const CellOccupancy::Module* m = o.at(cell);
+          [](const CellOccupancy& o, const CellArg& cell) -> py::object {
+            const CellOccupancy::Module* m = o.at(cell_of(cell));
             if (m == nullptr) return py::none();
             return py::make_tuple(m->id, static_cast<unsigned>(m->payloads));
           },
           py::arg("cell"), "(id, payload bits) of the module in cell (3,), or None.")
       .def(
           "box_signature",
-          [](const CellOccupancy& o, const Eigen::Vector3i& lo, const Eigen::Vector3i& hi,
-             const Eigen::Vector3i& origin, int marked) {
-            return py::bytes(o.box_signature(lo, hi, origin, marked));
+          [](const CellOccupancy& o, const CellArg& lo, const CellArg& hi, const CellArg& origin, int marked) {
+            return py::bytes(o.box_signature(cell_of(lo), cell_of(hi), cell_of(origin), marked));
           },
           py::arg("lo"), py::arg("hi"), py::arg("origin"), py::arg("marked") = -1,
           "The box lo..hi as bytes, relative to origin: equal exactly when the same offsets hold "
@@ -163,8 +167,10 @@ void init_grasp_confirmer(py::module_& m) {
           "(relative to the base cell; the tool may touch those tagged grasped_tag); None if none.")
       .def(
           "confirm_near",
-          [](LockedGraspConfirmer& s, const CellOccupancy& occupancy, int kind, const Eigen::Vector3i& base_cell,
-             const Eigen::Vector3i& target_cell, int face, int exclude) -> py::object {
+          [](LockedGraspConfirmer& s, const CellOccupancy& occupancy, int kind, const CellArg& base_arg,
+             const CellArg& target_arg, int face, int exclude) -> py::object {
+            const Eigen::Vector3i base_cell = cell_of(base_arg);
+            const Eigen::Vector3i target_cell = cell_of(target_arg);
             // The occupancy is read with the GIL held (Python code may change it); IK runs without.
             const std::vector<SceneCell> cells = s.confirmer.scene_near(occupancy, base_cell, target_cell, exclude);
             std::optional<Eigen::VectorXd> q;
@@ -187,9 +193,9 @@ void init_grasp_confirmer(py::module_& m) {
           "How far (cells, on each axis) from a base cell scene_near and body_fits look.")
       .def(
           "body_fits",
-          [](const LockedGraspConfirmer& s, const CellOccupancy& occupancy, int kind, const Eigen::Vector3i& base_cell) {
+          [](const LockedGraspConfirmer& s, const CellOccupancy& occupancy, int kind, const CellArg& base_cell) {
             // A few lookups in tables fixed at construction: no lock, and the GIL stays held.
-            return s.confirmer.body_fits(occupancy, kind, base_cell);
+            return s.confirmer.body_fits(occupancy, kind, cell_of(base_cell));
           },
           py::arg("occupancy"), py::arg("kind"), py::arg("base_cell"),
           "True when no module of occupancy stands in a cell (body_cells) that the servicer body of pose kind "

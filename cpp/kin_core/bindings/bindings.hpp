@@ -6,6 +6,7 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <array>
 #include <string>
 #include <vector>
 
@@ -16,6 +17,12 @@
 namespace kin_core::bindings {
 
 namespace py = pybind11;
+
+/// A grid cell as the planner passes it (a tuple of three ints), read by pybind's sequence
+/// caster: Eigen's caster makes a NumPy array of every such argument, which took a tenth of
+/// the instructions of a large plan (three cells per confirmation).
+using CellArg = std::array<int, 3>;
+inline Eigen::Vector3i cell_of(const CellArg& c) { return {c[0], c[1], c[2]}; }
 
 void init_arm_model(py::module_& m);
 void init_ik(py::module_& m);
