@@ -33,7 +33,7 @@ from oos.executive.domain.model_tables import (
     pose_kind,
     reachable_targets,
 )
-from oos.executive.domain.occupancy_mirror import OccupancyMirror, payload_bits
+from oos.executive.domain.occupancy_mirror import OccupancyMirror
 from oos.executive.domain.pose_answers import LazyPoses, PoseAnswer
 from oos.executive.world.geometry import Cell, Face
 from oos.executive.world.pose import ServicerPose
@@ -188,20 +188,20 @@ class ArmKinematics:
         self, state: WorldState, cell: Cell, face: Face, held: str | None
     ) -> Hashable:
         """The part of `search_scene`'s key in the 3 x 3 x 3 cells around `cell` (those of
-        them inside its box): 27 lookups where the whole key may list hundreds of modules,
-        and equal whole keys have equal parts (the no-pose memo files keys under it)."""
+        them inside its box): a few modules where the whole key may list hundreds, and equal
+        whole keys have equal parts (the no-pose memo files keys under it). Listed by the
+        occupancy copy, like the whole key (in Python it was a sixth of a long plan)."""
         (ax, ay, az), (bx, by, bz) = face_boxes(self.model)[face]
         n = self.confirmer.reach_cells
-        occupant, specs, rot_of = state.occupant, state.specs, state.rot_of
         x, y, z = cell
-        near = []
-        for i in range(max(-1, ax - n), min(1, bx + n) + 1):
-            for j in range(max(-1, ay - n), min(1, by + n) + 1):
-                for k in range(max(-1, az - n), min(1, bz + n) + 1):
-                    m = occupant.get((x + i, y + j, z + k))
-                    if m is not None:
-                        near.append(((i, j, k), payload_bits(specs[m].faces, rot_of[m]), m == held))
-        return face, tuple(near)
+        mirror = self._mirror_of(state)
+        signature = mirror.near(cell).box_signature(
+            (x + max(-1, ax - n), y + max(-1, ay - n), z + max(-1, az - n)),
+            (x + min(1, bx + n), y + min(1, by + n), z + min(1, bz + n)),
+            cell,
+            -1 if held is None else mirror.id(held),
+        )
+        return face, signature
 
     def servicer_fits(self, state: WorldState, pose: ServicerPose) -> bool:
         """No module stands in a cell the servicer body at `pose` occupies (`body_cells`:
