@@ -96,6 +96,42 @@ def test_a_walled_in_tool_is_refused_as_ik_in_the_scene_refuses_it(
     assert answers[True] > 0 and answers[False] > 0  # both kinds of answer were asked
 
 
+def test_cluttered_targets_are_answered_as_ik_in_the_scene_answers_them(
+    model: kin_core.WorkspaceModel,
+) -> None:
+    """The confirmer asks its proofs (walled-in tool, elbow swivel) before it fills the scene
+    and runs IK; with modules all round the target its answers are still those of IK +
+    collision in the same scene, where the swivel proof comes only after the seed's attempt."""
+    confirmer = kin_core.GraspConfirmer(LWR.model, model)
+    solver = kin_core.IkSolver(LWR.model)
+    edge = model.edge
+    rng = np.random.default_rng(11)
+    answers = {True: 0, False: 0}
+    for kind in (0, 37):
+        base = np.asarray(kin_core.base_transform((0, 0, 0), kind // 8, kind % 8, edge))
+        for cell, face in _reachable(model, kind)[:4]:
+            seed = model.seed_joints(kind, cell, face)
+            assert seed is not None
+            target = np.linalg.inv(base) @ np.asarray(kin_core.face_target(cell, face, edge))
+            target = _with_roll_of(target, np.asarray(LWR.model.forward(seed)))
+            front = tuple(int(cell[i] + FACE_VECTORS[face][i]) for i in range(3))
+            for _ in range(8):
+                blockers = {
+                    tuple(int(front[i] + rng.integers(-2, 3)) for i in range(3)) for _ in range(8)
+                } - {tuple(cell), front}
+                got = confirmer.confirm(
+                    kind, cell, face, [(*cell, 1)] + [(*b, 0) for b in sorted(blockers)], 1
+                )
+                scene = kin_core.CollisionScene(LWR.model)
+                scene.add_box(edge * np.asarray(cell), (edge,) * 3, 1)
+                for b in sorted(blockers):
+                    scene.add_box(edge * np.asarray(b), (edge,) * 3, 0)
+                want = solver.solve_in_scene(target, seed, scene, base, 1)
+                assert (got is not None) == want.success, (kind, cell, face, sorted(blockers))
+                answers[want.success] += 1
+    assert answers[True] > 0 and answers[False] > 0  # both kinds of answer were asked
+
+
 def test_bad_input_is_a_clear_error(model: kin_core.WorkspaceModel) -> None:
     confirmer = kin_core.GraspConfirmer(LWR.model, model)
     with pytest.raises(TypeError, match="confirm"):  # rows of three, not (x, y, z, tag)
