@@ -207,15 +207,30 @@ bool ElbowSwivelCheck::always_collides(const std::vector<CollisionScene::Bounds>
   // the step between samples, plus how far the circle moves for a wrist IK would accept
   // (its centre by about that much, its radius by a / rho times that).
   const double slack = 2 * rho * std::sin(M_PI / (2 * samples_)) + kWristTolerance * (2 + std::abs(a) / rho);
+  // Every sampled link lies within its radius of the hull of the shoulder, the wrist and the
+  // circle, so only boxes that meet that hull's bounds grown by the largest radius can be hit:
+  // the samples look at those alone (on a large client, a fraction of the scene).
+  double widest = 0.0;
+  for (const LineCapsule& c : upper_) widest = std::max(widest, c.radius);
+  for (const LineCapsule& c : fore_) widest = std::max(widest, c.radius);
+  const Eigen::Vector3d spread = rho * (Eigen::Vector3d::Ones() - u.cwiseAbs2()).cwiseMax(0.0).cwiseSqrt();
+  Eigen::AlignedBox3d swept(s);
+  swept.extend(w).extend(Eigen::Vector3d(centre - spread)).extend(Eigen::Vector3d(centre + spread));
+  swept.min().array() -= widest;
+  swept.max().array() += widest;
+  std::vector<CollisionScene::Bounds> near;
+  for (const CollisionScene::Bounds& box : boxes) {
+    if (swept.intersects(box.box)) near.push_back(box);
+  }
   for (int j = 0; j < samples_; ++j) {
     const double phi = 2 * M_PI * j / samples_;
     const Eigen::Vector3d e = centre + rho * (std::cos(phi) * v + std::sin(phi) * v2);
     bool hit = false;
     for (const LineCapsule& c : upper_) {
-      hit = hit || capsule_hits(s + c.t0 * (e - s), s + c.t1 * (e - s), c.radius - slack, boxes, kNoTag);
+      hit = hit || capsule_hits(s + c.t0 * (e - s), s + c.t1 * (e - s), c.radius - slack, near, kNoTag);
     }
     for (const LineCapsule& c : fore_) {
-      hit = hit || capsule_hits(e + c.t0 * (w - e), e + c.t1 * (w - e), c.radius - slack, boxes, kNoTag);
+      hit = hit || capsule_hits(e + c.t0 * (w - e), e + c.t1 * (w - e), c.radius - slack, near, kNoTag);
     }
     if (!hit) return false;  // this elbow position may be free: IK must decide
   }
