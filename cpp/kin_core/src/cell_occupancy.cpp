@@ -1,6 +1,5 @@
 #include "kin_core/cell_occupancy.hpp"
 
-#include <algorithm>
 #include <cstring>
 #include <string>
 
