@@ -18,7 +18,7 @@ from oos.data import SCENARIOS
 from oos.deploy import netns
 from oos.deploy.deployment import load_deployment
 from oos.deploy.fleet_demo import wait_executives, wait_ground_sees
-from oos.deploy.supervisor import Running, down, ground_host
+from oos.deploy.supervisor import Running, down, ground_host, process_gone
 
 EXCHANGE = SCENARIOS / "exchange-plate-3x3.yaml"
 LEASE_MS = 3000
@@ -150,20 +150,10 @@ def sweep_stale() -> list[str]:
             pid = int(note.read_text())
         except (OSError, ValueError):
             pid = 0
-        if pid > 0 and _alive(pid):
+        if pid > 0 and not process_gone(pid):
             continue
         left = netns.existing(f"oos-{note.name}-")
         netns.remove(left)
         removed += left
         note.unlink(missing_ok=True)
     return removed
-
-
-def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True

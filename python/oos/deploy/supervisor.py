@@ -217,7 +217,8 @@ def _marked(name: str) -> list[int]:
     return out
 
 
-def _gone(pid: int) -> bool:
+def process_gone(pid: int) -> bool:
+    """No such process, or only its zombie is left (it has exited)."""
     try:
         os.kill(pid, 0)
     except ProcessLookupError:
@@ -232,14 +233,14 @@ def _gone(pid: int) -> bool:
 
 def _kill(pids: Sequence[int], grace: float) -> None:
     for sig, wait in ((signal.SIGTERM, grace), (signal.SIGKILL, 2.0)):
-        live = [p for p in pids if not _gone(p)]
+        live = [p for p in pids if not process_gone(p)]
         if not live:
             return
         for p in live:
             with contextlib.suppress(ProcessLookupError, PermissionError):
                 os.kill(p, sig)
         end = time.monotonic() + wait
-        while time.monotonic() < end and not all(_gone(p) for p in live):
+        while time.monotonic() < end and not all(process_gone(p) for p in live):
             time.sleep(0.05)
 
 
@@ -250,12 +251,13 @@ def down(dep: Deployment, out: Path | None = None, quiet: bool = False) -> list[
     state = read_state(out)
     if state is not None:
         sup = state.get("supervisor")
-        if isinstance(sup, int) and sup != os.getpid() and not _gone(sup) and _is_oos(sup):
+        if isinstance(sup, int) and sup != os.getpid() and not process_gone(sup) and _is_oos(sup):
             _kill([sup], 15.0)  # it stops its nodes and removes its namespaces itself
             removed.append(f"supervisor pid {sup}")
         nodes = state.get("nodes")
         pids = [p for p in nodes.values() if isinstance(p, int)] if isinstance(nodes, dict) else []
-        live = [p for p in pids if not _gone(p) and f"{MARK}={dep.name}".encode() in _environ(p)]
+        mark = f"{MARK}={dep.name}".encode()
+        live = [p for p in pids if not process_gone(p) and mark in _environ(p)]
         if live:
             _kill(live, 5.0)
             removed += [f"pid {p}" for p in live]
