@@ -124,7 +124,7 @@ CollisionScene::CollisionScene(std::shared_ptr<const ArmModel> arm, BroadPhase b
 int CollisionScene::add_box(const Eigen::Vector3d& center, const Eigen::Vector3d& size, int tag) {
   check_box(center, size);
   const int id = next_id_++;
-  const Eigen::Vector3d shrunk = (size.array() - 2 * kContactTolerance).max(kContactTolerance).matrix();
+  const Eigen::Vector3d shrunk = shrunk_box_size(size);
   auto geometry = std::make_shared<fcl::Boxd>(shrunk);
   Box b{std::make_unique<fcl::CollisionObjectd>(geometry), {id, tag}, 0.5 * shrunk};
   b.object->setTranslation(center);
@@ -213,9 +213,8 @@ ArmCollisionProbe::ArmCollisionProbe(const ArmModel& arm, MotionContacts contact
   }
   if (contacts_.grasped) {
     contacts_.grasped->check();
-    const Eigen::Vector3d shrunk =
-        (contacts_.grasped->size.array() - 2 * kContactTolerance).max(kContactTolerance).matrix();
-    grasped_ = std::make_unique<fcl::CollisionObjectd>(std::make_shared<fcl::Boxd>(shrunk));
+    grasped_ = std::make_unique<fcl::CollisionObjectd>(
+        std::make_shared<fcl::Boxd>(shrunk_box_size(contacts_.grasped->size)));
   }
   body_ = std::make_unique<fcl::CollisionObjectd>(std::make_shared<fcl::Boxd>(arm.description().servicer_body.size));
 }

@@ -133,12 +133,12 @@ std::optional<Eigen::VectorXd> GraspConfirmer::confirm(int kind, const Eigen::Ve
 
 std::vector<CollisionScene::Bounds> GraspConfirmer::bounds_of(const std::vector<SceneCell>& cells) const {
   const double edge = model_->edge();
-  const double half = 0.5 * edge - kContactTolerance;  // the boxes as CollisionScene shrinks them
+  const Eigen::Vector3d half = 0.5 * shrunk_box_size(Eigen::Vector3d::Constant(edge));  // as the scene's boxes
   std::vector<CollisionScene::Bounds> out;
   out.reserve(cells.size());
   for (const SceneCell& c : cells) {
     const Eigen::Vector3d centre = edge * c.cell.cast<double>();
-    out.push_back({Eigen::AlignedBox3d(centre.array() - half, centre.array() + half), c.tag});
+    out.push_back({Eigen::AlignedBox3d(centre - half, centre + half), c.tag});
   }
   return out;
 }

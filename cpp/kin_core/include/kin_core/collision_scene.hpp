@@ -21,6 +21,12 @@ constexpr int kNoTag = -1;
 /// face from flipping with rounding (a turned frame's sin(pi) is 1e-16, not 0).
 constexpr double kContactTolerance = 1e-3;
 
+/// The size at which a box of size `size` is checked: kContactTolerance less on every side
+/// (never below the tolerance itself). Scene boxes and a grasped module alike.
+inline Eigen::Vector3d shrunk_box_size(const Eigen::Vector3d& size) {
+  return (size.array() - 2 * kContactTolerance).max(kContactTolerance).matrix();
+}
+
 /// A module held by the gripper: a box fixed to the gripper (tool tip) frame. Like the
 /// scene's boxes it is shrunk by kContactTolerance on every side, so it may lie flush
 /// against its neighbours (where it is taken from, where it is put) without colliding.

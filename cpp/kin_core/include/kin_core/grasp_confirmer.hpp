@@ -129,7 +129,7 @@ class GraspConfirmer {
   std::shared_ptr<const WorkspaceModel> model_;
   IkSolverPosLmaJl solver_;
   ElbowSwivelCheck swivel_;
-  CollisionScene scene_;       // refilled on every call: its tree, boxes and link shapes are kept
+  CollisionScene scene_;       // refilled on every call: its boxes and link shapes are kept
   std::vector<int> box_ids_;   // the boxes of the last call
   std::array<Eigen::Isometry3d, kPoseKinds> bases_;  // base frame of each kind at cell 0
   std::optional<ToolCapsule> tool_;

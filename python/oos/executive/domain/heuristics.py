@@ -51,11 +51,12 @@ class PlanContext:
 
 
 CONFIRMS_PER_SEARCH = 128
-"""Most poses one Get Servicer Position confirms (IK + collision, 60-70 us each when the
-answer is no): a breadth limit like `PlanContext.max_options`, counted, so deterministic.
-Of 2,252 searches that found a pose in 200 seeded random tasks, 2 needed more than 128 and
-none more than 210, while a search that finds none asked up to 1,001. With it those 200
-tasks summed 2.9 s of planning instead of 4.2 s, all still solved (48 lost one)."""
+"""Most poses one Get Servicer Position confirms (IK + collision; a no costs some tens of
+microseconds, most of them proofs made before any IK): a breadth limit like
+`PlanContext.max_options`, counted, so deterministic. Of 2,252 searches that found a pose
+in 200 seeded random tasks, 2 needed more than 128 and none more than 210, while a search
+that finds none asked up to 1,001. With it those 200 tasks summed 2.9 s of planning instead
+of 4.2 s, all still solved (48 lost one)."""
 
 
 def servicer_positions(
