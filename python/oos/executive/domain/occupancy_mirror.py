@@ -31,17 +31,19 @@ class OccupancyMirror:
     A large client is copied only where questions reach: the first question about a base
     cell copies the state's blocks within `reach` cells of it, and from then on every change
     in a copied block is passed on, so the copy costs what the plan looks at, not the size
-    of the client. Modules are numbered in the order first seen, payloads are direction
-    bits.
+    of the client; once every block is copied, every change is. Modules are numbered in
+    name order, payloads are direction bits.
 
-    It also keeps the answers given about this occupancy (`confirmed`, `fits`) until the
-    next change: a plan asks the same question twice in a row (Get Servicer Position
-    confirms a pose, then the operator on it asks for its joints)."""
+    It also keeps the answers given about this occupancy (`confirmed`, `fits`,
+    `tool_blocked`) until the next change: a plan asks the same question twice in a row (Get
+    Servicer Position confirms a pose, then the operator on it asks for its joints)."""
 
     def __init__(self, state: WorldState, reach: int) -> None:
         self.state = state
         self.occupancy = kin_core.CellOccupancy()
-        self.ids: dict[str, int] = {}
+        # Modules are numbered in name order (as `specs` lists them): a dict made in C.
+        self.ids: dict[str, int] = dict(zip(state.specs, range(len(state.specs)), strict=True))
+        self._payload_modules = frozenset(state.payload_modules)
         self._reach = reach
         self._blocks: set[Cell] = set()  # copied
         self._bases: set[Cell] = set()  # base cells whose surroundings are copied
@@ -49,12 +51,13 @@ class OccupancyMirror:
         self._whole = len(state.occupant) <= COPY_AT_ONCE
         self.confirmed: dict[Question, tuple[float, ...] | None] = {}
         self.fits: dict[ServicerPose, bool] = {}
+        self.tool_blocked: dict[tuple[Cell, Face, str | None], bool] = {}
         if self._whole:
             self._copy(state.occupant)
 
     def id(self, module: str) -> int:
         """The module's number in the copy."""
-        return self.ids.setdefault(module, len(self.ids))
+        return self.ids[module]
 
     def near(self, base: Cell) -> kin_core.CellOccupancy:
         """The copy, with every cell within `reach` of `base` (on each axis) in it."""
@@ -83,26 +86,39 @@ class OccupancyMirror:
                     if (bx, by, bz) not in self._blocks:
                         self._blocks.add((bx, by, bz))
                         self._copy(self.state.blocks.get((bx, by, bz), {}))
+        # With every block copied, the copy is whole: no question needs a look at blocks.
+        self._whole = self._blocks.issuperset(self.state.blocks)
 
     def _forget(self) -> None:
         self.confirmed.clear()
         self.fits.clear()
+        self.tool_blocked.clear()
 
     def _copy(self, members: dict[Cell, str]) -> None:
+        """Copies the modules of one block of the state (cell -> module).
+
+        Built from C-level iterations over the block, with the payload bits of the few
+        modules that have a payload face set by a second call: a Python loop over every
+        module was a quarter of a plan's time on a 1000-module client."""
         if not members:
             return
-        specs, rot_of = self.state.specs, self.state.rot_of
         n = len(members)
-        # fromiter over the flat coordinates: np.array of a list of cell tuples took half
-        # the time of a whole plan's copying on a 1000-module client.
+        modules = members.values()
         self.occupancy.occupy_all(
             np.fromiter(chain.from_iterable(members), np.int32, 3 * n).reshape(n, 3),
-            np.array([self.id(m) for m in members.values()], dtype=np.int32),
-            np.array(
-                [payload_bits(specs[m].faces, rot_of[m]) for m in members.values()],
-                dtype=np.uint32,
-            ),
+            np.fromiter(map(self.ids.__getitem__, modules), np.int32, n),
+            np.zeros(n, np.uint32),
         )
+        with_payload = sorted(self._payload_modules.intersection(modules))
+        if with_payload:
+            specs, rot_of, cell_of = self.state.specs, self.state.rot_of, self.state.cell_of
+            self.occupancy.occupy_all(
+                np.array([cell_of[m] for m in with_payload], np.int32),
+                np.array([self.ids[m] for m in with_payload], np.int32),
+                np.array(
+                    [payload_bits(specs[m].faces, rot_of[m]) for m in with_payload], np.uint32
+                ),
+            )
 
     def occupy(self, cell: Cell, module: str, rot: int) -> None:
         self._forget()
