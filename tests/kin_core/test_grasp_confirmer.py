@@ -53,6 +53,53 @@ def test_a_module_in_front_of_the_face_blocks_it(model: kin_core.WorkspaceModel)
     assert confirmer.confirm(0, cell, face, free, kin_core.NO_TAG) is None
 
 
+def test_a_blocked_tool_is_refused_from_every_pose(model: kin_core.WorkspaceModel) -> None:
+    """tool_blocked says yes only where confirm_near says no from every pose tried (the
+    tool's place is fixed by the target), and it says both in cluttered scenes."""
+    confirmer = kin_core.GraspConfirmer(LWR.model, model)
+    rng = np.random.default_rng(7)
+    said = {True: 0, False: 0}
+    confirmed = 0
+    for kind in (0, 21, 42, 63):
+        targets = _reachable(model, kind)
+        base = (2, -1, 1)
+        for n in range(40):
+            rel, face = targets[int(rng.integers(len(targets)))]
+            cell = (base[0] + rel[0], base[1] + rel[1], base[2] + rel[2])
+            occupancy = kin_core.CellOccupancy()
+            occupancy.occupy(cell, 0, 0)
+            for i in range(1, 25):  # clutter within two cells of the target
+                c = tuple(int(v) for v in np.add(cell, rng.integers(-2, 3, size=3)))
+                if c != cell:
+                    occupancy.occupy(c, i, int(rng.integers(64)) if rng.random() < 0.1 else 0)
+            exclude = 0 if n % 4 == 0 else -1  # sometimes the grasped module is carried
+            blocked = confirmer.tool_blocked(occupancy, cell, face, exclude)
+            said[blocked] += 1
+            q = confirmer.confirm_near(occupancy, kind, base, cell, face, exclude)
+            if blocked:
+                assert q is None, (kind, cell, face)
+            confirmed += q is not None
+    assert said[True] > 10 and said[False] > 10 and confirmed > 0
+
+
+def test_tool_blocked_by_a_module_or_a_payload_in_front(model: kin_core.WorkspaceModel) -> None:
+    confirmer = kin_core.GraspConfirmer(LWR.model, model)
+    occupancy = kin_core.CellOccupancy()
+    occupancy.occupy((0, 0, 0), 0, 0)
+    assert not confirmer.tool_blocked(occupancy, (0, 0, 0), 4)
+    occupancy.occupy((0, 0, 1), 1, 0)  # in front of face +z
+    assert confirmer.tool_blocked(occupancy, (0, 0, 0), 4)
+    assert not confirmer.tool_blocked(occupancy, (0, 0, 0), 5)
+    assert not confirmer.tool_blocked(occupancy, (0, 0, 0), 4, exclude=1)  # carried away
+    occupancy.vacate((0, 0, 1))
+    occupancy.occupy((1, 0, 1), 2, 0b000010)  # a payload facing -x keeps (0, 0, 1) clear
+    assert confirmer.tool_blocked(occupancy, (0, 0, 0), 4)
+    occupancy.occupy((1, 0, 1), 2, 0b000001)  # now facing +x, away from the tool
+    assert not confirmer.tool_blocked(occupancy, (0, 0, 0), 4)
+    with pytest.raises(kin_core.InputError, match="face"):
+        confirmer.tool_blocked(occupancy, (0, 0, 0), 6)
+
+
 def _with_roll_of(target: np.ndarray, reached: np.ndarray) -> np.ndarray:
     """`target` turned about its z axis so that its x axis matches `reached`'s (as the
     confirmer keeps the roll of the model's configuration)."""

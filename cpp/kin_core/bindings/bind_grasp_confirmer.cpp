@@ -185,6 +185,14 @@ void init_grasp_confirmer(py::module_& m) {
           py::arg("exclude") = -1,
           "confirm for face 0..5 of the module at target_cell (3,) from pose kind 0..63 at base_cell (3,), "
           "in the scene of occupancy near the base (module exclude left out); kept per problem.")
+      .def(
+          "tool_blocked",
+          [](const LockedGraspConfirmer& s, const CellOccupancy& occupancy, const CellArg& target_cell, int face,
+             int exclude) { return s.confirmer.tool_blocked(occupancy, cell_of(target_cell), face, exclude); },
+          py::arg("occupancy"), py::arg("target_cell"), py::arg("face"), py::arg("exclude") = -1,
+          "True when the tool grasping face 0..5 of the module at target_cell (3,) lies deep in a module other "
+          "than that one (module exclude left out) or in front of a payload: then confirm_near says no from "
+          "every pose.")
       .def_property_readonly(
           "near_cells", [](const LockedGraspConfirmer& s) { return s.confirmer.near_cells(); },
           "Radius (cells, from the base cell's centre) within which scene_near takes modules.")

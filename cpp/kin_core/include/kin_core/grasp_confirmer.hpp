@@ -72,6 +72,15 @@ class GraspConfirmer {
   std::optional<Eigen::VectorXd> confirm_memoised(int kind, const Eigen::Vector3i& d, int face,
                                                   const std::vector<SceneCell>& cells);
 
+  /// True when the tool, grasping face `face` of the module at `target_cell`, lies deep in a
+  /// box of the scene (as `scene_near` makes it, `exclude` left out): a module other than
+  /// the one grasped, or the cell in front of a payload. The tool's place
+  /// is fixed by the target alone (its capsule lies on the gripper's axis, about which the
+  /// roll is free), so then `confirm_memoised` says no from every servicer pose, and Get
+  /// Servicer Position can say so without asking one.
+  bool tool_blocked(const CellOccupancy& occupancy, const Eigen::Vector3i& target_cell, int face,
+                    int exclude = -1) const;
+
   /// The cells the servicer body of a pose of kind `kind` occupies (invariant 1 of
   /// docs/domain.md), relative to the base cell, in cell order: those whose cube the body's
   /// bounding box reaches into by more than kContactTolerance (a body flush with a cube's

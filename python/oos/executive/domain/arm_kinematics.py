@@ -152,6 +152,22 @@ class ArmKinematics:
         answer = mirror.confirmed[key] = None if found is None else tuple(found.tolist())
         return answer
 
+    def tool_blocked(self, state: WorldState, cell: Cell, face: Face, held: str | None) -> bool:
+        """Whether the tool, grasping `face` of the module at `cell`, would lie in another
+        module or in front of a payload (GraspConfirmer.tool_blocked): then `confirm` says
+        no from every pose, and Get Servicer Position need ask no more. Kept until the
+        occupancy next changes, like `confirm`'s answers."""
+        mirror = self._mirror_of(state)
+        key = (cell, face, held)
+        blocked = mirror.tool_blocked.get(key)
+        if blocked is None:
+            exclude = -1 if held is None else mirror.id(held)
+            occupancy = mirror.near(cell)
+            blocked = mirror.tool_blocked[key] = self.confirmer.tool_blocked(
+                occupancy, cell, face, exclude
+            )
+        return blocked
+
     def _mirror_of(self, state: WorldState) -> OccupancyMirror:
         """The occupancy of `state`, kept in step with it from the first question about it
         on (the previous state asked about is let go)."""

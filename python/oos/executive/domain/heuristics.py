@@ -13,7 +13,7 @@ from oos.executive.domain.kinematics import Kinematics, Target, optional_part
 from oos.executive.domain.no_pose import NoPoseMemo
 from oos.executive.domain.operators import place_problem
 from oos.executive.scenario.goals import Goal
-from oos.executive.world.geometry import Cell, ring, world_face
+from oos.executive.world.geometry import Cell, Face, ring, world_face
 from oos.executive.world.pose import ServicerPose
 from oos.executive.world.state import INTERFACE, WorldState
 
@@ -75,7 +75,8 @@ def servicer_positions(
     confirmed, so "none" means none among that many of the best rated. The body checks of
     a set go through the kinematics' optional `fitting` (ArmKinematics.fitting: many poses
     per call) where it has one, else `servicer_fits` pose by pose: the same poses either
-    way."""
+    way. After the first refusal, the kinematics' optional `tool_blocked` may end the
+    search (`_tool_blocked`)."""
     sets: list[Sequence[ServicerPose]] = []
     for n in range(1, len(targets) + 1):
         got = kin.poses_reaching(targets[:n])
@@ -103,9 +104,23 @@ def servicer_positions(
             if kin.confirm(state, p, cell, face, held) is not None:
                 found = True
                 yield p
+            elif len(asked) == 1 and _tool_blocked(kin, state, cell, face, held):
+                return  # the tool's place is the target's: every other pose is refused too
         if found:
             return
         before = set(asked)
+
+
+def _tool_blocked(
+    kin: Kinematics, state: WorldState, cell: Cell, face: Face, held: str | None
+) -> bool:
+    """Whether the kinematics' optional `tool_blocked` (ArmKinematics.tool_blocked) says the
+    tool grasping the target would stand in a module or in front of a payload: then no pose
+    confirms it. Asked after a search's first refusal, not before its first pose (most
+    searches confirm their first), it spares a search that finds no pose up to
+    `CONFIRMS_PER_SEARCH` refusals."""
+    blocked = optional_part(kin, "tool_blocked")
+    return blocked is not None and bool(blocked(state, cell, face, held))
 
 
 _Scored = list[tuple[tuple[int, int, int, int, int, Cell], Cell]]
