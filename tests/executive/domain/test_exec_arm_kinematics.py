@@ -340,9 +340,15 @@ def test_reaches_is_the_model_s_quality_lookup(kin: ArmKinematics) -> None:
     assert agree[True] > 100 and agree[False] > 100
 
 
-def test_a_large_client_is_copied_where_asked_and_kept_in_step(kin: ArmKinematics) -> None:
-    """Over 256 modules the occupancy is copied block by block as questions reach them;
-    changes in blocks not yet copied are read when a question gets there."""
+def test_a_large_client_is_copied_where_asked_and_kept_in_step(
+    kin: ArmKinematics, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Over COPY_AT_ONCE modules (here 256) the occupancy is copied block by block as
+    questions reach them; changes in blocks not yet copied are read when a question gets
+    there."""
+    import oos.executive.domain.occupancy_mirror as om
+
+    monkeypatch.setattr(om, "COPY_AT_ONCE", 256)
     state = parse_scenario(stack_scenario(400, 1)).state
     radius = kin.confirmer.near_cells
     far, near = (300, -2, -2), (5, -2, -2)

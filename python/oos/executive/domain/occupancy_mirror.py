@@ -20,9 +20,11 @@ from oos.executive.world.state import INTERFACE, WorldState, block_of
 Question = tuple[ServicerPose, Cell, Face, str | None]
 """A confirmation asked: pose, target cell and face, held module."""
 
-COPY_AT_ONCE = 256
+COPY_AT_ONCE = 4096
 """Clients of up to this many occupied cells are copied whole at the first question (one
-call); larger ones block by block, as questions reach them."""
+call); larger ones block by block, as questions reach them. A plan on a 1000-module client
+reads nearly every block anyway: copied whole, one plan of n1000-k7-s10159 took 19.7 M
+instructions instead of 21.4 M (n1000-k3-s10059: 14.8 M instead of 15.9 M)."""
 
 
 class OccupancyMirror:
