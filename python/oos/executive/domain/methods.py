@@ -550,9 +550,11 @@ class Methods:
         self, state: WorldState, rest: Iterator[ServicerPose], place: Target, m: str
     ) -> Iterator[list[Task]]:
         """A pick's further poses from `rest`, until the coming `place` of m is known to
-        have no pose (then none of them can matter)."""
-        for p in rest:
-            if self.ctx.no_pose.known(state, place, m):
+        have no pose (then none of them can matter). Asked before the next pose is taken:
+        taking it costs the search its confirmations."""
+        while not self.ctx.no_pose.known(state, place, m):
+            p = next(rest, None)
+            if p is None:
                 return
             yield [("position_servicer", p)]
 
