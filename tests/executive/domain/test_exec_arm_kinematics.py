@@ -340,15 +340,10 @@ def test_reaches_is_the_model_s_quality_lookup(kin: ArmKinematics) -> None:
     assert agree[True] > 100 and agree[False] > 100
 
 
-def test_a_large_client_is_copied_where_asked_and_kept_in_step(
-    kin: ArmKinematics, monkeypatch: pytest.MonkeyPatch
-) -> None:
-    """Over COPY_AT_ONCE modules (here 256) the occupancy is copied block by block as
-    questions reach them; changes in blocks not yet copied are read when a question gets
-    there."""
-    import oos.executive.domain.occupancy_mirror as om
-
-    monkeypatch.setattr(om, "COPY_AT_ONCE", 256)
+def test_a_large_client_is_copied_where_asked_and_kept_in_step(kin: ArmKinematics) -> None:
+    """A client in more than COPY_WHOLE_BLOCKS blocks (a 400-module stack: 50) is copied
+    block by block as questions reach them; changes in blocks not yet copied are read when a
+    question gets there."""
     state = parse_scenario(stack_scenario(400, 1)).state
     radius = kin.confirmer.near_cells
     far, near = (300, -2, -2), (5, -2, -2)
@@ -396,7 +391,7 @@ def test_block_by_block_copies_answer_as_a_whole_copy(
         return parse_scenario(doc)
 
     whole = plan_goals(scenario().state, scenario().goals, ArmKinematics(ARM, kin.model))
-    monkeypatch.setattr(om, "COPY_AT_ONCE", 0)
+    monkeypatch.setattr(om, "COPY_WHOLE_BLOCKS", 0)
     s = scenario()
     lazy_kin = ArmKinematics(ARM, kin.model)
     lazy = plan_goals(s.state, s.goals, lazy_kin)
@@ -411,9 +406,9 @@ def test_block_by_block_copies_answer_as_a_whole_copy(
     for base in ((-15, -9, -5), far.cell, (-20, -9, -5)):
         pose = ServicerPose(base, (1, 1, 1), 0)
         fresh = ArmKinematics(ARM, kin.model)
-        monkeypatch.setattr(om, "COPY_AT_ONCE", 256)
+        monkeypatch.setattr(om, "COPY_WHOLE_BLOCKS", 10**6)
         want = fresh.servicer_fits(state, pose)
-        monkeypatch.setattr(om, "COPY_AT_ONCE", 0)
+        monkeypatch.setattr(om, "COPY_WHOLE_BLOCKS", 0)
         assert lazy_kin.servicer_fits(state, pose) == want
         for target, held in (((-9, -7, -3), None), ((-12, -6, -3), "M11")):
             occupancy = lazy_kin._mirror_of(state).near(base)
@@ -485,7 +480,7 @@ def test_fitting_is_servicer_fits_pose_by_pose(
     import oos.executive.domain.occupancy_mirror as om
     from oos.executive.domain.pose_answers import LazyPoses
 
-    monkeypatch.setattr(om, "COPY_AT_ONCE", 0)
+    monkeypatch.setattr(om, "COPY_WHOLE_BLOCKS", 0)
     state = parse_scenario(stack_scenario(60, 1)).state
     lazy = ArmKinematics(ARM, kin.model)
     m = state.mark()
@@ -515,7 +510,7 @@ def test_the_copy_around_a_box_of_base_cells_holds_their_scenes(
     and a middle of a box across block borders), nothing far from it."""
     import oos.executive.domain.occupancy_mirror as om
 
-    monkeypatch.setattr(om, "COPY_AT_ONCE", 0)
+    monkeypatch.setattr(om, "COPY_WHOLE_BLOCKS", 0)
     state = parse_scenario(stack_scenario(400, 1)).state
     mirror = om.OccupancyMirror(state, kin.confirmer.reach_cells)
     lo, hi = (5, -3, -2), (17, 2, 3)

@@ -20,11 +20,14 @@ from oos.executive.world.state import INTERFACE, WorldState, block_of
 Question = tuple[ServicerPose, Cell, Face, str | None]
 """A confirmation asked: pose, target cell and face, held module."""
 
-COPY_AT_ONCE = 4096
-"""Clients of up to this many occupied cells are copied whole at the first question (one
-call); larger ones block by block, as questions reach them. A plan on a 1000-module client
-reads nearly every block anyway: copied whole, one plan of n1000-k7-s10159 took 19.7 M
-instructions instead of 21.4 M (n1000-k3-s10059: 14.8 M instead of 15.9 M)."""
+COPY_WHOLE_BLOCKS = 27
+"""Clients that lie in at most this many blocks (`world.occupancy.BLOCK` cells on a side;
+27 = 3 x 3 x 3, about what one question's reach spans) are copied whole at the first
+question, in one call; others block by block, as questions reach them. A plan on a
+1000-module random client (about 13 blocks) reads nearly every block anyway: copied whole,
+one plan of n1000-k7-s10159 took 19.7 M instructions instead of 21.4 M. A plan on the
+1000-module stack (125 blocks) reads a few near its top: copied whole, it took 11.6 M
+instead of 9.8 M."""
 
 
 class OccupancyMirror:
@@ -33,8 +36,8 @@ class OccupancyMirror:
     A large client is copied only where questions reach: the first question about a base
     cell copies the state's blocks within `reach` cells of it, and from then on every change
     in a copied block is passed on, so the copy costs what the plan looks at, not the size
-    of the client; once every block is copied, every change is. Modules are numbered in
-    name order, payloads are direction bits.
+    of the client; once every block is copied, every change is. Payloads are direction
+    bits.
 
     It also keeps the answers given about this occupancy (`confirmed`, `fits`,
     `tool_blocked`) until the next change: a plan asks the same question twice in a row (Get
@@ -43,14 +46,19 @@ class OccupancyMirror:
     def __init__(self, state: WorldState, reach: int) -> None:
         self.state = state
         self.occupancy = kin_core.CellOccupancy()
-        # Modules are numbered in name order (as `specs` lists them): a dict made in C.
-        self.ids: dict[str, int] = dict(zip(state.specs, range(len(state.specs)), strict=True))
-        self._payload_modules = frozenset(state.payload_modules)
         self._reach = reach
         self._blocks: set[Cell] = set()  # copied
         self._bases: set[Cell] = set()  # base cells whose surroundings are copied
         self._boxes: set[tuple[Cell, Cell]] = set()  # boxes of base cells (`around`) likewise
-        self._whole = len(state.occupant) <= COPY_AT_ONCE
+        self._whole = len(state.blocks) <= COPY_WHOLE_BLOCKS
+        # A client copied whole has its modules numbered at once, in name order (a dict made
+        # in C); one copied block by block numbers them as first seen (a large client of
+        # which a plan reads a corner need not number them all).
+        self._numbered = self._whole
+        self.ids: dict[str, int] = (
+            dict(zip(state.specs, range(len(state.specs)), strict=True)) if self._whole else {}
+        )
+        self._payload_modules = frozenset(state.payload_modules)
         self.confirmed: dict[Question, tuple[float, ...] | None] = {}
         self.fits: dict[ServicerPose, bool] = {}
         self.tool_blocked: dict[tuple[Cell, Face, str | None], bool] = {}
@@ -59,7 +67,7 @@ class OccupancyMirror:
 
     def id(self, module: str) -> int:
         """The module's number in the copy."""
-        return self.ids[module]
+        return self.ids.setdefault(module, len(self.ids))
 
     def near(self, base: Cell) -> kin_core.CellOccupancy:
         """The copy, with every cell within `reach` of `base` (on each axis) in it."""
@@ -101,14 +109,16 @@ class OccupancyMirror:
 
         Built from C-level iterations over the block, with the payload bits of the few
         modules that have a payload face set by a second call: a Python loop over every
-        module was a quarter of a plan's time on a 1000-module client."""
+        module was a quarter of a plan's time (cProfile) on a 1000-module client."""
         if not members:
             return
         n = len(members)
         modules = members.values()
         self.occupancy.occupy_all(
             np.fromiter(chain.from_iterable(members), np.int32, 3 * n).reshape(n, 3),
-            np.fromiter(map(self.ids.__getitem__, modules), np.int32, n),
+            np.fromiter(
+                map(self.ids.__getitem__ if self._numbered else self.id, modules), np.int32, n
+            ),
             np.zeros(n, np.uint32),
         )
         with_payload = sorted(self._payload_modules.intersection(modules))
