@@ -16,6 +16,7 @@ add_library(kin_core STATIC
   src/batch_ik.cpp
   src/collision_scene.cpp
   src/elbow_swivel_check.cpp
+  src/elbow_swivel_turn.cpp
   src/cell_occupancy.cpp
   src/grasp_confirmer.cpp
   src/servicer_pose.cpp

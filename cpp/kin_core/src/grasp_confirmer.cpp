@@ -61,6 +61,7 @@ GraspConfirmer::GraspConfirmer(std::shared_ptr<const ArmModel> arm, std::shared_
       model_(std::move(model)),
       solver_(arm_, options),
       swivel_(arm_),
+      turn_(arm_),
       scene_(arm_, CollisionScene::BroadPhase::kList),
       // A module can touch the arm only if its centre is within reach of the base, plus
       // half a cube's diagonal; the base lies anywhere in its cell (half a cell more).
@@ -123,10 +124,19 @@ std::optional<Eigen::VectorXd> GraspConfirmer::confirm(int kind, const Eigen::Ve
   if (tool_walled_in(base * target, boxes, grasped_tag)) return std::nullopt;
   if (swivel_.always_collides(boxes, base, target, grasped_tag)) return std::nullopt;
   fill_scene(cells);
+  const auto free = [&](const Eigen::VectorXd& q) { return scene_.is_collision_free(base, q, grasped_tag); };
+  // The model's configuration reaches the target. If it collides, the same configuration
+  // with its elbow turned may not, and a turn costs far less than an IK restart from a
+  // random start (which also often converges into a collision).
+  if (solver_.reaches(target, seed)) {
+    if (free(seed)) return seed;
+    for (const double angle : kSwivelTurns) {
+      const std::optional<Eigen::VectorXd> q = turn_.turned(seed, angle);
+      if (q && solver_.reaches(target, *q) && free(*q)) return q;
+    }
+  }
   // The swivel proof has failed already: the restarts are worth running without asking it.
-  const IkResult r = solver_.solve(
-      target, seed, [&](const Eigen::VectorXd& q) { return scene_.is_collision_free(base, q, grasped_tag); },
-      [] { return true; });
+  const IkResult r = solver_.solve(target, seed, free, [] { return true; });
   if (!r.success) return std::nullopt;
   return r.q;
 }

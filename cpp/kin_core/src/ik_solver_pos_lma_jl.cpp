@@ -90,6 +90,12 @@ bool IkSolverPosLmaJl::meets_tolerances(const KDL::Frame& target, const Eigen::V
   return pos_err <= options_.eps_position && rot_err <= options_.eps_rotation;
 }
 
+bool IkSolverPosLmaJl::reaches(const Eigen::Isometry3d& target, const Eigen::VectorXd& q) const {
+  double pos_err = 0.0;
+  double rot_err = 0.0;
+  return arm_->within_limits(q) && meets_tolerances(to_kdl(target), q, pos_err, rot_err);
+}
+
 IkResult IkSolverPosLmaJl::solve(const Eigen::Isometry3d& target, const Eigen::VectorXd& seed) {
   return solve(target, seed, nullptr);
 }

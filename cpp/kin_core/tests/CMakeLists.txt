@@ -1,4 +1,5 @@
-foreach(name arm_model ik_solver_pos_lma_jl batch_ik cell_occupancy collision_scene elbow_swivel_check grasp_confirmer
+foreach(name arm_model ik_solver_pos_lma_jl batch_ik cell_occupancy collision_scene elbow_swivel_check
+    elbow_swivel_turn grasp_confirmer
     workspace_model joint_path_checker joint_path_planner)
   add_executable(test_${name} test_${name}.cpp)
   target_link_libraries(test_${name} PRIVATE kin_core)

@@ -8,6 +8,7 @@
 
 #include <Eigen/Geometry>
 #include <array>
+#include <cmath>
 #include <map>
 #include <memory>
 #include <optional>
@@ -17,6 +18,7 @@
 #include "kin_core/cell_occupancy.hpp"
 #include "kin_core/collision_scene.hpp"
 #include "kin_core/elbow_swivel_check.hpp"
+#include "kin_core/elbow_swivel_turn.hpp"
 #include "kin_core/ik_solver_pos_lma_jl.hpp"
 #include "kin_core/workspace_model.hpp"
 
@@ -39,7 +41,8 @@ IkResult solve_in_scene(IkSolverPosLmaJl& solver, const ElbowSwivelCheck& swivel
 class GraspConfirmer {
  public:
   /// `options.max_restarts` are the random restarts tried when the model's configuration
-  /// collides, unless ElbowSwivelCheck proves every configuration does.
+  /// collides and so does each of kSwivelTurns turns of its elbow (ElbowSwivelTurn), unless
+  /// ElbowSwivelCheck proves every configuration does.
   GraspConfirmer(std::shared_ptr<const ArmModel> arm, std::shared_ptr<const WorkspaceModel> model,
                  IkOptions options = {});
 
@@ -138,6 +141,7 @@ class GraspConfirmer {
   std::shared_ptr<const WorkspaceModel> model_;
   IkSolverPosLmaJl solver_;
   ElbowSwivelCheck swivel_;
+  ElbowSwivelTurn turn_;
   CollisionScene scene_;       // refilled on every call: its boxes and link shapes are kept
   std::vector<int> box_ids_;   // the boxes of the last call
   std::array<Eigen::Isometry3d, kPoseKinds> bases_;  // base frame of each kind at cell 0
@@ -145,6 +149,9 @@ class GraspConfirmer {
   std::array<std::vector<Eigen::Vector3i>, kPoseKinds> body_cells_;
   double near_cells_ = 0.0;  // scene_near's radius, in cells
   int reach_cells_ = 0;
+  /// Turns of the elbow (radians) tried, in order, when the model's configuration collides.
+  static constexpr std::array<double, 7> kSwivelTurns{M_PI / 4, -M_PI / 4, M_PI / 2, -M_PI / 2,
+                                                      3 * M_PI / 4, -3 * M_PI / 4, M_PI};
   static constexpr std::size_t kAnswersKept = 1 << 16;  // then confirm_memoised starts afresh
   std::map<std::vector<int>, std::optional<Eigen::VectorXd>> answers_;  // of confirm_memoised
 };

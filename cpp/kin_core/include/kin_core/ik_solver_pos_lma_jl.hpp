@@ -51,6 +51,10 @@ class IkSolverPosLmaJl {
                  const std::function<bool(const Eigen::VectorXd&)>& accept,
                  const std::function<bool()>& worth_restarting = nullptr);
 
+  /// True when `q` (within the joint limits) puts the gripper at `target` within
+  /// options.eps_position and options.eps_rotation: what solve() accepts as a solution.
+  bool reaches(const Eigen::Isometry3d& target, const Eigen::VectorXd& q) const;
+
  private:
   bool attempt(const KDL::Frame& target, const Eigen::VectorXd& start, Eigen::VectorXd& q,
                double& pos_err, double& rot_err);
