@@ -53,6 +53,55 @@ def test_a_module_in_front_of_the_face_blocks_it(model: kin_core.WorkspaceModel)
     assert confirmer.confirm(0, cell, face, free, kin_core.NO_TAG) is None
 
 
+def _cluttered(rng: np.random.Generator, cell: tuple[int, int, int]) -> kin_core.CellOccupancy:
+    """Module 0 at `cell` and up to 24 others within two cells of it, a tenth of them with
+    payloads."""
+    occupancy = kin_core.CellOccupancy()
+    occupancy.occupy(cell, 0, 0)
+    for i in range(1, 25):
+        c = tuple(int(v) for v in np.add(cell, rng.integers(-2, 3, size=3)))
+        if c != cell:
+            occupancy.occupy(c, i, int(rng.integers(64)) if rng.random() < 0.1 else 0)
+    return occupancy
+
+
+def test_confirmed_joints_reach_the_face_clear_of_the_scene(
+    model: kin_core.WorkspaceModel,
+) -> None:
+    """Every configuration confirm_near gives in a cluttered scene (the model's own, one with
+    its elbow turned, or an IK restart's) puts the gripper on the face and is clear of the
+    scene's boxes, as forward kinematics and a CollisionScene built here find."""
+    confirmer = kin_core.GraspConfirmer(LWR.model, model)
+    rng = np.random.default_rng(11)
+    edge = model.edge
+    confirmed = turned = 0
+    for kind in (0, 21, 42, 63):
+        targets = _reachable(model, kind)
+        base = (2, -1, 1)
+        frame = np.asarray(kin_core.base_transform((0, 0, 0), kind // 8, kind % 8, edge))
+        for _ in range(40):
+            rel, face = targets[int(rng.integers(len(targets)))]
+            cell = (base[0] + rel[0], base[1] + rel[1], base[2] + rel[2])
+            occupancy = _cluttered(rng, cell)
+            q = confirmer.confirm_near(occupancy, kind, base, cell, face)
+            if q is None:
+                continue
+            confirmed += 1
+            seed = model.seed_joints(kind, rel, face)
+            assert seed is not None
+            # A turn of the elbow keeps the elbow joint to the bit; IK from elsewhere does not.
+            turned += bool(q[3] == seed[3] and not np.allclose(q, seed))
+            reached = frame @ LWR.model.forward(q)
+            want = np.asarray(kin_core.face_target(rel, face, edge))
+            np.testing.assert_allclose(reached[:3, 3], want[:3, 3], atol=1e-4)
+            np.testing.assert_allclose(reached[:3, 2], want[:3, 2], atol=1e-3)
+            scene = kin_core.CollisionScene(LWR.model)
+            for x, y, z, tag in confirmer.scene_near(occupancy, base, cell):
+                scene.add_box((edge * x, edge * y, edge * z), (edge, edge, edge), tag)
+            assert scene.is_collision_free(frame, q, 1)
+    assert confirmed > 20 and turned > 0
+
+
 def test_a_blocked_tool_is_refused_from_every_pose(model: kin_core.WorkspaceModel) -> None:
     """tool_blocked says yes only where confirm_near says no from every pose tried (the
     tool's place is fixed by the target), and it says both in cluttered scenes."""
@@ -66,12 +115,7 @@ def test_a_blocked_tool_is_refused_from_every_pose(model: kin_core.WorkspaceMode
         for n in range(40):
             rel, face = targets[int(rng.integers(len(targets)))]
             cell = (base[0] + rel[0], base[1] + rel[1], base[2] + rel[2])
-            occupancy = kin_core.CellOccupancy()
-            occupancy.occupy(cell, 0, 0)
-            for i in range(1, 25):  # clutter within two cells of the target
-                c = tuple(int(v) for v in np.add(cell, rng.integers(-2, 3, size=3)))
-                if c != cell:
-                    occupancy.occupy(c, i, int(rng.integers(64)) if rng.random() < 0.1 else 0)
+            occupancy = _cluttered(rng, cell)
             exclude = 0 if n % 4 == 0 else -1  # sometimes the grasped module is carried
             blocked = confirmer.tool_blocked(occupancy, cell, face, exclude)
             said[blocked] += 1
