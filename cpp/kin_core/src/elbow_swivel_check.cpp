@@ -170,6 +170,8 @@ void ElbowSwivelCheck::classify() {
       return;  // a link that moves some other way: no proof for this arm
     }
   }
+  for (const LineCapsule& c : upper_) widest_ = std::max(widest_, c.radius);
+  for (const LineCapsule& c : fore_) widest_ = std::max(widest_, c.radius);
   applies_ = true;
 }
 
@@ -210,14 +212,11 @@ bool ElbowSwivelCheck::always_collides(const std::vector<CollisionScene::Bounds>
   // Every sampled link lies within its radius of the hull of the shoulder, the wrist and the
   // circle, so only boxes that meet that hull's bounds grown by the largest radius can be hit:
   // the samples look at those alone (on a large client, a fraction of the scene).
-  double widest = 0.0;
-  for (const LineCapsule& c : upper_) widest = std::max(widest, c.radius);
-  for (const LineCapsule& c : fore_) widest = std::max(widest, c.radius);
   const Eigen::Vector3d spread = rho * (Eigen::Vector3d::Ones() - u.cwiseAbs2()).cwiseMax(0.0).cwiseSqrt();
   Eigen::AlignedBox3d swept(s);
   swept.extend(w).extend(Eigen::Vector3d(centre - spread)).extend(Eigen::Vector3d(centre + spread));
-  swept.min().array() -= widest;
-  swept.max().array() += widest;
+  swept.min().array() -= widest_;
+  swept.max().array() += widest_;
   std::vector<CollisionScene::Bounds> near;
   for (const CollisionScene::Bounds& box : boxes) {
     if (swept.intersects(box.box)) near.push_back(box);

@@ -1,6 +1,8 @@
 #include "kin_core/elbow_swivel_turn.hpp"
 
+#include <array>
 #include <cmath>
+#include <limits>
 #include <utility>
 
 namespace kin_core {

@@ -172,27 +172,12 @@ bool GraspConfirmer::tool_walled_in(const Eigen::Isometry3d& gripper, const std:
 bool GraspConfirmer::tool_blocked(const CellOccupancy& occupancy, const Eigen::Vector3i& target_cell, int face,
                                   int exclude) const {
   if (face < 0 || face >= kFaces) throw InputError("face: expected 0..5, got " + std::to_string(face));
-  CellOccupancy::check_cell(target_cell, "target_cell");
+  // Centred on the target cell, the scene holds every module the tool can touch (scene_near
+  // takes every module the arm can), so its boxes are the ones every pose's scene puts near
+  // the tool.
+  const std::vector<SceneCell> cells = scene_near(occupancy, target_cell, target_cell, exclude);
   if (!tool_) return false;
-  const double edge = model_->edge();
-  const Eigen::Isometry3d gripper = face_target(Eigen::Vector3i::Zero(), face, edge);
-  // A box the tool's capsule can meet has its centre within the capsule's reach from the
-  // target cell's centre plus half a cube's diagonal: `n` cells on each axis; a payload keeps
-  // the cell in front of it clear, so its module may stand one cell farther. The boxes are
-  // those scene_near gives every pose there (it takes every module the arm can touch).
-  const double far = std::max((gripper * tool_->a).norm(), (gripper * tool_->b).norm()) + tool_->radius;
-  const int n = static_cast<int>(std::ceil(far / edge + std::sqrt(3.0) / 2)) + 1;
-  std::vector<SceneCell> cells;
-  const Eigen::Vector3i grown = Eigen::Vector3i::Constant(n);
-  occupancy.for_each_in_box(target_cell - grown, target_cell + grown,
-                            [&](const CellOccupancy::Cell& c, const CellOccupancy::Module& m) {
-                              if (m.id == exclude) return;
-                              const Eigen::Vector3i d = Eigen::Vector3i(c[0], c[1], c[2]) - target_cell;
-                              cells.push_back({d, d.isZero() ? kGraspedTag : kModuleTag});
-                              for (int w = 0; w < kFaces; ++w) {
-                                if (m.payloads & (1u << w)) cells.push_back({d + face_direction(w), kNoTag});
-                              }
-                            });
+  const Eigen::Isometry3d gripper = face_target(Eigen::Vector3i::Zero(), face, model_->edge());
   return tool_walled_in(gripper, bounds_of(cells), kGraspedTag);
 }
 

@@ -68,6 +68,7 @@ class ElbowSwivelCheck {
   bool applies_ = false;
   double upper_length_ = 0.0;  // shoulder to elbow
   double fore_length_ = 0.0;   // elbow to wrist
+  double widest_ = 0.0;        // the largest radius of upper_ and fore_
   std::vector<FixedCapsule> on_base_;
   std::vector<FixedCapsule> on_gripper_;
   std::vector<LineCapsule> upper_;
